@@ -1,1 +1,3 @@
+//! Workspace-level integration and property tests (one binary, modules named by behaviour).
 
+mod suite;

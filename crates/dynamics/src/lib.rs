@@ -1,1 +1,66 @@
-//! dynamics
+//! Dynamics of 1D crawlers: the body velocity from prescribed strains under the p-friction law,
+//! its integration in time, and the paper's closed forms (sections 2.1, 2.2 and 3.1).
+//!
+//! This crate owns *how the body moves*: eq. (5) for the continuous crawler
+//! ([`continuous::ContinuousCrawler`]), eq. (11)–(12) for the N-segment crawler
+//! ([`discrete::Crawler`], [`discrete::simulate`]), and the closed forms of section 3.1
+//! ([`closed_form`]) kept apart from the numerical path so that each checks the other. It
+//! builds on `peristalsis-friction` (weights) and `peristalsis-kinematics` (strains) and knows
+//! nothing of files, TOML or the terminal.
+
+pub mod closed_form;
+pub mod continuous;
+pub mod discrete;
+pub mod quadrature;
+
+pub use continuous::{ContinuousCrawler, WaveTrajectory};
+pub use discrete::{Crawler, SimulationOptions, Trajectory, Workspace, integrate, period_displacement, simulate};
+
+use peristalsis_friction::FrictionError;
+use peristalsis_kinematics::KinematicsError;
+
+/// Errors of the dynamics crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    #[error(transparent)]
+    Friction(#[from] FrictionError),
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    #[error("{name} = {value} is not allowed: {allowed}")]
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    #[error("strain vector has {got} entries, the crawler has {expected} segments")]
+    LengthMismatch { got: usize, expected: usize },
+    /// `p = ∞` and no part of the body is contracted: nothing resists the external force.
+    #[error(
+        "free slip: with p = ∞ no part of the body is contracted, so the external force F = {force} meets no friction and the velocity is unbounded"
+    )]
+    FreeSlip { force: f64 },
+    /// `p = ∞` with a minimum of the strain that is not quadratic: the limit measure is not the
+    /// Laplace one.
+    #[error(
+        "p = ∞: the strain minimum at X = {position} (t = {time}) is degenerate (h'' = 0); the free-slip/perfect-grip limit is not defined by this model there"
+    )]
+    DegenerateMinimum { position: f64, time: f64 },
+    #[error("adaptive quadrature did not converge on [{a}, {b}] (maximum bisection depth reached)")]
+    QuadratureNotConverged { a: f64, b: f64 },
+    #[error("non-finite {what} at {at}")]
+    NonFinite { what: &'static str, at: f64 },
+    #[error("ODE integrator failed: {0}")]
+    Integrator(String),
+}
+
+pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<(), DynamicsError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(DynamicsError::InvalidParameter {
+            name,
+            value,
+            allowed: "a finite number > 0",
+        })
+    }
+}

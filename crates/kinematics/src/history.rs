@@ -25,8 +25,8 @@ pub trait StrainHistory: Send + Sync {
     /// The minimum over one period of each segment's strain (exact where a closed form exists,
     /// otherwise sampled and refined to machine precision).
     fn minima(&self) -> Vec<SegmentMinimum>;
-    /// Times in `[0, T)` at which `ε̇` jumps (a piecewise-linear table); empty for smooth
-    /// histories. Integrators stop there.
+    /// Times in `[0, T)` at which the history is not smooth (the samples of a table); empty for
+    /// analytic histories. Integrators stop there.
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
     }
@@ -621,14 +621,15 @@ impl StrainHistory for Tabulated {
             })
             .collect()
     }
+    /// The sample times: `ε̇` jumps there (linear) or `ε⃛` does (cubic spline); integrators
+    /// that stop there keep their full order.
     fn breakpoints(&self) -> Vec<f64> {
-        match self.interpolation {
-            Interpolation::Linear => self.times[..self.times.len() - 1]
-                .iter()
-                .map(|t| wrap(self.t0 + t, self.period))
-                .collect(),
-            Interpolation::CubicSpline => Vec::new(),
-        }
+        let mut b: Vec<f64> = self.times[..self.times.len() - 1]
+            .iter()
+            .map(|t| wrap(self.t0 + t, self.period))
+            .collect();
+        b.sort_by(f64::total_cmp);
+        b
     }
 }
 

@@ -1,0 +1,468 @@
+//! The discrete N-segment crawler (section 2.2, eqs. 8–12).
+//!
+//! With piecewise-constant strains the force balance gives (eq. 11)
+//!
+//! `ẋ0 = v(ε)·ε̇ + q(ε) F_e`, with
+//! `v_n(ε) = −(L/2) [w_n + 2 Σ_{m>n} w_m] / Σ_j w_j`,  `q(ε) = [μ L Σ_j w_j]^{−1}`,
+//! `w_n = (1+ε_n)^{1−p}`.
+//!
+//! Both are evaluated with the normalised weights of [`PModel::normalised_weights`], so they are
+//! finite for every `p ∈ [0, ∞]`. Because `ẋ0` does not depend on `x0`, the displacement over a
+//! period (eq. 12) is a pure time integral; [`simulate`] integrates it with diffsol's
+//! error-controlled Tsitouras 5(4) pair (dense output), and [`period_displacement`] computes it
+//! independently by adaptive Gauss–Legendre quadrature, which the tests compare.
+
+use crate::DynamicsError;
+use crate::quadrature::Adaptive;
+use diffsol::{NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
+use peristalsis_friction::PModel;
+use peristalsis_kinematics::{StrainHistory, check_admissible};
+use std::cell::RefCell;
+
+/// An N-segment crawler: `N` segments of reference length `L`, friction law and coefficient μ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crawler {
+    segments: usize,
+    length: f64,
+    friction: PModel,
+    mu: f64,
+}
+
+/// Per-call scratch space for [`Crawler::body_velocity`].
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    w: Vec<f64>,
+}
+
+impl Workspace {
+    pub fn new(segments: usize) -> Self {
+        Self {
+            w: vec![0.0; segments],
+        }
+    }
+}
+
+impl Crawler {
+    /// Fails for `N = 0`, `L ≤ 0` or `μ ≤ 0` (non-finite values included).
+    pub fn new(segments: usize, length: f64, friction: PModel, mu: f64) -> Result<Self, DynamicsError> {
+        if segments == 0 {
+            return Err(DynamicsError::InvalidParameter {
+                name: "segments",
+                value: 0.0,
+                allowed: "an integer N ≥ 1",
+            });
+        }
+        crate::check_positive("length", length)?;
+        crate::check_positive("mu", mu)?;
+        Ok(Self {
+            segments,
+            length,
+            friction,
+            mu,
+        })
+    }
+
+    pub fn segments(&self) -> usize {
+        self.segments
+    }
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+    pub fn friction(&self) -> PModel {
+        self.friction
+    }
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// The coefficients `v(ε)` of eq. (11) written into `v`, and `q(ε)` returned.
+    pub fn velocity_coefficients(&self, strain: &[f64], v: &mut [f64]) -> Result<f64, DynamicsError> {
+        let n = self.segments;
+        self.check_len(strain.len())?;
+        self.check_len(v.len())?;
+        let mut w = vec![0.0; n];
+        let scale = self.friction.normalised_weights(strain, &mut w)?;
+        let sum: f64 = w.iter().sum();
+        let mut suffix = 0.0;
+        for i in (0..n).rev() {
+            v[i] = -0.5 * self.length * (w[i] + 2.0 * suffix) / sum;
+            suffix += w[i];
+        }
+        Ok((-scale.0).exp() / (self.mu * self.length * sum))
+    }
+
+    fn check_len(&self, got: usize) -> Result<(), DynamicsError> {
+        if got != self.segments {
+            Err(DynamicsError::LengthMismatch {
+                got,
+                expected: self.segments,
+            })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// `ẋ0 = v(ε)·ε̇ + q(ε) F` (eq. 11), allocation-free with a [`Workspace`].
+    ///
+    /// Evaluated in one pass as `−(L/2) Σ_n w̃_n (ε̇_n + 2 Σ_{k<n} ε̇_k) / Σ_n w̃_n`.
+    pub fn body_velocity(
+        &self,
+        strain: &[f64],
+        rate: &[f64],
+        force: f64,
+        ws: &mut Workspace,
+    ) -> Result<f64, DynamicsError> {
+        let scale = self.friction.normalised_weights(strain, &mut ws.w)?;
+        let (mut num, mut den, mut prefix) = (0.0, 0.0, 0.0);
+        for (w, r) in ws.w.iter().zip(rate) {
+            num += w * (r + 2.0 * prefix);
+            den += w;
+            prefix += r;
+        }
+        let mut v = -0.5 * self.length * num / den;
+        if force != 0.0 {
+            let q = (-scale.0).exp() / (self.mu * self.length * den);
+            if !q.is_finite() {
+                return Err(DynamicsError::FreeSlip { force });
+            }
+            v += q * force;
+        }
+        Ok(v)
+    }
+}
+
+/// Options of the time integration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationOptions {
+    /// Relative tolerance of the integrator (default 1e-10).
+    pub rtol: f64,
+    /// Absolute tolerance; default `rtol · L · N · max_{n,t} |ε_n(t)|`, the natural scale of x0.
+    pub atol: Option<f64>,
+    /// Output samples per period (default 200).
+    pub samples_per_period: usize,
+    /// Step limit of the integrator (default 10⁷).
+    pub max_steps: usize,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-10,
+            atol: None,
+            samples_per_period: 200,
+            max_steps: 10_000_000,
+        }
+    }
+}
+
+/// A simulated trajectory of the left end `x0(t)`, `x0(0) = 0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    pub times: Vec<f64>,
+    pub x0: Vec<f64>,
+    /// `ẋ0(t)` at the sample times.
+    pub velocity: Vec<f64>,
+    /// Current body length `Σ_n L(1+ε_n(t))` at the sample times (so `x_N = x0 + length`).
+    pub body_length: Vec<f64>,
+    /// `x0(K·T) − x0(0)`.
+    pub displacement: f64,
+    /// `displacement / K` (eq. 12).
+    pub displacement_per_period: f64,
+    pub periods: usize,
+    pub period: f64,
+    /// Accepted integrator steps.
+    pub steps: usize,
+}
+
+fn default_atol(crawler: &Crawler, history: &dyn StrainHistory, rtol: f64) -> f64 {
+    let n = history.segments();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut amp: f64 = 0.0;
+    for j in 0..64 {
+        history.eval(j as f64 * history.period() / 64.0, &mut e, &mut r);
+        amp = e.iter().fold(amp, |a, x| a.max(x.abs()));
+    }
+    rtol * crawler.length * n as f64 * amp.max(1e-6)
+}
+
+fn validate(crawler: &Crawler, history: &dyn StrainHistory, opts: &SimulationOptions) -> Result<(), DynamicsError> {
+    if history.segments() != crawler.segments {
+        return Err(DynamicsError::LengthMismatch {
+            got: history.segments(),
+            expected: crawler.segments,
+        });
+    }
+    if !(opts.rtol > 0.0 && opts.rtol < 1.0) {
+        return Err(DynamicsError::InvalidParameter {
+            name: "rtol",
+            value: opts.rtol,
+            allowed: "0 < rtol < 1",
+        });
+    }
+    check_admissible(history)?;
+    Ok(())
+}
+
+/// Times in `[0, T)` where `ẋ0(t)` is not smooth: the breakpoints of the history and, for
+/// `p = ∞`, the times at which the most contracted (gripping) segment changes, located by
+/// sampling the argmin on a fine grid and bisecting each change to machine precision.
+pub fn kinks(crawler: &Crawler, history: &dyn StrainHistory) -> Vec<f64> {
+    let mut out = history.breakpoints();
+    if crawler.friction.exponent() == peristalsis_friction::Exponent::Infinite {
+        let n = history.segments();
+        let period = history.period();
+        let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+        let mut argmin = |t: f64| {
+            history.eval(t, &mut e, &mut r);
+            e.iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map(|x| x.0)
+                .unwrap_or(0)
+        };
+        let samples = (64 * n).max(256);
+        let h = period / samples as f64;
+        let mut prev = argmin(0.0);
+        for j in 1..=samples {
+            let t = j as f64 * h;
+            let cur = argmin(t);
+            if cur != prev {
+                let (mut lo, mut hi) = (t - h, t);
+                for _ in 0..80 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if argmin(mid) == prev { lo = mid } else { hi = mid }
+                }
+                let tb = 0.5 * (lo + hi);
+                out.push(if tb >= period { 0.0 } else { tb });
+            }
+            prev = cur;
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+/// Integrates `ẋ0(t)` of eq. (11) with diffsol's Tsitouras 5(4) method (error control on
+/// `x0`, dense output) from `0` to the last sample time, stopping exactly at every `stops`
+/// time (the kinks of a piecewise-linear history). `force(t)` is the external force.
+/// Returns `x0` at `samples` (sorted, ≥ 0) and the number of steps.
+pub fn integrate(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: &dyn Fn(f64) -> f64,
+    samples: &[f64],
+    opts: &SimulationOptions,
+) -> Result<(Vec<f64>, usize), DynamicsError> {
+    validate(crawler, history, opts)?;
+    let n = crawler.segments;
+    let t_end = *samples.last().unwrap_or(&0.0);
+    let mut out = vec![0.0; samples.len()];
+    if t_end <= 0.0 {
+        return Ok((out, 0));
+    }
+    // The force-balance error (free slip) cannot be returned from inside the solver's
+    // callback: it is recorded and reported after the solve.
+    let failure: RefCell<Option<DynamicsError>> = RefCell::new(None);
+    let scratch = RefCell::new((vec![0.0; n], vec![0.0; n], Workspace::new(n)));
+    let rhs = |_x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
+        let mut s = scratch.borrow_mut();
+        let (e, r, ws) = &mut *s;
+        history.eval(t, e, r);
+        y[0] = match crawler.body_velocity(e, r, force(t), ws) {
+            Ok(v) => v,
+            Err(err) => {
+                failure.borrow_mut().get_or_insert(err);
+                0.0
+            }
+        };
+    };
+    let atol = opts.atol.unwrap_or_else(|| default_atol(crawler, history, opts.rtol));
+    let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+        .rtol(opts.rtol)
+        .atol([atol])
+        .rhs(rhs)
+        .init(|_p, _t, y| y[0] = 0.0, 1)
+        .build()
+        .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+    let mut solver = problem
+        .tsit45()
+        .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+    solver.config_mut().maximum_number_timesteps = opts.max_steps;
+    let period = history.period();
+    let mut stops: Vec<f64> = Vec::new();
+    let bps = kinks(crawler, history);
+    if !bps.is_empty() {
+        let mut k = 0.0;
+        while k * period < t_end {
+            for b in &bps {
+                let t = k * period + b;
+                if t > 0.0 && t < t_end {
+                    stops.push(t);
+                }
+            }
+            k += 1.0;
+        }
+        stops.sort_by(f64::total_cmp);
+    }
+    stops.push(t_end);
+    let mut col = 0;
+    while col < samples.len() && samples[col] <= 0.0 {
+        col += 1;
+    }
+    let mut steps = 0usize;
+    for stop in stops {
+        solver
+            .set_stop_time(stop)
+            .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+        loop {
+            let reason = solver
+                .step()
+                .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+            steps += 1;
+            if steps > opts.max_steps {
+                return Err(DynamicsError::Integrator(format!(
+                    "more than {} steps before t = {stop}",
+                    opts.max_steps
+                )));
+            }
+            let t_now = solver.state().t;
+            while col < samples.len() && samples[col] <= t_now {
+                let y = solver
+                    .interpolate(samples[col])
+                    .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+                out[col] = y[0];
+                col += 1;
+            }
+            if let Some(err) = failure.borrow_mut().take() {
+                return Err(err);
+            }
+            if matches!(reason, OdeSolverStopReason::TstopReached) {
+                break;
+            }
+        }
+    }
+    if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+        return Err(DynamicsError::NonFinite {
+            what: "x0",
+            at: samples[i],
+        });
+    }
+    Ok((out, steps))
+}
+
+/// Simulates `K` periods under a constant external force `F`.
+///
+/// The right-hand side of eq. (11) is `T`-periodic in `t` and independent of `x0`, so
+/// `x0(t + kT) = x0(t) + k Δx0`: one period is integrated (dense output at the samples) and
+/// continued exactly, without the error growth of integrating `K` periods.
+pub fn simulate(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: f64,
+    periods: usize,
+    opts: &SimulationOptions,
+) -> Result<Trajectory, DynamicsError> {
+    if periods == 0 {
+        return Err(DynamicsError::InvalidParameter {
+            name: "periods",
+            value: 0.0,
+            allowed: "an integer K ≥ 1",
+        });
+    }
+    if !force.is_finite() {
+        return Err(DynamicsError::InvalidParameter {
+            name: "force",
+            value: force,
+            allowed: "a finite number",
+        });
+    }
+    if opts.samples_per_period == 0 {
+        return Err(DynamicsError::InvalidParameter {
+            name: "samples-per-period",
+            value: 0.0,
+            allowed: "an integer ≥ 1",
+        });
+    }
+    let period = history.period();
+    let m = opts.samples_per_period;
+    let one: Vec<f64> = (0..=m).map(|j| j as f64 * period / m as f64).collect();
+    let (x_one, steps) = integrate(crawler, history, &|_| force, &one, opts)?;
+    let delta = x_one[m];
+    let n = crawler.segments;
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut ws = Workspace::new(n);
+    let mut vel_one = Vec::with_capacity(m);
+    let mut len_one = Vec::with_capacity(m);
+    for &t in &one[..m] {
+        history.eval(t, &mut e, &mut r);
+        vel_one.push(crawler.body_velocity(&e, &r, force, &mut ws)?);
+        len_one.push(crawler.length * e.iter().map(|x| 1.0 + x).sum::<f64>());
+    }
+    let total = periods * m + 1;
+    let mut times = Vec::with_capacity(total);
+    let mut x0 = Vec::with_capacity(total);
+    let mut velocity = Vec::with_capacity(total);
+    let mut body_length = Vec::with_capacity(total);
+    for k in 0..periods {
+        for j in 0..m {
+            times.push((k * m + j) as f64 * period / m as f64);
+            x0.push(k as f64 * delta + x_one[j]);
+            velocity.push(vel_one[j]);
+            body_length.push(len_one[j]);
+        }
+    }
+    times.push(periods as f64 * period);
+    x0.push(periods as f64 * delta);
+    velocity.push(vel_one[0]);
+    body_length.push(len_one[0]);
+    Ok(Trajectory {
+        times,
+        x0,
+        velocity,
+        body_length,
+        displacement: periods as f64 * delta,
+        displacement_per_period: delta,
+        periods,
+        period,
+        steps,
+    })
+}
+
+/// `Δx0 = ∫_0^T v(ε)·ε̇ dt + ∫_0^T q(ε) F dt` (eq. 12) by adaptive Gauss–Legendre quadrature,
+/// independent of the ODE integrator.
+pub fn period_displacement(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: f64,
+    rel_tol: f64,
+) -> Result<f64, DynamicsError> {
+    validate(crawler, history, &SimulationOptions::default())?;
+    let n = crawler.segments;
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut ws = Workspace::new(n);
+    let mut failure = None;
+    let mut f = |t: f64| {
+        history.eval(t, &mut e, &mut r);
+        match crawler.body_velocity(&e, &r, force, &mut ws) {
+            Ok(v) => [v],
+            Err(err) => {
+                failure.get_or_insert(err);
+                [0.0]
+            }
+        }
+    };
+    let period = history.period();
+    let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
+    pts.extend(kinks(crawler, history));
+    pts.sort_by(f64::total_cmp);
+    pts.dedup();
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
+    if let Some(err) = failure {
+        return Err(err);
+    }
+    Ok(v[0])
+}

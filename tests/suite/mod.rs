@@ -1,0 +1,5 @@
+//! Test modules.
+
+mod closed_forms;
+mod discrete;
+mod symmetry;
