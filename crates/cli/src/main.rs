@@ -1,1 +1,50 @@
-fn main() {}
+//! `peristalsis`: the command-line front end of the peristalsis toolkit.
+//!
+//! A thin binary over the library crates (ripgrep's layout): argument and scenario parsing,
+//! the mapping of library errors to messages that name the option or TOML key, and all IO
+//! (CSV in, JSON/CSV/table out, atomic files). No physics lives here.
+
+mod args;
+mod gait_csv;
+mod output;
+mod scenario;
+mod simulate;
+mod wave;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Locomotion of crawling, earthworm-like robots under the p-friction law
+/// (Agostinelli, Alouges & DeSimone 2018).
+#[derive(Debug, Parser)]
+#[command(name = "peristalsis", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Continuous crawler driven by a travelling strain wave (paper section 2.1, eq. 5; 3.1)
+    Wave(args::WaveArgs),
+    /// N-segment crawler driven by a strain history (paper section 2.2, eqs. 11-12)
+    Simulate(args::SimulateArgs),
+    /// Run a TOML scenario file (`command = "wave"` or `"simulate"`, other keys = option names)
+    Run(args::RunArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Wave(a) => wave::run(a, None),
+        Command::Simulate(a) => simulate::run(a, None),
+        Command::Run(r) => scenario::run(r),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}

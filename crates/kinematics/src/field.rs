@@ -113,10 +113,17 @@ impl TravellingWave {
         wave.min = min;
         wave.max = max;
         if !(min > -1.0) {
-            let y = wave.argmin_profile();
-            return Err(KinematicsError::Inadmissible {
-                segment: 1,
-                time: if speed != 0.0 { -y / speed } else { 0.0 },
+            // the most contracted profile point y*: at t = 0 it sits at X = y* mod λ; if that is
+            // beyond the body, report when it reaches X = 0
+            let y = wave.argmin_profile().rem_euclid(wavelength);
+            let (position, time) = if y < length || speed == 0.0 {
+                (y, 0.0)
+            } else {
+                (0.0, ((0.0 - y) / speed).rem_euclid(wavelength / speed.abs()))
+            };
+            return Err(KinematicsError::InadmissibleField {
+                position,
+                time,
                 strain: min,
             });
         }
@@ -468,10 +475,12 @@ mod tests {
 
     #[test]
     fn inadmissible_profile_is_rejected() {
-        assert!(matches!(
-            TravellingWave::smooth(1.0, 1.5, 1.0),
-            Err(KinematicsError::Inadmissible { .. })
-        ));
+        match TravellingWave::smooth(1.2, 1.5, 1.0) {
+            Err(KinematicsError::InadmissibleField { position, time, strain }) => {
+                assert!((strain + 1.2).abs() < 1e-15 && (position - 0.5).abs() < 1e-15 && time == 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
         assert!(TravellingWave::square(0.6, 1.2, 1.5, 1.0).is_err());
     }
 }

@@ -48,6 +48,11 @@ pub enum KinematicsError {
         time: f64,
         strain: f64,
     },
+    /// A strain field reaches −1 or below somewhere on the body.
+    #[error(
+        "inadmissible strain field: ε = {strain} at X = {position}, t = {time}; the body needs 1 + ε > 0 everywhere at all times (eq. 2)"
+    )]
+    InadmissibleField { position: f64, time: f64, strain: f64 },
     /// A tabulated history is malformed at a given row (0-based data row).
     #[error("strain table row {row}: {reason}")]
     BadTable { row: usize, reason: String },

@@ -1,0 +1,257 @@
+//! Options of the subcommands. Each struct is both a clap argument group and the serde shape
+//! of a TOML scenario, so option names and scenario keys cannot drift apart.
+
+use clap::{Args, ValueEnum};
+use serde::{Deserialize, Deserializer};
+use std::path::PathBuf;
+
+/// Output format of a command's result on stdout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// One JSON object.
+    Json,
+    /// The trajectory as CSV.
+    Csv,
+    /// A human-readable summary.
+    #[default]
+    Table,
+}
+
+/// The friction exponent: a number ≥ 0 or `inf` (free slip / perfect grip).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PValue(pub f64);
+
+impl std::str::FromStr for PValue {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}` is not a number (use a number ≥ 0 or `inf`)"))?;
+        if v.is_nan() || v < 0.0 {
+            return Err(format!("p = {s} is not allowed: p must be in [0, ∞] (use `inf` for the limit)"));
+        }
+        Ok(PValue(v))
+    }
+}
+
+impl<'de> Deserialize<'de> for PValue {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Num(f64),
+            Int(i64),
+            Text(String),
+        }
+        let v = match Raw::deserialize(d)? {
+            Raw::Num(x) => x,
+            Raw::Int(i) => i as f64,
+            Raw::Text(s) => s.parse::<PValue>().map_err(serde::de::Error::custom)?.0,
+        };
+        if v.is_nan() || v < 0.0 {
+            return Err(serde::de::Error::custom(format!(
+                "p = {v} is not allowed: p must be in [0, ∞] (use inf for the limit)"
+            )));
+        }
+        Ok(PValue(v))
+    }
+}
+
+impl PValue {
+    pub fn to_json(self) -> serde_json::Value {
+        if self.0.is_infinite() {
+            serde_json::Value::from("inf")
+        } else {
+            serde_json::Value::from(self.0)
+        }
+    }
+}
+
+/// Shape of the travelling strain profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shape {
+    /// ε = E0 cos(2π(X − ct)/λ)  (eq. 26)
+    Smooth,
+    /// ε = E0 on a part of length ξ of each wavelength, −E0 elsewhere (eq. 27)
+    Square,
+    /// ε = mean + Σ_k cos_k cos(2πk(X−ct)/λ) + sin_k sin(2πk(X−ct)/λ)
+    Fourier,
+}
+
+/// `peristalsis wave`: the continuous crawler under a travelling wave.
+#[derive(Debug, Clone, Args, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct WaveArgs {
+    /// Scenario files only: the subcommand name (dispatched on before this struct is parsed;
+    /// declared so that `deny_unknown_fields` accepts it).
+    #[arg(skip)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub command: Option<String>,
+    /// Profile shape
+    #[arg(long, value_enum)]
+    pub shape: Shape,
+    /// Strain amplitude E0 (δ for the square wave); unused for `fourier`
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub amplitude: f64,
+    /// Wave speed c (the wave travels to the right for c > 0)
+    #[arg(long, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Reference length L of the body
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Wavelength λ of the profile [default: L, as in the paper]
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub wavelength: Option<f64>,
+    /// Friction exponent p ≥ 0, or `inf`
+    #[arg(long, allow_negative_numbers = true)]
+    pub p: PValue,
+    /// Square wave: length ξ of the extended part of each wavelength
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub xi: Option<f64>,
+    /// Fourier profile: mean strain
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub mean: f64,
+    /// Fourier profile: cosine coefficients, comma separated
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[serde(default)]
+    pub cos: Vec<f64>,
+    /// Fourier profile: sine coefficients, comma separated
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[serde(default)]
+    pub sin: Vec<f64>,
+    /// Friction coefficient μ > 0 (matters only with a force)
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub mu: f64,
+    /// Constant external force F_e
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub force: f64,
+    /// Final time (x1 is reported from 0 to t-end)
+    #[arg(long, allow_negative_numbers = true)]
+    pub t_end: f64,
+    /// Number of trajectory samples in [0, t-end]
+    #[arg(long, default_value_t = 401)]
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+    /// Output format on stdout
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[serde(default)]
+    pub format: Format,
+    /// Directory for trajectory.csv and summary.json
+    #[arg(long)]
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+/// Interpolation of a tabulated strain log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InterpolationArg {
+    Linear,
+    Cubic,
+}
+
+/// `peristalsis simulate`: the N-segment crawler.
+#[derive(Debug, Clone, Args, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct SimulateArgs {
+    #[arg(skip)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub command: Option<String>,
+    /// Number of segments N [inferred from --gait-csv if given there]
+    #[arg(long)]
+    #[serde(default)]
+    pub segments: Option<usize>,
+    /// Reference length L of one segment
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Friction exponent p ≥ 0, or `inf`
+    #[arg(long, allow_negative_numbers = true)]
+    pub p: PValue,
+    /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
+    #[arg(long, allow_negative_numbers = true, required_unless_present = "gait_csv")]
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// Phase step Δφ (radians) between consecutive segments
+    #[arg(long, allow_negative_numbers = true, required_unless_present = "gait_csv")]
+    #[serde(default)]
+    pub phase_step: Option<f64>,
+    /// Period T of the gait (for --gait-csv: the period of the log)
+    #[arg(long, allow_negative_numbers = true)]
+    pub period: f64,
+    /// Number of periods K to simulate
+    #[arg(long)]
+    pub periods: usize,
+    /// Constant external force F_e
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub force: f64,
+    /// Friction coefficient μ > 0 (matters only with a force)
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub mu: f64,
+    /// Strain log (CSV: columns t, eps_1..eps_N; header optional), used instead of
+    /// --amplitude/--phase-step and interpolated periodically with period --period
+    #[arg(long, conflicts_with_all = ["amplitude", "phase_step"])]
+    #[serde(default)]
+    pub gait_csv: Option<PathBuf>,
+    /// Interpolation of the strain log
+    #[arg(long, value_enum, default_value_t = InterpolationArg::Cubic)]
+    #[serde(default = "default_interp")]
+    pub interpolation: InterpolationArg,
+    /// Relative tolerance of the ODE integrator
+    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    /// Trajectory samples per period
+    #[arg(long, default_value_t = 100)]
+    #[serde(default = "default_spp")]
+    pub samples_per_period: usize,
+    /// Output format on stdout
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[serde(default)]
+    pub format: Format,
+    /// Directory for trajectory.csv and summary.json
+    #[arg(long)]
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+/// `peristalsis run`: a scenario file.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// The TOML scenario
+    pub file: PathBuf,
+    /// Override the scenario's output format
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    /// Override the scenario's output directory
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_samples() -> usize {
+    401
+}
+fn default_interp() -> InterpolationArg {
+    InterpolationArg::Cubic
+}
+fn default_rtol() -> f64 {
+    1e-10
+}
+fn default_spp() -> usize {
+    100
+}

@@ -1,0 +1,116 @@
+//! TOML scenarios: `command = "<subcommand>"` plus the subcommand's option names as keys.
+//! Errors point at the file, line and column, and list the keys allowed.
+
+use crate::args::{RunArgs, SimulateArgs, WaveArgs};
+use anyhow::{Result, anyhow, bail};
+use std::path::{Path, PathBuf};
+
+/// Where a scenario came from, for error messages and relative paths.
+pub struct Source {
+    pub path: PathBuf,
+    pub text: String,
+}
+
+impl Source {
+    /// `FILE:LINE:COL` of a byte offset.
+    pub fn position(&self, offset: usize) -> String {
+        let before = &self.text[..offset.min(self.text.len())];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+        format!("{}:{line}:{col}", self.path.display())
+    }
+
+    /// `FILE:LINE` of the top-level key `key`, if present.
+    pub fn key_position(&self, key: &str) -> Option<String> {
+        let mut offset = 0;
+        for line in self.text.split_inclusive('\n') {
+            let t = line.trim_start();
+            if let Some(rest) = t.strip_prefix(key) {
+                if rest.trim_start().starts_with('=') {
+                    return Some(self.position(offset + (line.len() - t.len())));
+                }
+            }
+            offset += line.len();
+        }
+        None
+    }
+
+    /// Directory against which relative input paths of the scenario are resolved.
+    pub fn base_dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+}
+
+/// Describes where an option came from: `--name` on the command line, or the key in a file.
+pub fn describe(src: Option<&Source>, key: &str) -> String {
+    match src {
+        None => format!("option --{key}"),
+        Some(s) => match s.key_position(key) {
+            Some(pos) => format!("{pos}: key `{key}`"),
+            None => format!("{}: key `{key}` (default)", s.path.display()),
+        },
+    }
+}
+
+fn parse<T: serde::de::DeserializeOwned>(src: &Source) -> Result<T> {
+    toml::from_str::<T>(&src.text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| src.position(s.start))
+            .unwrap_or_else(|| src.path.display().to_string());
+        anyhow!("{at}: {}", e.message().trim())
+    })
+}
+
+pub fn run(r: RunArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&r.file)
+        .map_err(|e| anyhow!("cannot read scenario {}: {e}", r.file.display()))?;
+    let src = Source {
+        path: r.file.clone(),
+        text,
+    };
+    let table: toml::Table = toml::from_str(&src.text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| src.position(s.start))
+            .unwrap_or_else(|| src.path.display().to_string());
+        anyhow!("{at}: {}", e.message().trim())
+    })?;
+    let command = match table.get("command") {
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(other) => bail!(
+            "{}: `command` must be a string (\"wave\" or \"simulate\"), found {other}",
+            src.key_position("command").unwrap_or_else(|| src.path.display().to_string())
+        ),
+        None => bail!(
+            "{}: missing key `command`; a scenario names its subcommand: command = \"wave\" or \"simulate\"",
+            src.path.display()
+        ),
+    };
+    match command.as_str() {
+        "wave" => {
+            let mut a: WaveArgs = parse(&src)?;
+            if let Some(f) = r.format {
+                a.format = f;
+            }
+            if r.out.is_some() {
+                a.out = r.out;
+            }
+            crate::wave::run(a, Some(&src))
+        }
+        "simulate" => {
+            let mut a: SimulateArgs = parse(&src)?;
+            if let Some(f) = r.format {
+                a.format = f;
+            }
+            if r.out.is_some() {
+                a.out = r.out;
+            }
+            crate::simulate::run(a, Some(&src))
+        }
+        other => bail!(
+            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\"",
+            src.key_position("command").unwrap_or_else(|| src.path.display().to_string())
+        ),
+    }
+}

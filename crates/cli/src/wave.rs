@@ -1,0 +1,163 @@
+//! `peristalsis wave`: the continuous crawler of section 2.1 under a travelling wave.
+
+use crate::args::{Shape, WaveArgs};
+use crate::output::{Table, emit};
+use crate::scenario::{Source, describe};
+use anyhow::{Result, anyhow};
+use peristalsis_dynamics::closed_form;
+use peristalsis_dynamics::{ContinuousCrawler, DynamicsError};
+use peristalsis_friction::PModel;
+use peristalsis_kinematics::{KinematicsError, Profile, TravellingWave};
+use serde_json::{Map, Value, json};
+
+/// Turns a library error into a message naming the option or the scenario key.
+pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
+    match &e {
+        DynamicsError::InvalidParameter { name, value, allowed }
+        | DynamicsError::Kinematics(KinematicsError::InvalidParameter { name, value, allowed }) => {
+            let key = match *name {
+                "profile coefficient" => "cos",
+                "profile sine coefficients" => "sin",
+                other => other,
+            };
+            anyhow!("{}: {key} = {value} is not allowed: {allowed}", describe(src, key))
+        }
+        _ => anyhow!("{e}"),
+    }
+}
+
+pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
+    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let wavelength = a.wavelength.unwrap_or(a.length);
+    let profile = match a.shape {
+        Shape::Smooth => Profile::Cosine {
+            amplitude: a.amplitude,
+        },
+        Shape::Square => Profile::Square {
+            delta: a.amplitude,
+            xi: a.xi.ok_or_else(|| {
+                anyhow!(
+                    "{}: the square wave needs xi, the length of the extended part (0 < xi < wavelength)",
+                    describe(src, "xi")
+                )
+            })?,
+        },
+        Shape::Fourier => {
+            if a.cos.len() != a.sin.len() {
+                return Err(anyhow!(
+                    "{}: {} cosine but {} sine coefficients; give the same number (pad with 0)",
+                    describe(src, "sin"),
+                    a.cos.len(),
+                    a.sin.len()
+                ));
+            }
+            Profile::Fourier {
+                mean: a.mean,
+                cos: a.cos.clone(),
+                sin: a.sin.clone(),
+            }
+        }
+    };
+    if a.speed == 0.0 {
+        return Err(anyhow!(
+            "{}: speed = 0 is not allowed: a standing field does not propel the body (give c ≠ 0)",
+            describe(src, "speed")
+        ));
+    }
+    let field = TravellingWave::new(profile, wavelength, a.speed, a.length).map_err(|e| match e {
+        KinematicsError::InadmissibleField { .. } => {
+            anyhow!("{}: {e}", describe(src, if a.shape == Shape::Fourier { "cos" } else { "amplitude" }))
+        }
+        other => explain(other.into(), src),
+    })?;
+    let crawler = ContinuousCrawler::new(field, friction, a.mu).map_err(|e| explain(e, src))?;
+    let traj = crawler
+        .trajectory(a.t_end, a.samples, a.force)
+        .map_err(|e| explain(e, src))?;
+    let x_final = *traj.x1.last().expect("at least two samples");
+
+    let mut s = Map::new();
+    s.insert("command".into(), json!("wave"));
+    s.insert("shape".into(), json!(format!("{:?}", a.shape).to_lowercase()));
+    s.insert("amplitude".into(), json!(a.amplitude));
+    s.insert("speed".into(), json!(a.speed));
+    s.insert("length".into(), json!(a.length));
+    s.insert("wavelength".into(), json!(wavelength));
+    s.insert("p".into(), a.p.to_json());
+    if let Some(xi) = a.xi {
+        s.insert("xi".into(), json!(xi));
+    }
+    if a.shape == Shape::Fourier {
+        s.insert("mean".into(), json!(a.mean));
+        s.insert("cos".into(), json!(a.cos));
+        s.insert("sin".into(), json!(a.sin));
+    }
+    s.insert("mu".into(), json!(a.mu));
+    s.insert("force".into(), json!(a.force));
+    s.insert("t_end".into(), json!(a.t_end));
+    s.insert("period".into(), json!(traj.period));
+    s.insert("x_final".into(), json!(x_final));
+    s.insert("mean_velocity".into(), json!(traj.mean_velocity));
+    s.insert("displacement_per_period".into(), json!(traj.displacement_per_period));
+    s.insert("direction".into(), json!(direction(traj.mean_velocity, a.speed, a.amplitude.abs().max(1e-300) * a.speed.abs())));
+    if let Some(cf) = closed(&a, wavelength, friction)? {
+        s.insert("closed_form".into(), Value::Object(cf));
+    }
+    let table = Table {
+        header: vec!["t", "x1", "x2", "velocity"],
+        rows: (0..traj.times.len())
+            .map(|i| {
+                vec![
+                    traj.times[i],
+                    traj.x1[i],
+                    traj.x1[i] + traj.body_length[i],
+                    traj.velocity[i],
+                ]
+            })
+            .collect(),
+    };
+    emit(a.format, s, &table, a.out.as_deref())
+}
+
+/// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the
+/// mean velocity is zero to rounding.
+pub fn direction(v: f64, wave_speed: f64, scale: f64) -> &'static str {
+    if v.abs() <= 1e-12 * scale {
+        "none"
+    } else if v * wave_speed > 0.0 {
+        "prograde"
+    } else {
+        "retrograde"
+    }
+}
+
+/// The closed forms of section 3.1 where they apply (λ = L, c > 0, no force).
+fn closed(a: &WaveArgs, wavelength: f64, friction: PModel) -> Result<Option<Map<String, Value>>> {
+    if wavelength != a.length || a.speed <= 0.0 || a.force != 0.0 {
+        return Ok(None);
+    }
+    let (x, v) = match a.shape {
+        Shape::Smooth => {
+            match (
+                closed_form::smooth_wave_x1(a.amplitude, a.speed, a.length, friction, a.t_end),
+                closed_form::smooth_wave_mean_velocity(a.amplitude, a.speed, friction),
+            ) {
+                (Ok(x), Ok(v)) => (x, v),
+                _ => return Ok(None), // series too long for this (ε₀, p): no closed form value
+            }
+        }
+        Shape::Square => {
+            let xi = a.xi.unwrap_or(f64::NAN);
+            (
+                closed_form::square_wave_x1(a.amplitude, xi, a.speed, a.length, friction, a.t_end)?,
+                closed_form::square_wave_mean_velocity(a.amplitude, xi, a.speed, a.length, friction)?,
+            )
+        }
+        Shape::Fourier => return Ok(None),
+    };
+    let mut m = Map::new();
+    m.insert("x_final".into(), json!(x));
+    m.insert("mean_velocity".into(), json!(v));
+    Ok(Some(m))
+}
+
