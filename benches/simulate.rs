@@ -32,11 +32,19 @@ fn bench(c: &mut Criterion) {
         ..Default::default()
     };
     c.bench_function("simulate_n50_p100_50periods", |b| {
-        b.iter(|| simulate(black_box(&crawler), &history, 0.0, 50, &opts).unwrap().displacement)
+        b.iter(|| {
+            simulate(black_box(&crawler), &history, 0.0, 50, &opts)
+                .unwrap()
+                .displacement
+        })
     });
     let samples: Vec<f64> = (0..=5000).map(|j| j as f64 * 0.01).collect();
     c.bench_function("integrate_n50_p100_50periods_direct", |b| {
-        b.iter(|| integrate(black_box(&crawler), &history, &|_| 0.0, &samples, &opts).unwrap().0[5000])
+        b.iter(|| {
+            integrate(black_box(&crawler), &history, &|_| 0.0, &samples, &opts)
+                .unwrap()
+                .0[5000]
+        })
     });
 }
 

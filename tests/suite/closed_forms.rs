@@ -12,11 +12,21 @@ use peristalsis_suite::{pmodel, rel};
 const PS: [f64; 9] = [0.0, 0.5, 0.9, 2.0, 3.0, 10.0, 100.0, 1e4, f64::INFINITY];
 
 fn smooth(p: f64) -> ContinuousCrawler {
-    ContinuousCrawler::new(TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(), pmodel(p), 1.0).unwrap()
+    ContinuousCrawler::new(
+        TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(),
+        pmodel(p),
+        1.0,
+    )
+    .unwrap()
 }
 
 fn square(p: f64) -> ContinuousCrawler {
-    ContinuousCrawler::new(TravellingWave::square(0.6, 0.5, 1.5, 1.0).unwrap(), pmodel(p), 1.0).unwrap()
+    ContinuousCrawler::new(
+        TravellingWave::square(0.6, 0.5, 1.5, 1.0).unwrap(),
+        pmodel(p),
+        1.0,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -24,7 +34,11 @@ fn smooth_wave_numerical_path_matches_closed_form() {
     for p in PS {
         let traj = smooth(p).trajectory(2.3, 47, 0.0).unwrap();
         let exact = smooth_wave_mean_velocity(0.6, 1.5, pmodel(p)).unwrap();
-        assert!(rel(traj.mean_velocity, exact, 1e-300) <= 1e-8, "p={p}: {} vs {exact}", traj.mean_velocity);
+        assert!(
+            rel(traj.mean_velocity, exact, 1e-300) <= 1e-8,
+            "p={p}: {} vs {exact}",
+            traj.mean_velocity
+        );
         for (t, x) in traj.times.iter().zip(&traj.x1) {
             let xe = smooth_wave_x1(0.6, 1.5, 1.0, pmodel(p), *t).unwrap();
             assert!(rel(*x, xe, 0.1) <= 1e-8, "p={p} t={t}: {x} vs {xe}");
@@ -37,7 +51,11 @@ fn square_wave_numerical_path_matches_closed_form() {
     for p in PS {
         let traj = square(p).trajectory(2.3, 53, 0.0).unwrap();
         let exact = square_wave_mean_velocity(0.6, 0.5, 1.5, 1.0, pmodel(p)).unwrap();
-        assert!(rel(traj.mean_velocity, exact, 1e-300) <= 1e-8, "p={p}: {} vs {exact}", traj.mean_velocity);
+        assert!(
+            rel(traj.mean_velocity, exact, 1e-300) <= 1e-8,
+            "p={p}: {} vs {exact}",
+            traj.mean_velocity
+        );
         for (t, x) in traj.times.iter().zip(&traj.x1) {
             let xe = square_wave_x1(0.6, 0.5, 1.5, 1.0, pmodel(p), *t).unwrap();
             assert!(rel(*x, xe, 0.1) <= 1e-8, "p={p} t={t}: {x} vs {xe}");
@@ -49,10 +67,16 @@ fn square_wave_numerical_path_matches_closed_form() {
 fn prograde_below_one_retrograde_above_one_still_at_one() {
     for make in [smooth as fn(f64) -> ContinuousCrawler, square] {
         for p in [0.0, 0.3, 0.99] {
-            assert!(make(p).trajectory(1.0, 3, 0.0).unwrap().mean_velocity > 0.0, "p={p} prograde");
+            assert!(
+                make(p).trajectory(1.0, 3, 0.0).unwrap().mean_velocity > 0.0,
+                "p={p} prograde"
+            );
         }
         for p in [1.01, 2.0, 50.0, f64::INFINITY] {
-            assert!(make(p).trajectory(1.0, 3, 0.0).unwrap().mean_velocity < 0.0, "p={p} retrograde");
+            assert!(
+                make(p).trajectory(1.0, 3, 0.0).unwrap().mean_velocity < 0.0,
+                "p={p} retrograde"
+            );
         }
         let still = make(1.0).trajectory(1.0, 3, 0.0).unwrap().mean_velocity;
         assert!(still.abs() < 1e-14, "p=1 moves: {still}");
@@ -62,13 +86,19 @@ fn prograde_below_one_retrograde_above_one_still_at_one() {
 #[test]
 fn infinite_p_is_approached_as_p_grows() {
     for make in [smooth as fn(f64) -> ContinuousCrawler, square] {
-        let vinf = make(f64::INFINITY).trajectory(1.0, 3, 0.0).unwrap().mean_velocity;
+        let vinf = make(f64::INFINITY)
+            .trajectory(1.0, 3, 0.0)
+            .unwrap()
+            .mean_velocity;
         let mut prev = f64::INFINITY;
         for p in [1e1, 1e2, 1e3, 1e4, 1e6] {
             let v = make(p).trajectory(1.0, 3, 0.0).unwrap().mean_velocity;
             let err = (v - vinf).abs();
             // strictly decreasing until it reaches the rounding level
-            assert!(err < prev || err <= 4.0 * f64::EPSILON * vinf.abs(), "p={p}: error {err} did not decrease");
+            assert!(
+                err < prev || err <= 4.0 * f64::EPSILON * vinf.abs(),
+                "p={p}: error {err} did not decrease"
+            );
             prev = err;
         }
         assert!(prev < 1e-5 * vinf.abs(), "p = 1e6 still {prev} away");
@@ -78,7 +108,12 @@ fn infinite_p_is_approached_as_p_grows() {
 #[test]
 fn weights_stay_finite_near_the_admissibility_limit() {
     // ε₀ = 0.999: 1 + ε reaches 1e−3; with p = 1e6 the weights span e^{6.9·10⁶}
-    let c = ContinuousCrawler::new(TravellingWave::smooth(0.999, 1.0, 1.0).unwrap(), pmodel(1e6), 1.0).unwrap();
+    let c = ContinuousCrawler::new(
+        TravellingWave::smooth(0.999, 1.0, 1.0).unwrap(),
+        pmodel(1e6),
+        1.0,
+    )
+    .unwrap();
     let v = c.trajectory(1.0, 3, 0.0).unwrap().mean_velocity;
     // The hypergeometric series would need ~10⁹ terms here and says so ...
     assert!(smooth_wave_mean_velocity(0.999, 1.0, pmodel(1e6)).is_err());
@@ -86,9 +121,17 @@ fn weights_stay_finite_near_the_admissibility_limit() {
     // ⟨ε⟩_w = −ε₀ + (1−ε₀)/(2(p−1)) + O(((1−ε₀)/p)²)   (derived in closed_form's docs)
     let (e0, p) = (0.999, 1e6);
     let laplace = -e0 + (1.0 - e0) / (2.0 * (p - 1.0));
-    assert!(v.is_finite() && (v - laplace).abs() <= 1e-12, "{v} vs {laplace}");
+    assert!(
+        v.is_finite() && (v - laplace).abs() <= 1e-12,
+        "{v} vs {laplace}"
+    );
     // and a moderate case is checked against the series itself
-    let c = ContinuousCrawler::new(TravellingWave::smooth(0.99, 1.0, 1.0).unwrap(), pmodel(1e3), 1.0).unwrap();
+    let c = ContinuousCrawler::new(
+        TravellingWave::smooth(0.99, 1.0, 1.0).unwrap(),
+        pmodel(1e3),
+        1.0,
+    )
+    .unwrap();
     let v = c.trajectory(1.0, 3, 0.0).unwrap().mean_velocity;
     let exact = smooth_wave_mean_velocity(0.99, 1.0, pmodel(1e3)).unwrap();
     assert!(rel(v, exact, 1e-300) <= 1e-8, "{v} vs {exact}");
@@ -98,11 +141,24 @@ fn weights_stay_finite_near_the_admissibility_limit() {
 fn external_force_enters_through_the_drag() {
     // Newtonian, p = 0: ∫(1+ε) dX = L (the wave has zero mean), so a force F adds F/(μL)
     let (f, mu) = (0.3, 2.0);
-    let c = ContinuousCrawler::new(TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(), PModel::newtonian(), mu).unwrap();
+    let c = ContinuousCrawler::new(
+        TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(),
+        PModel::newtonian(),
+        mu,
+    )
+    .unwrap();
     let v = c.trajectory(1.0, 3, f).unwrap().mean_velocity;
     let exact = 0.5 * 0.36 * 1.5 + f / mu;
     assert!(rel(v, exact, 1e-300) < 1e-10);
-    let grip = ContinuousCrawler::new(TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(), PModel::free_slip_perfect_grip(), mu).unwrap();
+    let grip = ContinuousCrawler::new(
+        TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(),
+        PModel::free_slip_perfect_grip(),
+        mu,
+    )
+    .unwrap();
     let v = grip.trajectory(1.0, 3, f).unwrap().mean_velocity;
-    assert!(rel(v, -0.9, 1e-300) < 1e-10, "perfect grip ignores the force: {v}");
+    assert!(
+        rel(v, -0.9, 1e-300) < 1e-10,
+        "perfect grip ignores the force: {v}"
+    );
 }

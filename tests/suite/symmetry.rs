@@ -16,14 +16,18 @@ fn delta(n: usize, p: f64, amp: &[f64], phase: &[f64]) -> f64 {
 }
 
 fn gait() -> impl Strategy<Value = (usize, f64, Vec<f64>, Vec<f64>)> {
-    (2usize..9, prop_oneof![0.0..10.0f64, Just(f64::INFINITY), Just(100.0)]).prop_flat_map(|(n, p)| {
-        (
-            Just(n),
-            Just(p),
-            prop::collection::vec(-0.6..0.6f64, n),
-            prop::collection::vec(0.0..TAU, n),
-        )
-    })
+    (
+        2usize..9,
+        prop_oneof![0.0..10.0f64, Just(f64::INFINITY), Just(100.0)],
+    )
+        .prop_flat_map(|(n, p)| {
+            (
+                Just(n),
+                Just(p),
+                prop::collection::vec(-0.6..0.6f64, n),
+                prop::collection::vec(0.0..TAU, n),
+            )
+        })
 }
 
 proptest! {

@@ -30,7 +30,9 @@ impl std::str::FromStr for PValue {
             .parse()
             .map_err(|_| format!("`{s}` is not a number (use a number ≥ 0 or `inf`)"))?;
         if v.is_nan() || v < 0.0 {
-            return Err(format!("p = {s} is not allowed: p must be in [0, ∞] (use `inf` for the limit)"));
+            return Err(format!(
+                "p = {s} is not allowed: p must be in [0, ∞] (use `inf` for the limit)"
+            ));
         }
         Ok(PValue(v))
     }
@@ -179,11 +181,19 @@ pub struct SimulateArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub p: PValue,
     /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "gait_csv")]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        required_unless_present = "gait_csv"
+    )]
     #[serde(default)]
     pub amplitude: Option<f64>,
     /// Phase step Δφ (radians) between consecutive segments
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "gait_csv")]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        required_unless_present = "gait_csv"
+    )]
     #[serde(default)]
     pub phase_step: Option<f64>,
     /// Period T of the gait (for --gait-csv: the period of the log)

@@ -50,7 +50,11 @@ pub fn read(path: &Path) -> Result<StrainLog> {
             match p {
                 Ok(v) if v.is_finite() => values.push(v),
                 _ => {
-                    let col = if k == 0 { "t".to_string() } else { format!("eps_{k}") };
+                    let col = if k == 0 {
+                        "t".to_string()
+                    } else {
+                        format!("eps_{k}")
+                    };
                     return Err(anyhow!(
                         "{}:{line}: column {} ({col}) holds `{f}`, which is not a finite number",
                         path.display(),

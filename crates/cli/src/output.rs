@@ -41,8 +41,13 @@ pub fn check_finite(v: &Value, path: &str) -> Result<()> {
             anyhow::bail!("numerical failure: {path} is not finite")
         }
         Value::Null => anyhow::bail!("numerical failure: {path} is not a finite number"),
-        Value::Array(a) => a.iter().enumerate().try_for_each(|(i, x)| check_finite(x, &format!("{path}[{i}]"))),
-        Value::Object(o) => o.iter().try_for_each(|(k, x)| check_finite(x, &format!("{path}.{k}"))),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, x)| check_finite(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o
+            .iter()
+            .try_for_each(|(k, x)| check_finite(x, &format!("{path}.{k}"))),
         _ => Ok(()),
     }
 }
@@ -57,7 +62,8 @@ pub fn write_atomic(dir: &Path, name: &str, contents: &str) -> Result<()> {
         .and_then(|_| f.sync_all())
         .with_context(|| format!("cannot write {}", tmp.display()))?;
     drop(f);
-    std::fs::rename(&tmp, &target).with_context(|| format!("cannot create {}", target.display()))?;
+    std::fs::rename(&tmp, &target)
+        .with_context(|| format!("cannot create {}", target.display()))?;
     Ok(())
 }
 

@@ -16,7 +16,12 @@ impl Source {
     pub fn position(&self, offset: usize) -> String {
         let before = &self.text[..offset.min(self.text.len())];
         let line = before.matches('\n').count() + 1;
-        let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+        let col = before
+            .rsplit('\n')
+            .next()
+            .map(|l| l.chars().count())
+            .unwrap_or(0)
+            + 1;
         format!("{}:{line}:{col}", self.path.display())
     }
 
@@ -80,7 +85,8 @@ pub fn run(r: RunArgs) -> Result<()> {
         Some(toml::Value::String(s)) => s.clone(),
         Some(other) => bail!(
             "{}: `command` must be a string (\"wave\" or \"simulate\"), found {other}",
-            src.key_position("command").unwrap_or_else(|| src.path.display().to_string())
+            src.key_position("command")
+                .unwrap_or_else(|| src.path.display().to_string())
         ),
         None => bail!(
             "{}: missing key `command`; a scenario names its subcommand: command = \"wave\" or \"simulate\"",
@@ -110,7 +116,8 @@ pub fn run(r: RunArgs) -> Result<()> {
         }
         other => bail!(
             "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\"",
-            src.key_position("command").unwrap_or_else(|| src.path.display().to_string())
+            src.key_position("command")
+                .unwrap_or_else(|| src.path.display().to_string())
         ),
     }
 }

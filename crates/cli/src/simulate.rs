@@ -5,7 +5,9 @@ use crate::output::{Table, emit};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
 use anyhow::{Result, anyhow};
-use peristalsis_dynamics::{Crawler, DynamicsError, SimulationOptions, period_displacement, simulate};
+use peristalsis_dynamics::{
+    Crawler, DynamicsError, SimulationOptions, period_displacement, simulate,
+};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Harmonics, Interpolation, KinematicsError, StrainHistory, Tabulated};
 use serde_json::{Map, json};
@@ -14,7 +16,11 @@ use std::f64::consts::TAU;
 pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if !(a.period.is_finite() && a.period > 0.0) {
-        return Err(anyhow!("{}: period = {} is not allowed: a finite number > 0", describe(src, "period"), a.period));
+        return Err(anyhow!(
+            "{}: period = {} is not allowed: a finite number > 0",
+            describe(src, "period"),
+            a.period
+        ));
     }
     let history: Box<dyn StrainHistory> = match &a.gait_csv {
         Some(path) => {
@@ -44,26 +50,48 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
                 InterpolationArg::Cubic => Interpolation::CubicSpline,
             };
             let lines = log.lines.clone();
-            Box::new(Tabulated::new(log.times, log.rows, a.period, interp).map_err(|e| match e {
-                KinematicsError::BadTable { row, reason } => {
-                    anyhow!("{}:{}: {reason}", path.display(), lines.get(row).copied().unwrap_or(0))
-                }
-                other => anyhow!("{}: {other}", path.display()),
-            })?)
+            Box::new(
+                Tabulated::new(log.times, log.rows, a.period, interp).map_err(|e| match e {
+                    KinematicsError::BadTable { row, reason } => {
+                        anyhow!(
+                            "{}:{}: {reason}",
+                            path.display(),
+                            lines.get(row).copied().unwrap_or(0)
+                        )
+                    }
+                    other => anyhow!("{}: {other}", path.display()),
+                })?,
+            )
         }
         None => {
             let n = a.segments.ok_or_else(|| {
-                anyhow!("{}: the number of segments is required (an integer N ≥ 1)", describe(src, "segments"))
+                anyhow!(
+                    "{}: the number of segments is required (an integer N ≥ 1)",
+                    describe(src, "segments")
+                )
             })?;
             if n == 0 {
-                return Err(anyhow!("{}: segments = 0 is not allowed: an integer N ≥ 1", describe(src, "segments")));
+                return Err(anyhow!(
+                    "{}: segments = 0 is not allowed: an integer N ≥ 1",
+                    describe(src, "segments")
+                ));
             }
-            let amp = a.amplitude.ok_or_else(|| anyhow!("{}: amplitude is required", describe(src, "amplitude")))?;
-            let dphi = a.phase_step.ok_or_else(|| anyhow!("{}: phase-step is required", describe(src, "phase-step")))?;
+            let amp = a
+                .amplitude
+                .ok_or_else(|| anyhow!("{}: amplitude is required", describe(src, "amplitude")))?;
+            let dphi = a.phase_step.ok_or_else(|| {
+                anyhow!("{}: phase-step is required", describe(src, "phase-step"))
+            })?;
             if !amp.is_finite() {
-                return Err(anyhow!("{}: amplitude = {amp} is not a finite number", describe(src, "amplitude")));
+                return Err(anyhow!(
+                    "{}: amplitude = {amp} is not a finite number",
+                    describe(src, "amplitude")
+                ));
             }
-            Box::new(Harmonics::peristalsis(n, amp, dphi, a.period).map_err(|e| explain(e.into(), src))?)
+            Box::new(
+                Harmonics::peristalsis(n, amp, dphi, a.period)
+                    .map_err(|e| explain(e.into(), src))?,
+            )
         }
     };
     let n = history.segments();
@@ -75,15 +103,23 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
     };
     let on_history = |e: DynamicsError| match e {
         DynamicsError::Kinematics(KinematicsError::Inadmissible { .. }) => {
-            let key = if a.gait_csv.is_some() { "gait-csv" } else { "amplitude" };
+            let key = if a.gait_csv.is_some() {
+                "gait-csv"
+            } else {
+                "amplitude"
+            };
             anyhow!("{}: {e}", describe(src, key))
         }
         other => explain(other, src),
     };
-    let traj = simulate(&crawler, history.as_ref(), a.force, a.periods, &opts).map_err(on_history)?;
-    let check = period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?;
+    let traj =
+        simulate(&crawler, history.as_ref(), a.force, a.periods, &opts).map_err(on_history)?;
+    let check =
+        period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?;
     let rel_diff = (traj.displacement_per_period - check).abs() / check.abs().max(1e-300);
-    if rel_diff > 1e4 * a.rtol && (traj.displacement_per_period - check).abs() > 1e-14 * a.length * n as f64 {
+    if rel_diff > 1e4 * a.rtol
+        && (traj.displacement_per_period - check).abs() > 1e-14 * a.length * n as f64
+    {
         eprintln!(
             "warning: the integrator's displacement per period {} and the quadrature's {check} differ by {rel_diff:.1e} (relative); tighten --rtol",
             traj.displacement_per_period
@@ -98,21 +134,41 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
     match (&a.gait_csv, a.amplitude, a.phase_step) {
         (Some(path), _, _) => {
             s.insert("gait_csv".into(), json!(path.display().to_string()));
-            s.insert("interpolation".into(), json!(format!("{:?}", a.interpolation).to_lowercase()));
+            s.insert(
+                "interpolation".into(),
+                json!(format!("{:?}", a.interpolation).to_lowercase()),
+            );
         }
         (None, Some(amp), Some(dphi)) => {
             s.insert("amplitude".into(), json!(amp));
             s.insert("phase_step".into(), json!(dphi));
             // ε_n = ρ sin(ωt + nΔφ): crests move toward lower n when sin Δφ > 0
             let sd = dphi.rem_euclid(TAU).sin();
-            let wave = if sd.abs() < 1e-12 || amp == 0.0 { 0.0 } else { -sd };
+            let wave = if sd.abs() < 1e-12 || amp == 0.0 {
+                0.0
+            } else {
+                -sd
+            };
             s.insert(
                 "wave_direction".into(),
-                json!(if wave > 0.0 { "right" } else if wave < 0.0 { "left" } else { "standing" }),
+                json!(if wave > 0.0 {
+                    "right"
+                } else if wave < 0.0 {
+                    "left"
+                } else {
+                    "standing"
+                }),
             );
             if wave != 0.0 {
                 let scale = amp.abs() * a.length * n as f64;
-                s.insert("direction".into(), json!(crate::wave::direction(traj.displacement_per_period, wave, scale)));
+                s.insert(
+                    "direction".into(),
+                    json!(crate::wave::direction(
+                        traj.displacement_per_period,
+                        wave,
+                        scale
+                    )),
+                );
             }
         }
         _ => {}
@@ -123,14 +179,27 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
     s.insert("mu".into(), json!(a.mu));
     s.insert("rtol".into(), json!(a.rtol));
     s.insert("displacement".into(), json!(traj.displacement));
-    s.insert("displacement_per_period".into(), json!(traj.displacement_per_period));
-    s.insert("mean_velocity".into(), json!(traj.displacement_per_period / a.period));
+    s.insert(
+        "displacement_per_period".into(),
+        json!(traj.displacement_per_period),
+    );
+    s.insert(
+        "mean_velocity".into(),
+        json!(traj.displacement_per_period / a.period),
+    );
     s.insert("steps_per_period".into(), json!(traj.steps));
     s.insert("quadrature_displacement_per_period".into(), json!(check));
     let table = Table {
         header: vec!["t", "x0", "xN", "velocity"],
         rows: (0..traj.times.len())
-            .map(|i| vec![traj.times[i], traj.x0[i], traj.x0[i] + traj.body_length[i], traj.velocity[i]])
+            .map(|i| {
+                vec![
+                    traj.times[i],
+                    traj.x0[i],
+                    traj.x0[i] + traj.body_length[i],
+                    traj.velocity[i],
+                ]
+            })
             .collect(),
     };
     emit(a.format, s, &table, a.out.as_deref())

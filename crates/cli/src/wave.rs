@@ -13,14 +13,25 @@ use serde_json::{Map, Value, json};
 /// Turns a library error into a message naming the option or the scenario key.
 pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
     match &e {
-        DynamicsError::InvalidParameter { name, value, allowed }
-        | DynamicsError::Kinematics(KinematicsError::InvalidParameter { name, value, allowed }) => {
+        DynamicsError::InvalidParameter {
+            name,
+            value,
+            allowed,
+        }
+        | DynamicsError::Kinematics(KinematicsError::InvalidParameter {
+            name,
+            value,
+            allowed,
+        }) => {
             let key = match *name {
                 "profile coefficient" => "cos",
                 "profile sine coefficients" => "sin",
                 other => other,
             };
-            anyhow!("{}: {key} = {value} is not allowed: {allowed}", describe(src, key))
+            anyhow!(
+                "{}: {key} = {value} is not allowed: {allowed}",
+                describe(src, key)
+            )
         }
         _ => anyhow!("{e}"),
     }
@@ -64,12 +75,23 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
             describe(src, "speed")
         ));
     }
-    let field = TravellingWave::new(profile, wavelength, a.speed, a.length).map_err(|e| match e {
-        KinematicsError::InadmissibleField { .. } => {
-            anyhow!("{}: {e}", describe(src, if a.shape == Shape::Fourier { "cos" } else { "amplitude" }))
-        }
-        other => explain(other.into(), src),
-    })?;
+    let field =
+        TravellingWave::new(profile, wavelength, a.speed, a.length).map_err(|e| match e {
+            KinematicsError::InadmissibleField { .. } => {
+                anyhow!(
+                    "{}: {e}",
+                    describe(
+                        src,
+                        if a.shape == Shape::Fourier {
+                            "cos"
+                        } else {
+                            "amplitude"
+                        }
+                    )
+                )
+            }
+            other => explain(other.into(), src),
+        })?;
     let crawler = ContinuousCrawler::new(field, friction, a.mu).map_err(|e| explain(e, src))?;
     let traj = crawler
         .trajectory(a.t_end, a.samples, a.force)
@@ -78,7 +100,10 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
 
     let mut s = Map::new();
     s.insert("command".into(), json!("wave"));
-    s.insert("shape".into(), json!(format!("{:?}", a.shape).to_lowercase()));
+    s.insert(
+        "shape".into(),
+        json!(format!("{:?}", a.shape).to_lowercase()),
+    );
     s.insert("amplitude".into(), json!(a.amplitude));
     s.insert("speed".into(), json!(a.speed));
     s.insert("length".into(), json!(a.length));
@@ -98,8 +123,18 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
     s.insert("period".into(), json!(traj.period));
     s.insert("x_final".into(), json!(x_final));
     s.insert("mean_velocity".into(), json!(traj.mean_velocity));
-    s.insert("displacement_per_period".into(), json!(traj.displacement_per_period));
-    s.insert("direction".into(), json!(direction(traj.mean_velocity, a.speed, a.amplitude.abs().max(1e-300) * a.speed.abs())));
+    s.insert(
+        "displacement_per_period".into(),
+        json!(traj.displacement_per_period),
+    );
+    s.insert(
+        "direction".into(),
+        json!(direction(
+            traj.mean_velocity,
+            a.speed,
+            a.amplitude.abs().max(1e-300) * a.speed.abs()
+        )),
+    );
     if let Some(cf) = closed(&a, wavelength, friction)? {
         s.insert("closed_form".into(), Value::Object(cf));
     }
@@ -150,7 +185,13 @@ fn closed(a: &WaveArgs, wavelength: f64, friction: PModel) -> Result<Option<Map<
             let xi = a.xi.unwrap_or(f64::NAN);
             (
                 closed_form::square_wave_x1(a.amplitude, xi, a.speed, a.length, friction, a.t_end)?,
-                closed_form::square_wave_mean_velocity(a.amplitude, xi, a.speed, a.length, friction)?,
+                closed_form::square_wave_mean_velocity(
+                    a.amplitude,
+                    xi,
+                    a.speed,
+                    a.length,
+                    friction,
+                )?,
             )
         }
         Shape::Fourier => return Ok(None),
@@ -160,4 +201,3 @@ fn closed(a: &WaveArgs, wavelength: f64, friction: PModel) -> Result<Option<Map<
     m.insert("mean_velocity".into(), json!(v));
     Ok(Some(m))
 }
-

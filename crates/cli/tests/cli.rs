@@ -15,12 +15,18 @@ fn run(args: &[&str]) -> Output {
 
 fn json(args: &[&str]) -> Value {
     let out = run(args);
-    assert!(out.status.success(), "{args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
 }
 
 fn num(v: &Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or_else(|| panic!("{key} missing in {v}"))
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing in {v}"))
 }
 
 fn root() -> PathBuf {
@@ -38,7 +44,20 @@ fn fails_with(args: &[&str], needles: &[&str]) {
 }
 
 const SMOOTH: [&str; 14] = [
-    "wave", "--shape", "smooth", "--amplitude", "0.6", "--speed", "1.5", "--length", "1", "--t-end", "4", "--format", "json", "--p",
+    "wave",
+    "--shape",
+    "smooth",
+    "--amplitude",
+    "0.6",
+    "--speed",
+    "1.5",
+    "--length",
+    "1",
+    "--t-end",
+    "4",
+    "--format",
+    "json",
+    "--p",
 ];
 
 #[test]
@@ -47,7 +66,8 @@ fn wave_json_matches_the_papers_newtonian_closed_form() {
     a.push("0");
     let v = json(&a);
     // x1(t) = −(ε₀L/2π) sin(2πct/L) + ε₀² c t / 2, at t = 4 (sin(12π) = 0)
-    let exact = 0.36 * 1.5 * 4.0 / 2.0 - 0.6 / std::f64::consts::TAU * (std::f64::consts::TAU * 6.0).sin();
+    let exact =
+        0.36 * 1.5 * 4.0 / 2.0 - 0.6 / std::f64::consts::TAU * (std::f64::consts::TAU * 6.0).sin();
     assert!((num(&v, "x_final") - exact).abs() < 1e-9, "{v}");
     assert!((num(&v, "mean_velocity") - 0.27).abs() < 1e-9);
     assert_eq!(v["direction"], "prograde");
@@ -56,8 +76,23 @@ fn wave_json_matches_the_papers_newtonian_closed_form() {
 #[test]
 fn wave_square_p_inf_grips_on_the_contracted_part() {
     let v = json(&[
-        "wave", "--shape", "square", "--amplitude", "0.6", "--xi", "0.5", "--speed", "1.5", "--length", "1", "--p", "inf",
-        "--t-end", "1", "--format", "json",
+        "wave",
+        "--shape",
+        "square",
+        "--amplitude",
+        "0.6",
+        "--xi",
+        "0.5",
+        "--speed",
+        "1.5",
+        "--length",
+        "1",
+        "--p",
+        "inf",
+        "--t-end",
+        "1",
+        "--format",
+        "json",
     ]);
     // A = 0, B = −2δc while ct mod L > L − ξ: mean −2δc·ξ/L = −0.9; x1(1) = −2δc·(t − (L−ξ)/c) for t in [β, ...]
     assert!((num(&v, "mean_velocity") + 0.9).abs() < 1e-9);
@@ -70,8 +105,23 @@ fn wave_square_p_inf_grips_on_the_contracted_part() {
 #[test]
 fn simulate_json_holds_the_contract_and_agrees_with_its_quadrature_check() {
     let v = json(&[
-        "simulate", "--segments", "10", "--length", "1", "--p", "3", "--amplitude", "0.2", "--phase-step", "0.7",
-        "--period", "2", "--periods", "4", "--format", "json",
+        "simulate",
+        "--segments",
+        "10",
+        "--length",
+        "1",
+        "--p",
+        "3",
+        "--amplitude",
+        "0.2",
+        "--phase-step",
+        "0.7",
+        "--period",
+        "2",
+        "--periods",
+        "4",
+        "--format",
+        "json",
     ]);
     let d = num(&v, "displacement");
     let dpp = num(&v, "displacement_per_period");
@@ -124,19 +174,48 @@ fn out_writes_csv_and_json_and_leaves_other_files_alone() {
     std::fs::write(dir.path().join("notes.txt"), "mine").unwrap();
     let out = dir.path().to_str().unwrap();
     let v = json(&[
-        "simulate", "--segments", "4", "--length", "1", "--p", "0", "--amplitude", "0.1", "--phase-step", "1",
-        "--period", "1", "--periods", "3", "--samples-per-period", "20", "--format", "json", "--out", out,
+        "simulate",
+        "--segments",
+        "4",
+        "--length",
+        "1",
+        "--p",
+        "0",
+        "--amplitude",
+        "0.1",
+        "--phase-step",
+        "1",
+        "--period",
+        "1",
+        "--periods",
+        "3",
+        "--samples-per-period",
+        "20",
+        "--format",
+        "json",
+        "--out",
+        out,
     ]);
     let csv = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("t,x0,xN,velocity"));
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert_eq!(rows.len(), 61);
     assert!((rows[60][1] - num(&v, "displacement")).abs() < 1e-15);
-    let summary: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
     assert_eq!(summary, v);
-    assert_eq!(std::fs::read_to_string(dir.path().join("notes.txt")).unwrap(), "mine");
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names.len(), 3, "no temporary files left: {names:?}");
 }
 
@@ -149,19 +228,46 @@ fn gait_csv_replays_a_log_and_reports_bad_rows() {
     for j in 0..400 {
         let t = j as f64 / 400.0;
         let e: Vec<String> = (1..=3)
-            .map(|n| format!("{:?}", 0.2 * (std::f64::consts::TAU * t + n as f64 * 0.9).sin()))
+            .map(|n| {
+                format!(
+                    "{:?}",
+                    0.2 * (std::f64::consts::TAU * t + n as f64 * 0.9).sin()
+                )
+            })
             .collect();
         s.push_str(&format!("{t:?},{}\n", e.join(",")));
     }
     std::fs::write(&good, s).unwrap();
-    let base = ["--length", "1", "--p", "2", "--period", "1", "--periods", "1", "--format", "json"];
+    let base = [
+        "--length",
+        "1",
+        "--p",
+        "2",
+        "--period",
+        "1",
+        "--periods",
+        "1",
+        "--format",
+        "json",
+    ];
     let mut a = vec!["simulate", "--gait-csv", good.to_str().unwrap()];
     a.extend(base);
     let from_log = num(&json(&a), "displacement");
-    let mut b = vec!["simulate", "--segments", "3", "--amplitude", "0.2", "--phase-step", "0.9"];
+    let mut b = vec![
+        "simulate",
+        "--segments",
+        "3",
+        "--amplitude",
+        "0.2",
+        "--phase-step",
+        "0.9",
+    ];
     b.extend(base);
     let analytic = num(&json(&b), "displacement");
-    assert!((from_log - analytic).abs() < 1e-7 * analytic.abs(), "{from_log} vs {analytic}");
+    assert!(
+        (from_log - analytic).abs() < 1e-7 * analytic.abs(),
+        "{from_log} vs {analytic}"
+    );
 
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, "t,eps_1\n0,0.1\n0.5,abc\n").unwrap();
@@ -177,8 +283,22 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
     let o = out.to_str().unwrap();
     let sim = || {
         let mut a = vec![
-            "simulate", "--segments", "5", "--length", "1", "--p", "2", "--amplitude", "0.3", "--phase-step", "0.5",
-            "--period", "1", "--periods", "2", "--out",
+            "simulate",
+            "--segments",
+            "5",
+            "--length",
+            "1",
+            "--p",
+            "2",
+            "--amplitude",
+            "0.3",
+            "--phase-step",
+            "0.5",
+            "--period",
+            "1",
+            "--periods",
+            "2",
+            "--out",
         ];
         a.push(o);
         a
@@ -208,11 +328,20 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
 
     let f = dir.path().join("typo.toml");
     std::fs::write(&f, "command = \"wave\"\nshape = \"smooth\"\namplitude = 0.6\nspeeed = 1.5\nlength = 1\np = 0\nt-end = 1\n").unwrap();
-    fails_with(&["run", f.to_str().unwrap()], &["typo.toml:4:1", "speeed", "`speed`", "`t-end`"]);
+    fails_with(
+        &["run", f.to_str().unwrap()],
+        &["typo.toml:4:1", "speeed", "`speed`", "`t-end`"],
+    );
     std::fs::write(&f, "command = \"wave\"\nshape = \"smooth\"\namplitude = 1.5\nspeed = 1.5\nlength = 1\np = 0\nt-end = 1\n").unwrap();
-    fails_with(&["run", f.to_str().unwrap()], &["typo.toml:3", "amplitude", "X = ", "t = "]);
+    fails_with(
+        &["run", f.to_str().unwrap()],
+        &["typo.toml:3", "amplitude", "X = ", "t = "],
+    );
     std::fs::write(&f, "command = \"crawl\"\n").unwrap();
-    fails_with(&["run", f.to_str().unwrap()], &["unknown command", "\"wave\""]);
+    fails_with(
+        &["run", f.to_str().unwrap()],
+        &["unknown command", "\"wave\""],
+    );
 }
 
 #[test]

@@ -88,7 +88,11 @@ fn check_smooth(eps0: f64, c: f64, l: f64) -> Result<(), DynamicsError> {
 }
 
 /// Mean velocity `v̄` of the smooth wave (eq. 26), any `p ∈ [0, ∞]`.
-pub fn smooth_wave_mean_velocity(eps0: f64, c: f64, friction: PModel) -> Result<f64, DynamicsError> {
+pub fn smooth_wave_mean_velocity(
+    eps0: f64,
+    c: f64,
+    friction: PModel,
+) -> Result<f64, DynamicsError> {
     check_smooth(eps0, c, 1.0)?;
     Ok(match friction.exponent() {
         Exponent::Infinite => -c * eps0.abs(),
@@ -107,7 +111,13 @@ pub fn smooth_wave_mean_velocity(eps0: f64, c: f64, friction: PModel) -> Result<
 }
 
 /// `x1(t)` of the smooth wave, `x1(0) = 0`.
-pub fn smooth_wave_x1(eps0: f64, c: f64, l: f64, friction: PModel, t: f64) -> Result<f64, DynamicsError> {
+pub fn smooth_wave_x1(
+    eps0: f64,
+    c: f64,
+    l: f64,
+    friction: PModel,
+    t: f64,
+) -> Result<f64, DynamicsError> {
     check_smooth(eps0, c, l)?;
     let vbar = smooth_wave_mean_velocity(eps0, c, friction)?;
     Ok(-eps0 * l / TAU * (TAU * c * t / l).sin() + vbar * t)
@@ -139,7 +149,13 @@ fn check_square(delta: f64, xi: f64, c: f64, l: f64) -> Result<(), DynamicsError
 }
 
 /// The velocities `(A(p), B(p))` of the square wave (eq. 27).
-pub fn square_wave_rates(delta: f64, xi: f64, c: f64, l: f64, friction: PModel) -> Result<(f64, f64), DynamicsError> {
+pub fn square_wave_rates(
+    delta: f64,
+    xi: f64,
+    c: f64,
+    l: f64,
+    friction: PModel,
+) -> Result<(f64, f64), DynamicsError> {
     check_square(delta, xi, c, l)?;
     // ln(w₊/w₋) = (1 − p)(ln(1+δ) − ln(1−δ))
     let gap = delta.ln_1p() - (-delta).ln_1p();
@@ -162,24 +178,49 @@ pub fn square_wave_rates(delta: f64, xi: f64, c: f64, l: f64, friction: PModel) 
         }
     };
     // normalise by the larger of w₊, w₋
-    let (wp, wm) = if ln_r <= 0.0 { (ln_r.exp(), 1.0) } else { (1.0, (-ln_r).exp()) };
+    let (wp, wm) = if ln_r <= 0.0 {
+        (ln_r.exp(), 1.0)
+    } else {
+        (1.0, (-ln_r).exp())
+    };
     let den = xi * wp + (l - xi) * wm;
-    Ok((2.0 * delta * c * xi * wp / den, -2.0 * delta * c * (l - xi) * wm / den))
+    Ok((
+        2.0 * delta * c * xi * wp / den,
+        -2.0 * delta * c * (l - xi) * wm / den,
+    ))
 }
 
 /// `x1(t)` of the square wave, `x1(0) = 0`, `t ≥ 0`.
-pub fn square_wave_x1(delta: f64, xi: f64, c: f64, l: f64, friction: PModel, t: f64) -> Result<f64, DynamicsError> {
+pub fn square_wave_x1(
+    delta: f64,
+    xi: f64,
+    c: f64,
+    l: f64,
+    friction: PModel,
+    t: f64,
+) -> Result<f64, DynamicsError> {
     let (a, b) = square_wave_rates(delta, xi, c, l, friction)?;
     let alpha = (l - xi) / c;
     let beta = l / c;
     let k = (t / beta).floor();
     let tau = t - k * beta;
     let per = alpha * a + (beta - alpha) * b;
-    Ok(k * per + if tau <= alpha { tau * a } else { alpha * a + (tau - alpha) * b })
+    Ok(k * per
+        + if tau <= alpha {
+            tau * a
+        } else {
+            alpha * a + (tau - alpha) * b
+        })
 }
 
 /// Mean velocity of the square wave over a period `β = L/c`.
-pub fn square_wave_mean_velocity(delta: f64, xi: f64, c: f64, l: f64, friction: PModel) -> Result<f64, DynamicsError> {
+pub fn square_wave_mean_velocity(
+    delta: f64,
+    xi: f64,
+    c: f64,
+    l: f64,
+    friction: PModel,
+) -> Result<f64, DynamicsError> {
     let (a, b) = square_wave_rates(delta, xi, c, l, friction)?;
     let alpha = (l - xi) / c;
     let beta = l / c;
@@ -212,18 +253,27 @@ mod tests {
             let lq = (0..m)
                 .map(|j| nu * (e * (TAU * j as f64 / m as f64).cos()).ln_1p())
                 .fold((f64::NEG_INFINITY, 0.0), |(mx, s): (f64, f64), x| {
-                    if x > mx { (x, s * (mx - x).exp() + 1.0) } else { (mx, s + (x - mx).exp()) }
+                    if x > mx {
+                        (x, s * (mx - x).exp() + 1.0)
+                    } else {
+                        (mx, s + (x - mx).exp())
+                    }
                 });
             let ln_quad = lq.0 + (lq.1 / m as f64).ln();
             let ln_series = ln_mean_power(nu, e);
-            assert!((ln_quad - ln_series).abs() < 1e-12 * (1.0 + ln_series.abs()), "nu={nu}: {ln_quad} vs {ln_series}");
+            assert!(
+                (ln_quad - ln_series).abs() < 1e-12 * (1.0 + ln_series.abs()),
+                "nu={nu}: {ln_quad} vs {ln_series}"
+            );
         }
     }
 
     #[test]
     fn smooth_wave_special_values() {
         let (e, c) = (0.6, 1.5);
-        assert!((smooth_wave_mean_velocity(e, c, pm(0.0)).unwrap() - c * e * e / 2.0).abs() < 1e-15);
+        assert!(
+            (smooth_wave_mean_velocity(e, c, pm(0.0)).unwrap() - c * e * e / 2.0).abs() < 1e-15
+        );
         assert!(smooth_wave_mean_velocity(e, c, pm(1.0)).unwrap().abs() < 1e-16);
         let p2 = c * ((1.0f64 - e * e).sqrt() - 1.0);
         assert!((smooth_wave_mean_velocity(e, c, pm(2.0)).unwrap() - p2).abs() < 1e-14);
@@ -255,7 +305,12 @@ mod tests {
         }
         let (a, b) = square_wave_rates(d, xi, c, l, PModel::free_slip_perfect_grip()).unwrap();
         assert_eq!((a, b), (0.0, -2.0 * d * c));
-        assert!(square_wave_mean_velocity(d, xi, c, l, pm(1.0)).unwrap().abs() < 1e-15);
+        assert!(
+            square_wave_mean_velocity(d, xi, c, l, pm(1.0))
+                .unwrap()
+                .abs()
+                < 1e-15
+        );
         assert!(square_wave_mean_velocity(d, xi, c, l, pm(0.5)).unwrap() > 0.0);
         assert!(square_wave_mean_velocity(d, xi, c, l, pm(3.0)).unwrap() < 0.0);
     }

@@ -111,7 +111,10 @@ impl ContinuousCrawler {
         let ct = wave.speed() * t;
         let cand = self.candidate_strains(t);
         let lw = |e: f64| if a == 0.0 { 0.0 } else { a * e.ln_1p() };
-        let max = cand.iter().map(|&(_, e)| lw(e)).fold(f64::NEG_INFINITY, f64::max);
+        let max = cand
+            .iter()
+            .map(|&(_, e)| lw(e))
+            .fold(f64::NEG_INFINITY, f64::max);
         let pts = self.partition(t);
         let h_back = wave.h(-ct);
         let c = wave.speed();
@@ -161,14 +164,18 @@ impl ContinuousCrawler {
                 let mid = 0.5 * (w[0] + w[1]);
                 if w[1] > w[0] && wave.h(mid - ct) == m {
                     len += w[1] - w[0];
-                    let [s] = self.quad.integrate(&mut |x| [sdot(x)], &[w[0], w[1]], None)?;
+                    let [s] = self
+                        .quad
+                        .integrate(&mut |x| [sdot(x)], &[w[0], w[1]], None)?;
                     acc += s;
                 }
             }
             -acc / len
         } else {
             let tol = 1e-10 * (1.0 + m.abs());
-            let slope_scale = wave.speed().abs().max(1.0) * (wave.strain_range().1 - m).abs().max(1e-300) / wave.wavelength();
+            let slope_scale = wave.speed().abs().max(1.0)
+                * (wave.strain_range().1 - m).abs().max(1e-300)
+                / wave.wavelength();
             let (mut crit_w, mut crit_acc, mut edge_w, mut edge_acc) = (0.0, 0.0, 0.0, 0.0);
             let mut seen: Vec<f64> = Vec::new();
             for &(x, e) in &cand {
@@ -182,7 +189,10 @@ impl ContinuousCrawler {
                 if d1.abs() <= 1e-9 * slope_scale {
                     let d2 = wave.d2h(y);
                     if !(d2 > 0.0) {
-                        return Err(DynamicsError::DegenerateMinimum { position: x, time: t });
+                        return Err(DynamicsError::DegenerateMinimum {
+                            position: x,
+                            time: t,
+                        });
                     }
                     let wt = if at_end { 0.5 } else { 1.0 } / d2.sqrt();
                     crit_w += wt;
@@ -274,7 +284,12 @@ impl ContinuousCrawler {
     /// The field is periodic in time with period `λ/|c|`, so `ẋ1` is too: one period is
     /// integrated and continued exactly. A standing field (`c = 0`) does not deform and only
     /// the force moves the body.
-    pub fn trajectory(&self, t_end: f64, samples: usize, force: f64) -> Result<WaveTrajectory, DynamicsError> {
+    pub fn trajectory(
+        &self,
+        t_end: f64,
+        samples: usize,
+        force: f64,
+    ) -> Result<WaveTrajectory, DynamicsError> {
         crate::check_positive("t-end", t_end)?;
         if !force.is_finite() {
             return Err(DynamicsError::InvalidParameter {
@@ -327,7 +342,10 @@ impl ContinuousCrawler {
             .iter()
             .map(|&t| self.velocity(t, force))
             .collect::<Result<Vec<_>, _>>()?;
-        let body_length = times.iter().map(|&t| self.wave.s(self.wave.length(), t)).collect();
+        let body_length = times
+            .iter()
+            .map(|&t| self.wave.s(self.wave.length(), t))
+            .collect();
         Ok(WaveTrajectory {
             times,
             x1,

@@ -44,7 +44,12 @@ impl Workspace {
 
 impl Crawler {
     /// Fails for `N = 0`, `L ≤ 0` or `μ ≤ 0` (non-finite values included).
-    pub fn new(segments: usize, length: f64, friction: PModel, mu: f64) -> Result<Self, DynamicsError> {
+    pub fn new(
+        segments: usize,
+        length: f64,
+        friction: PModel,
+        mu: f64,
+    ) -> Result<Self, DynamicsError> {
         if segments == 0 {
             return Err(DynamicsError::InvalidParameter {
                 name: "segments",
@@ -76,7 +81,11 @@ impl Crawler {
     }
 
     /// The coefficients `v(ε)` of eq. (11) written into `v`, and `q(ε)` returned.
-    pub fn velocity_coefficients(&self, strain: &[f64], v: &mut [f64]) -> Result<f64, DynamicsError> {
+    pub fn velocity_coefficients(
+        &self,
+        strain: &[f64],
+        v: &mut [f64],
+    ) -> Result<f64, DynamicsError> {
         let n = self.segments;
         self.check_len(strain.len())?;
         self.check_len(v.len())?;
@@ -185,7 +194,11 @@ fn default_atol(crawler: &Crawler, history: &dyn StrainHistory, rtol: f64) -> f6
     rtol * crawler.length * n as f64 * amp.max(1e-6)
 }
 
-fn validate(crawler: &Crawler, history: &dyn StrainHistory, opts: &SimulationOptions) -> Result<(), DynamicsError> {
+fn validate(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    opts: &SimulationOptions,
+) -> Result<(), DynamicsError> {
     if history.segments() != crawler.segments {
         return Err(DynamicsError::LengthMismatch {
             got: history.segments(),
@@ -233,7 +246,11 @@ pub fn kinks(crawler: &Crawler, history: &dyn StrainHistory) -> Vec<f64> {
                     if mid <= lo || mid >= hi {
                         break;
                     }
-                    if argmin(mid) == prev { lo = mid } else { hi = mid }
+                    if argmin(mid) == prev {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
                 }
                 let tb = 0.5 * (lo + hi);
                 out.push(if tb >= period { 0.0 } else { tb });
@@ -280,7 +297,9 @@ pub fn integrate(
             }
         };
     };
-    let atol = opts.atol.unwrap_or_else(|| default_atol(crawler, history, opts.rtol));
+    let atol = opts
+        .atol
+        .unwrap_or_else(|| default_atol(crawler, history, opts.rtol));
     let problem = OdeBuilder::<NalgebraMat<f64>>::new()
         .rtol(opts.rtol)
         .atol([atol])

@@ -14,7 +14,9 @@ pub mod discrete;
 pub mod quadrature;
 
 pub use continuous::{ContinuousCrawler, WaveTrajectory};
-pub use discrete::{Crawler, SimulationOptions, Trajectory, Workspace, integrate, period_displacement, simulate};
+pub use discrete::{
+    Crawler, SimulationOptions, Trajectory, Workspace, integrate, period_displacement, simulate,
+};
 
 use peristalsis_friction::FrictionError;
 use peristalsis_kinematics::KinematicsError;

@@ -268,7 +268,10 @@ impl Adaptive {
                 break;
             }
             if heap.len() >= self.max_panels {
-                let (a, b) = heap.peek().map(|p| (p.a, p.b)).unwrap_or((points[0], points[points.len() - 1]));
+                let (a, b) = heap
+                    .peek()
+                    .map(|p| (p.a, p.b))
+                    .unwrap_or((points[0], points[points.len() - 1]));
                 return Err(DynamicsError::QuadratureNotConverged { a, b });
             }
             let worst = heap.pop().expect("at least one panel");
@@ -308,7 +311,11 @@ mod tests {
             for deg in 0..(2 * n) {
                 let (v, _) = gl.integrate(&mut |x: f64| [x.powi(deg as i32)], 0.0, 1.0);
                 let exact = 1.0 / (deg as f64 + 1.0);
-                assert!((v[0] - exact).abs() < 1e-14, "n={n} deg={deg}: {} vs {exact}", v[0]);
+                assert!(
+                    (v[0] - exact).abs() < 1e-14,
+                    "n={n} deg={deg}: {} vs {exact}",
+                    v[0]
+                );
             }
         }
     }
@@ -327,7 +334,9 @@ mod tests {
     #[test]
     fn adaptive_handles_a_kink() {
         let q = Adaptive::new(1e-13);
-        let v = q.integrate(&mut |x: f64| [(x - 0.37).abs()], &[0.0, 1.0], None).unwrap();
+        let v = q
+            .integrate(&mut |x: f64| [(x - 0.37).abs()], &[0.0, 1.0], None)
+            .unwrap();
         let exact = 0.5 * (0.37f64 * 0.37 + 0.63 * 0.63);
         assert!((v[0] - exact).abs() < 1e-12);
     }

@@ -24,10 +24,14 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FrictionError {
     /// The exponent `p` was negative or NaN.
-    #[error("friction exponent p = {0} is not allowed: p must be a number in [0, ∞] (use `inf` for the free-slip/perfect-grip limit)")]
+    #[error(
+        "friction exponent p = {0} is not allowed: p must be a number in [0, ∞] (use `inf` for the free-slip/perfect-grip limit)"
+    )]
     InvalidExponent(f64),
     /// A strain with `1 + ε ≤ 0` (or NaN) was given: the body would fold onto itself (eq. 2).
-    #[error("strain ε = {strain} at index {index} is inadmissible: the p-model needs 1 + ε > 0 (eq. 2)")]
+    #[error(
+        "strain ε = {strain} at index {index} is inadmissible: the p-model needs 1 + ε > 0 (eq. 2)"
+    )]
     Inadmissible { index: usize, strain: f64 },
 }
 
@@ -169,13 +173,17 @@ impl PModel {
         strains: &[f64],
         out: &mut [f64],
     ) -> Result<LogScale, FrictionError> {
-        assert_eq!(strains.len(), out.len(), "strain and weight slices differ in length");
+        assert_eq!(
+            strains.len(),
+            out.len(),
+            "strain and weight slices differ in length"
+        );
         assert!(!strains.is_empty(), "no strains given");
         for (i, &e) in strains.iter().enumerate() {
             Self::check(i, e)?;
         }
         match self.p {
-            Exponent::Finite(p) if p == 1.0 => {
+            Exponent::Finite(1.0) => {
                 out.fill(1.0);
                 Ok(LogScale(0.0))
             }
@@ -219,9 +227,18 @@ mod tests {
 
     #[test]
     fn rejects_bad_exponents() {
-        assert!(matches!(PModel::new(-0.5), Err(FrictionError::InvalidExponent(_))));
-        assert!(matches!(PModel::new(f64::NAN), Err(FrictionError::InvalidExponent(_))));
-        assert_eq!(PModel::new(f64::INFINITY).unwrap(), PModel::free_slip_perfect_grip());
+        assert!(matches!(
+            PModel::new(-0.5),
+            Err(FrictionError::InvalidExponent(_))
+        ));
+        assert!(matches!(
+            PModel::new(f64::NAN),
+            Err(FrictionError::InvalidExponent(_))
+        ));
+        assert_eq!(
+            PModel::new(f64::INFINITY).unwrap(),
+            PModel::free_slip_perfect_grip()
+        );
     }
 
     #[test]
@@ -239,7 +256,10 @@ mod tests {
             let m = PModel::new(p).unwrap();
             for e in [-0.7, -0.2, 0.0, 0.4, 1.5] {
                 let direct = (1.0f64 + e).powf(-p);
-                assert!((m.g(e).unwrap() / direct - 1.0).abs() < 1e-14, "p={p} e={e}");
+                assert!(
+                    (m.g(e).unwrap() / direct - 1.0).abs() < 1e-14,
+                    "p={p} e={e}"
+                );
             }
         }
     }
@@ -281,7 +301,10 @@ mod tests {
         let mut w = [0.0; 4];
         let mut prev = f64::INFINITY;
         for p in [1e2, 1e3, 1e4, 1e5] {
-            PModel::new(p).unwrap().normalised_weights(&eps, &mut w).unwrap();
+            PModel::new(p)
+                .unwrap()
+                .normalised_weights(&eps, &mut w)
+                .unwrap();
             let dist: f64 = w.iter().zip(&w_inf).map(|(a, b)| (a - b).abs()).sum();
             assert!(dist < prev, "weights must approach the p = ∞ limit");
             prev = dist;

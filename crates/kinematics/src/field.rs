@@ -119,7 +119,10 @@ impl TravellingWave {
             let (position, time) = if y < length || speed == 0.0 {
                 (y, 0.0)
             } else {
-                (0.0, ((0.0 - y) / speed).rem_euclid(wavelength / speed.abs()))
+                (
+                    0.0,
+                    ((0.0 - y) / speed).rem_euclid(wavelength / speed.abs()),
+                )
             };
             return Err(KinematicsError::InadmissibleField {
                 position,
@@ -403,10 +406,18 @@ fn fourier_extrema(profile: &Profile, lam: f64) -> Vec<(f64, Extremum)> {
                 if mid <= lo || mid >= hi {
                     break;
                 }
-                if d(mid) * da > 0.0 { lo = mid } else { hi = mid }
+                if d(mid) * da > 0.0 {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
             }
             let y = 0.5 * (lo + hi);
-            let kind = if da < 0.0 { Extremum::Min } else { Extremum::Max };
+            let kind = if da < 0.0 {
+                Extremum::Min
+            } else {
+                Extremum::Max
+            };
             out.push((if y >= lam { 0.0 } else { y }, kind));
         }
     }
@@ -422,7 +433,11 @@ mod tests {
         let waves = [
             TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(),
             TravellingWave::new(
-                Profile::Fourier { mean: 0.05, cos: vec![0.2, 0.0, -0.1], sin: vec![0.1, 0.15, 0.0] },
+                Profile::Fourier {
+                    mean: 0.05,
+                    cos: vec![0.2, 0.0, -0.1],
+                    sin: vec![0.1, 0.15, 0.0],
+                },
                 0.7,
                 -0.8,
                 1.3,
@@ -452,7 +467,10 @@ mod tests {
         for (x, t) in [(0.3, 0.1), (0.95, 0.77), (0.5, 2.3)] {
             let m = 200_000;
             let hh = x / m as f64;
-            let mid: f64 = (0..m).map(|i| w.strain((i as f64 + 0.5) * hh, t)).sum::<f64>() * hh;
+            let mid: f64 = (0..m)
+                .map(|i| w.strain((i as f64 + 0.5) * hh, t))
+                .sum::<f64>()
+                * hh;
             assert!((w.s(x, t) - x - mid).abs() < 1e-5);
         }
     }
@@ -460,7 +478,11 @@ mod tests {
     #[test]
     fn fourier_extrema_are_stationary() {
         let w = TravellingWave::new(
-            Profile::Fourier { mean: 0.0, cos: vec![0.2, 0.0, -0.1], sin: vec![0.1, 0.15, 0.0] },
+            Profile::Fourier {
+                mean: 0.0,
+                cos: vec![0.2, 0.0, -0.1],
+                sin: vec![0.1, 0.15, 0.0],
+            },
             0.7,
             1.0,
             1.0,
@@ -476,8 +498,14 @@ mod tests {
     #[test]
     fn inadmissible_profile_is_rejected() {
         match TravellingWave::smooth(1.2, 1.5, 1.0) {
-            Err(KinematicsError::InadmissibleField { position, time, strain }) => {
-                assert!((strain + 1.2).abs() < 1e-15 && (position - 0.5).abs() < 1e-15 && time == 0.0);
+            Err(KinematicsError::InadmissibleField {
+                position,
+                time,
+                strain,
+            }) => {
+                assert!(
+                    (strain + 1.2).abs() < 1e-15 && (position - 0.5).abs() < 1e-15 && time == 0.0
+                );
             }
             other => panic!("{other:?}"),
         }

@@ -286,7 +286,11 @@ impl StrainHistory for Fourier {
                     let (l, r) = (vals[(j + samples - 1) % samples], vals[(j + 1) % samples]);
                     if vals[j] <= l && vals[j] <= r {
                         let (t, v) = golden_min(&f, (j as f64 - 1.0) * h, (j as f64 + 1.0) * h);
-                        let (t, v) = if v <= vals[j] { (t, v) } else { (j as f64 * h, vals[j]) };
+                        let (t, v) = if v <= vals[j] {
+                            (t, v)
+                        } else {
+                            (j as f64 * h, vals[j])
+                        };
                         if v < best.value {
                             best = SegmentMinimum {
                                 value: v,
@@ -377,7 +381,10 @@ impl Tabulated {
         }
         let n = rows[0].len();
         if n == 0 {
-            return Err(bad(0, "no strain columns (expected t, eps_1, .., eps_N)".into()));
+            return Err(bad(
+                0,
+                "no strain columns (expected t, eps_1, .., eps_N)".into(),
+            ));
         }
         for (j, (t, r)) in times.iter().zip(&rows).enumerate() {
             if !t.is_finite() {
@@ -387,12 +394,19 @@ impl Tabulated {
                 return Err(bad(j, format!("{} strain values, expected {n}", r.len())));
             }
             if let Some(k) = r.iter().position(|x| !x.is_finite()) {
-                return Err(bad(j, format!("strain eps_{} = {} is not finite", k + 1, r[k])));
+                return Err(bad(
+                    j,
+                    format!("strain eps_{} = {} is not finite", k + 1, r[k]),
+                ));
             }
             if j > 0 && !(times[j] > times[j - 1]) {
                 return Err(bad(
                     j,
-                    format!("time {} does not increase (previous row has {})", times[j], times[j - 1]),
+                    format!(
+                        "time {} does not increase (previous row has {})",
+                        times[j],
+                        times[j - 1]
+                    ),
                 ));
             }
         }
@@ -402,7 +416,10 @@ impl Tabulated {
         if span > period * (1.0 + 1e-12) {
             return Err(bad(
                 m - 1,
-                format!("time {} lies beyond one period T = {period} after the first row (t = {t0})", times[m - 1]),
+                format!(
+                    "time {} lies beyond one period T = {period} after the first row (t = {t0})",
+                    times[m - 1]
+                ),
             ));
         }
         if m > 1 && (span - period).abs() <= 1e-12 * period {
@@ -423,7 +440,12 @@ impl Tabulated {
             Interpolation::CubicSpline => 3,
         };
         if m < min_rows {
-            return Err(bad(m.saturating_sub(1), format!("{m} distinct samples per period; this interpolation needs at least {min_rows}")));
+            return Err(bad(
+                m.saturating_sub(1),
+                format!(
+                    "{m} distinct samples per period; this interpolation needs at least {min_rows}"
+                ),
+            ));
         }
         let mut rel: Vec<f64> = times[..m].iter().map(|t| t - t0).collect();
         rel.push(period);
@@ -492,7 +514,9 @@ fn periodic_spline(x: &[f64], y: &[f64]) -> Vec<f64> {
     let sub: Vec<f64> = (0..m).map(hm).collect();
     let diag: Vec<f64> = (0..m).map(|i| 2.0 * (hm(i) + h[i])).collect();
     let sup: Vec<f64> = h.clone();
-    let rhs: Vec<f64> = (0..m).map(|i| 6.0 * (slope(i) - slope((i + m - 1) % m))).collect();
+    let rhs: Vec<f64> = (0..m)
+        .map(|i| 6.0 * (slope(i) - slope((i + m - 1) % m)))
+        .collect();
     let mut sol = solve_cyclic(&sub, &diag, &sup, &rhs);
     sol.push(sol[0]);
     sol
@@ -547,7 +571,9 @@ fn thomas(sub: &[f64], diag: &[f64], sup: &[f64], r: &[f64]) -> Vec<f64> {
 
 fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
     for col in 0..3 {
-        let piv = (col..3).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs())).unwrap();
+        let piv = (col..3)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap();
         a.swap(col, piv);
         b.swap(col, piv);
         for row in col + 1..3 {
@@ -668,14 +694,16 @@ mod tests {
 
     #[test]
     fn harmonic_rates_match_finite_differences() {
-        let h = Harmonics::with_mean(vec![0.1, -0.2], vec![0.3, -0.25], vec![0.4, 2.0], 1.7).unwrap();
+        let h =
+            Harmonics::with_mean(vec![0.1, -0.2], vec![0.3, -0.25], vec![0.4, 2.0], 1.7).unwrap();
         let (mut e, mut r) = (vec![0.0; 2], vec![0.0; 2]);
         for t in [0.0, 0.3, 1.1, 5.9] {
             h.eval(t, &mut e, &mut r);
             let fd = fd_rate(&h, t);
             for i in 0..2 {
                 assert!((r[i] - fd[i]).abs() < 1e-7, "t={t}");
-                let direct = h.means()[i] + h.amplitudes()[i] * (TAU * t / 1.7 + h.phases()[i]).sin();
+                let direct =
+                    h.means()[i] + h.amplitudes()[i] * (TAU * t / 1.7 + h.phases()[i]).sin();
                 assert!((e[i] - direct).abs() < 1e-14);
             }
         }
@@ -683,7 +711,8 @@ mod tests {
 
     #[test]
     fn harmonic_minimum_is_exact() {
-        let h = Harmonics::with_mean(vec![0.1, -0.2], vec![0.3, -0.25], vec![0.4, 2.0], 1.7).unwrap();
+        let h =
+            Harmonics::with_mean(vec![0.1, -0.2], vec![0.3, -0.25], vec![0.4, 2.0], 1.7).unwrap();
         let (mut e, mut r) = (vec![0.0; 2], vec![0.0; 2]);
         for (i, m) in h.minima().iter().enumerate() {
             h.eval(m.time, &mut e, &mut r);
@@ -696,7 +725,11 @@ mod tests {
     fn inadmissible_history_names_segment_and_time() {
         let h = Harmonics::new(vec![0.5, 1.2, 0.1], vec![0.0, 1.0, 2.0], 2.0).unwrap();
         match check_admissible(&h) {
-            Err(KinematicsError::Inadmissible { segment, time, strain }) => {
+            Err(KinematicsError::Inadmissible {
+                segment,
+                time,
+                strain,
+            }) => {
                 assert_eq!(segment, 2);
                 assert!((strain + 1.2).abs() < 1e-15);
                 let (mut e, mut r) = (vec![0.0; 3], vec![0.0; 3]);
@@ -728,7 +761,9 @@ mod tests {
             assert!((r[0] - fd_rate(&f, t)[0]).abs() < 1e-7);
         }
         let m = f.minima()[0];
-        let brute = (0..200_000).map(|j| direct(j as f64 * 0.8 / 200_000.0)).fold(f64::INFINITY, f64::min);
+        let brute = (0..200_000)
+            .map(|j| direct(j as f64 * 0.8 / 200_000.0))
+            .fold(f64::INFINITY, f64::min);
         assert!(m.value <= brute + 1e-15 && m.value > brute - 1e-9);
     }
 
@@ -737,7 +772,10 @@ mod tests {
         let period = 2.0;
         let m = 400;
         let times: Vec<f64> = (0..m).map(|j| j as f64 * period / m as f64).collect();
-        let rows: Vec<Vec<f64>> = times.iter().map(|t| vec![0.3 * (TAU * t / period).sin()]).collect();
+        let rows: Vec<Vec<f64>> = times
+            .iter()
+            .map(|t| vec![0.3 * (TAU * t / period).sin()])
+            .collect();
         let tab = Tabulated::new(times, rows, period, Interpolation::CubicSpline).unwrap();
         let (mut e, mut r) = ([0.0], [0.0]);
         for t in [0.0123, 0.77, 1.999, 2.5] {

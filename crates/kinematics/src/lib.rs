@@ -16,8 +16,7 @@ mod segments;
 
 pub use field::{Extremum, Profile, TravellingWave};
 pub use history::{
-    Fourier, Harmonics, Interpolation, SegmentMinimum, StrainHistory, Tabulated,
-    check_admissible,
+    Fourier, Harmonics, Interpolation, SegmentMinimum, StrainHistory, Tabulated, check_admissible,
 };
 pub use segments::{j_matrix, relative_displacements, strains_from_displacements};
 
@@ -52,7 +51,11 @@ pub enum KinematicsError {
     #[error(
         "inadmissible strain field: ε = {strain} at X = {position}, t = {time}; the body needs 1 + ε > 0 everywhere at all times (eq. 2)"
     )]
-    InadmissibleField { position: f64, time: f64, strain: f64 },
+    InadmissibleField {
+        position: f64,
+        time: f64,
+        strain: f64,
+    },
     /// A tabulated history is malformed at a given row (0-based data row).
     #[error("strain table row {row}: {reason}")]
     BadTable { row: usize, reason: String },
