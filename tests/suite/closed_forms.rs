@@ -162,3 +162,20 @@ fn external_force_enters_through_the_drag() {
         "perfect grip ignores the force: {v}"
     );
 }
+
+#[test]
+fn time_dependent_force_adds_its_integral_over_the_drag() {
+    // p = 0: the drag ∫(1+ε) dX = L is constant, so F(t) = F₀ cos(t) adds F₀ sin(t₁)/(μL)
+    let c = ContinuousCrawler::new(
+        TravellingWave::smooth(0.6, 1.5, 1.0).unwrap(),
+        PModel::newtonian(),
+        2.0,
+    )
+    .unwrap();
+    let t1 = 1.3;
+    let with = c
+        .displacement_under(0.0, t1, &|t: f64| 0.5 * t.cos())
+        .unwrap();
+    let without = c.displacement(0.0, t1, 0.0).unwrap();
+    assert!((with - without - 0.5 * t1.sin() / 2.0).abs() < 1e-12);
+}

@@ -255,6 +255,17 @@ impl ContinuousCrawler {
 
     /// `∫_{t0}^{t1} ẋ1 dt` for a constant force.
     pub fn displacement(&self, t0: f64, t1: f64, force: f64) -> Result<f64, DynamicsError> {
+        self.displacement_under(t0, t1, &|_| force)
+    }
+
+    /// `∫_{t0}^{t1} ẋ1 dt` under a time-dependent external force `F_e(t)` (eq. 5). The force
+    /// is assumed smooth on `(t0, t1)`; split the interval at its jumps.
+    pub fn displacement_under(
+        &self,
+        t0: f64,
+        t1: f64,
+        force: &dyn Fn(f64) -> f64,
+    ) -> Result<f64, DynamicsError> {
         if !(t1 > t0) {
             return Ok(0.0);
         }
@@ -262,7 +273,7 @@ impl ContinuousCrawler {
         pts.extend(self.time_breaks(t0, t1));
         pts.push(t1);
         let mut failure = None;
-        let mut f = |t: f64| match self.velocity(t, force) {
+        let mut f = |t: f64| match self.velocity(t, force(t)) {
             Ok(v) => [v],
             Err(e) => {
                 failure.get_or_insert(e);
