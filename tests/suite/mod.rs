@@ -2,4 +2,5 @@
 
 mod closed_forms;
 mod discrete;
+mod optim;
 mod symmetry;

@@ -1,0 +1,108 @@
+//! The largest-modulus eigenpair of the pencil `(iV, B)`, `iV e = λ B e`, for a real
+//! skew-symmetric `V` and a symmetric positive definite `B`.
+//!
+//! faer has no Hermitian-definite generalized solver, so the pencil is reduced with the
+//! Cholesky factor `B = L Lᵀ`: `S = L⁻¹ V L⁻ᵀ` is real skew-symmetric, `iS` is Hermitian with
+//! the same eigenvalues, and `e = L⁻ᵀ u` for an eigenvector `u` of `iS` (`e^H B e = u^H u = 1`).
+//! The eigenvalues come in pairs `±λ` (`e ↦ ē`), so the largest modulus is the largest
+//! eigenvalue; its eigenspace is one-dimensional (beyond the ± pair) when it is strictly
+//! larger than the next one, which is checked and reported (the optimality theorem of
+//! section 2.2 needs it).
+
+use crate::OptimError;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
+use faer::{Mat, Par, Side, c64};
+
+/// The top eigenpair with its diagnostics.
+#[derive(Debug, Clone)]
+pub struct Eigenpair {
+    /// The largest eigenvalue `λ > 0` of `iV e = λ B e` (= the largest modulus).
+    pub lambda: f64,
+    /// Its eigenvector, normalised by `e^H B e = 1`.
+    pub vector: Vec<c64>,
+    /// The next eigenvalue below `λ` and the relative gap `(λ − λ₂)/λ`.
+    pub second: f64,
+    pub relative_gap: f64,
+    /// `‖iV e − λ B e‖ / (‖V‖_F ‖e‖)`.
+    pub residual: f64,
+}
+
+/// Relative gap below which the top eigenspace is reported as degenerate.
+pub const DEGENERACY_TOLERANCE: f64 = 1e-10;
+
+/// Solves `iV e = λ B e` for the largest `λ`; `b_name` names `B` in errors.
+pub fn largest_eigenpair(
+    v: &Mat<f64>,
+    b: &Mat<f64>,
+    b_name: &'static str,
+) -> Result<Eigenpair, OptimError> {
+    let n = v.nrows();
+    let llt = b.llt(Side::Lower).map_err(|e| match e {
+        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
+            OptimError::NotPositiveDefinite {
+                matrix: b_name,
+                pivot: index + 1,
+            }
+        }
+    })?;
+    let l = llt.L();
+    // S = L⁻¹ V L⁻ᵀ = (L⁻¹ (L⁻¹ V)ᵀ)ᵀ
+    let mut y = v.clone();
+    solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
+    let mut z = y.transpose().to_owned();
+    solve_lower_triangular_in_place(l, z.as_mut(), Par::Seq);
+    let h = Mat::<c64>::from_fn(n, n, |i, j| {
+        // S_ij = z_ji; keep it exactly skew
+        let s = 0.5 * (z[(j, i)] - z[(i, j)]);
+        c64::new(0.0, s)
+    });
+    let evd = h.self_adjoint_eigen(Side::Lower).map_err(|_| {
+        OptimError::EigenSolver("the Hermitian eigensolver did not converge".into())
+    })?;
+    let s = evd.S();
+    let lambda = s[n - 1].re;
+    let second = if n >= 2 {
+        s[n - 2].re
+    } else {
+        f64::NEG_INFINITY
+    };
+    if !(lambda > 0.0) {
+        return Err(OptimError::NoMotion);
+    }
+    let relative_gap = (lambda - second) / lambda;
+    if relative_gap <= DEGENERACY_TOLERANCE {
+        return Err(OptimError::DegenerateEigenspace { lambda, second });
+    }
+    let u = evd.U().col(n - 1);
+    // e = L⁻ᵀ u, real and imaginary parts separately
+    let mut re = Mat::<f64>::from_fn(n, 2, |i, k| if k == 0 { u[i].re } else { u[i].im });
+    solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
+    let vector: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
+    let residual = residual(v, b, lambda, &vector);
+    Ok(Eigenpair {
+        lambda,
+        vector,
+        second,
+        relative_gap,
+        residual,
+    })
+}
+
+/// `‖iV e − λ B e‖₂ / (‖V‖_F ‖e‖₂)`.
+pub fn residual(v: &Mat<f64>, b: &Mat<f64>, lambda: f64, e: &[c64]) -> f64 {
+    let n = v.nrows();
+    let (mut num, mut vnorm, mut enorm) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let mut r = c64::new(0.0, 0.0);
+        for j in 0..n {
+            // (iV e)_i − λ (B e)_i
+            r += c64::new(0.0, v[(i, j)]) * e[j] - c64::new(lambda * b[(i, j)], 0.0) * e[j];
+            vnorm += v[(i, j)] * v[(i, j)];
+        }
+        num += r.norm_sqr();
+        enorm += e[i].norm_sqr();
+    }
+    num.sqrt() / (vnorm.sqrt() * enorm.sqrt()).max(f64::MIN_POSITIVE)
+}

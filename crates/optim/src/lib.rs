@@ -1,0 +1,56 @@
+//! Optimal gaits of the N-segment crawler in the small-deformation regime (paper sections 2.2
+//! "Optimal Control Problems" and 3.2).
+//!
+//! This crate owns the matrices of the linearised problem — `V = skw(∂v/∂ε|₀)`, the exact
+//! dissipation `D(ε)` and `G = D(0) + w I` ([`matrices`]) — the generalized Hermitian
+//! eigenproblem `iV e = λ B e` solved with faer through a Cholesky reduction ([`eigen`]), and
+//! the optimal gaits built from its top eigenvector, with their predicted displacement and the
+//! identical-phase-difference fit of Figure 6 ([`gait`]). It uses the dynamics crate for `v(ε)`
+//! and the weights, and knows nothing of files or the terminal.
+
+pub mod eigen;
+pub mod gait;
+pub mod matrices;
+
+pub use eigen::{Eigenpair, largest_eigenpair};
+pub use gait::{CostMatrix, GaitProblem, IpdFit, OptimalGait, ipd_fit, wrap_angle};
+pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
+
+use peristalsis_dynamics::DynamicsError;
+use peristalsis_friction::FrictionError;
+
+/// Errors of the optim crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptimError {
+    #[error("{name} = {value} is not allowed: {allowed}")]
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    /// `p = 1`: `V = 0`.
+    #[error(
+        "p = 1: V = 0, so no gait moves the crawler at leading order in the strain (the friction is neutral); choose p ≠ 1"
+    )]
+    NoMotion,
+    #[error("the cost has no term: a and b cannot both be zero")]
+    NoCost,
+    /// The Cholesky factorisation of a cost matrix failed.
+    #[error(
+        "the cost matrix {matrix} is not positive definite (Cholesky failed at pivot {pivot}); with b = dissipation keep w ≥ 0, and do not combine a = zero with b = zero"
+    )]
+    NotPositiveDefinite { matrix: &'static str, pivot: usize },
+    /// The largest eigenvalue is (numerically) repeated beyond the ± pair.
+    #[error(
+        "the largest-modulus eigenspace of (iV, B) is more than one-dimensional (λ₁ = {lambda}, λ₂ = {second}): the optimal gait is not unique and the single-harmonic theorem's hypothesis fails"
+    )]
+    DegenerateEigenspace { lambda: f64, second: f64 },
+    #[error("{0}")]
+    EigenSolver(String),
+    #[error("{what} overflow")]
+    Overflow { what: &'static str },
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+    #[error(transparent)]
+    Friction(#[from] FrictionError),
+}
