@@ -265,3 +265,86 @@ fn default_rtol() -> f64 {
 fn default_spp() -> usize {
     100
 }
+
+/// A cost matrix of eq. (17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CostArg {
+    Zero,
+    Identity,
+    /// G = D(0) + w I
+    Dissipation,
+}
+
+/// Direction of motion of the reported gait.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum DirectionArg {
+    #[default]
+    Right,
+    Left,
+}
+
+/// `peristalsis gait`: the optimal gait in the small-deformation regime.
+#[derive(Debug, Clone, Args, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct GaitArgs {
+    #[arg(skip)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub command: Option<String>,
+    /// Number of segments N ≥ 2
+    #[arg(long)]
+    pub segments: usize,
+    /// Reference length L of one segment
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Friction exponent p ≥ 0, p ≠ 1, finite
+    #[arg(long, allow_negative_numbers = true)]
+    pub p: PValue,
+    /// Weight w of the control cost in G = D(0) + w I
+    #[arg(long, allow_negative_numbers = true)]
+    pub w: f64,
+    /// Cost matrix A of the strain term ∫ Aε·ε
+    #[arg(long, value_enum, default_value_t = CostArg::Zero)]
+    #[serde(default = "zero_cost")]
+    pub a: CostArg,
+    /// Cost matrix B of the rate term ∫ Bε̇·ε̇
+    #[arg(long, value_enum, default_value_t = CostArg::Dissipation)]
+    #[serde(default = "dissipation_cost")]
+    pub b: CostArg,
+    /// Period T of the gait
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub period: f64,
+    /// Cost c per period (eq. 17)
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub cost: f64,
+    /// Direction of motion of the reported gait
+    #[arg(long, value_enum, default_value_t = DirectionArg::Right)]
+    #[serde(default)]
+    pub direction: DirectionArg,
+    /// Time samples per period in field.csv
+    #[arg(long, default_value_t = 50)]
+    #[serde(default = "default_field_samples")]
+    pub field_samples: usize,
+    /// Output format on stdout
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[serde(default)]
+    pub format: Format,
+    /// Directory for gait.csv, field.csv and summary.json
+    #[arg(long)]
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+fn zero_cost() -> CostArg {
+    CostArg::Zero
+}
+fn dissipation_cost() -> CostArg {
+    CostArg::Dissipation
+}
+fn default_field_samples() -> usize {
+    50
+}

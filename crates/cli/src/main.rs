@@ -5,6 +5,7 @@
 //! (CSV in, JSON/CSV/table out, atomic files). No physics lives here.
 
 mod args;
+mod gait;
 mod gait_csv;
 mod output;
 mod scenario;
@@ -29,15 +30,21 @@ enum Command {
     Wave(args::WaveArgs),
     /// N-segment crawler driven by a strain history (paper section 2.2, eqs. 11-12)
     Simulate(args::SimulateArgs),
-    /// Run a TOML scenario file (`command = "wave"` or `"simulate"`, other keys = option names)
+    /// Optimal gait in the small-deformation regime (paper sections 2.2 and 3.2, eqs. 20-25)
+    Gait(args::GaitArgs),
+    /// Run a TOML scenario file (`command = "wave"`, `"simulate"` or `"gait"`; other keys =
+    /// option names)
     Run(args::RunArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // single-threaded dense linear algebra: the same input gives the same bytes on any machine
+    faer::set_global_parallelism(faer::Par::Seq);
     let result = match cli.command {
         Command::Wave(a) => wave::run(a, None),
         Command::Simulate(a) => simulate::run(a, None),
+        Command::Gait(a) => gait::run(a, None),
         Command::Run(r) => scenario::run(r),
     };
     match result {

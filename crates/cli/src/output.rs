@@ -67,21 +67,24 @@ pub fn write_atomic(dir: &Path, name: &str, contents: &str) -> Result<()> {
     Ok(())
 }
 
-/// Prints the result in the requested format and writes `--out` files.
+/// Prints the result in the requested format and writes `--out` files: `summary.json` and
+/// each named table (the first one is what `--format csv` prints).
 pub fn emit(
     format: crate::args::Format,
     summary: Map<String, Value>,
-    table: &Table,
+    tables: &[(&str, &Table)],
     out: Option<&Path>,
 ) -> Result<()> {
     let summary = Value::Object(summary);
     check_finite(&summary, "summary")?;
     let json = serde_json::to_string_pretty(&summary)? + "\n";
-    let csv = table.to_csv();
+    let csv = tables[0].1.to_csv();
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create output directory {}", dir.display()))?;
-        write_atomic(dir, "trajectory.csv", &csv)?;
+        for (name, t) in tables {
+            write_atomic(dir, name, &t.to_csv())?;
+        }
         write_atomic(dir, "summary.json", &json)?;
     }
     let stdout = std::io::stdout();

@@ -1,7 +1,7 @@
 //! TOML scenarios: `command = "<subcommand>"` plus the subcommand's option names as keys.
 //! Errors point at the file, line and column, and list the keys allowed.
 
-use crate::args::{RunArgs, SimulateArgs, WaveArgs};
+use crate::args::{GaitArgs, RunArgs, SimulateArgs, WaveArgs};
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
@@ -84,12 +84,12 @@ pub fn run(r: RunArgs) -> Result<()> {
     let command = match table.get("command") {
         Some(toml::Value::String(s)) => s.clone(),
         Some(other) => bail!(
-            "{}: `command` must be a string (\"wave\" or \"simulate\"), found {other}",
+            "{}: `command` must be a string (\"wave\", \"simulate\" or \"gait\"), found {other}",
             src.key_position("command")
                 .unwrap_or_else(|| src.path.display().to_string())
         ),
         None => bail!(
-            "{}: missing key `command`; a scenario names its subcommand: command = \"wave\" or \"simulate\"",
+            "{}: missing key `command`; a scenario names its subcommand: command = \"wave\", \"simulate\" or \"gait\"",
             src.path.display()
         ),
     };
@@ -114,8 +114,18 @@ pub fn run(r: RunArgs) -> Result<()> {
             }
             crate::simulate::run(a, Some(&src))
         }
+        "gait" => {
+            let mut a: GaitArgs = parse(&src)?;
+            if let Some(f) = r.format {
+                a.format = f;
+            }
+            if r.out.is_some() {
+                a.out = r.out;
+            }
+            crate::gait::run(a, Some(&src))
+        }
         other => bail!(
-            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\"",
+            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\"",
             src.key_position("command")
                 .unwrap_or_else(|| src.path.display().to_string())
         ),

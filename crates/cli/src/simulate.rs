@@ -202,5 +202,5 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
             })
             .collect(),
     };
-    emit(a.format, s, &table, a.out.as_deref())
+    emit(a.format, s, &[("trajectory.csv", &table)], a.out.as_deref())
 }

@@ -151,7 +151,7 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
             })
             .collect(),
     };
-    emit(a.format, s, &table, a.out.as_deref())
+    emit(a.format, s, &[("trajectory.csv", &table)], a.out.as_deref())
 }
 
 /// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the

@@ -161,10 +161,14 @@ fn every_shipped_scenario_runs() {
             }
         }
     }
-    assert!(files.len() >= 12);
+    assert!(files.len() >= 14);
     for f in files {
         let v = json(&["run", f.to_str().unwrap(), "--format", "json"]);
-        assert!(v.get("mean_velocity").is_some(), "{}", f.display());
+        assert!(
+            v.get("displacement_per_period").is_some(),
+            "{}",
+            f.display()
+        );
     }
 }
 
@@ -351,4 +355,140 @@ fn every_subcommand_has_help() {
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
+}
+
+fn arr(v: &Value, key: &str) -> Vec<f64> {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("{key} missing"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn gait_json_holds_the_contract() {
+    let v = json(&[
+        "gait",
+        "--segments",
+        "15",
+        "--length",
+        "1",
+        "--p",
+        "100",
+        "--w",
+        "1",
+        "--format",
+        "json",
+    ]);
+    let lambda = num(&v, "eigenvalue");
+    assert_eq!(v["harmonic"], 1);
+    let moduli = arr(&v, "moduli");
+    let phases = arr(&v, "phases");
+    let steps = arr(&v, "phase_steps");
+    assert_eq!((moduli.len(), phases.len(), steps.len()), (15, 15, 14));
+    // Δx0 = λ c T / 2π with c = T = 1
+    assert!(
+        (num(&v, "displacement_per_period") - lambda / std::f64::consts::TAU).abs()
+            < 1e-12 * lambda
+    );
+    for i in 0..15 {
+        assert!((moduli[i] - moduli[14 - i]).abs() < 1e-10 * moduli[i]);
+    }
+    for i in 0..14 {
+        assert!((steps[i] - steps[13 - i]).abs() < 1e-9);
+        let d = (phases[i + 1] - phases[i] - steps[i]).rem_euclid(std::f64::consts::TAU);
+        assert!(!(1e-9..=std::f64::consts::TAU - 1e-9).contains(&d));
+    }
+    let ipd = &v["ipd"];
+    for k in ["rho", "step", "theta0", "max_relative_error"] {
+        assert!(ipd[k].as_f64().is_some(), "ipd.{k}");
+    }
+    assert!(num(&v, "residual") < 1e-12);
+    // the left-moving gait: same moduli, opposite steps and displacement
+    let l = json(&[
+        "gait",
+        "--segments",
+        "15",
+        "--length",
+        "1",
+        "--p",
+        "100",
+        "--w",
+        "1",
+        "--direction",
+        "left",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        (num(&l, "displacement_per_period") + num(&v, "displacement_per_period")).abs() < 1e-15
+    );
+    let lsteps = arr(&l, "phase_steps");
+    assert!(
+        lsteps
+            .iter()
+            .zip(&steps)
+            .all(|(a, b)| (a + b).abs() < 1e-12)
+    );
+}
+
+#[test]
+fn gait_out_writes_segment_and_field_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().to_str().unwrap();
+    let cfg = root().join("configs/fig7_gait_n25.toml");
+    let out = run(&["run", cfg.to_str().unwrap(), "--out", o]);
+    assert!(out.status.success());
+    let field = std::fs::read_to_string(dir.path().join("field.csv")).unwrap();
+    assert_eq!(
+        field.lines().next(),
+        Some("t,segment,x_left,x_right,strain")
+    );
+    assert_eq!(field.lines().count(), 1 + 101 * 25);
+    let gait = std::fs::read_to_string(dir.path().join("gait.csv")).unwrap();
+    assert_eq!(gait.lines().count(), 26);
+    assert!(dir.path().join("summary.json").exists());
+}
+
+#[test]
+fn gait_bad_input_says_why() {
+    let base = ["gait", "--segments", "6", "--length", "1", "--p"];
+    let mut a = base.to_vec();
+    a.extend(["1", "--w", "1"]);
+    fails_with(&a, &["--p", "p = 1", "V = 0"]);
+    let mut a = base.to_vec();
+    a.extend(["3", "--w", "-100"]);
+    fails_with(&a, &["--w", "not positive definite", "G"]);
+    let mut a = base.to_vec();
+    a.extend(["3", "--w", "1", "--a", "zero", "--b", "zero"]);
+    fails_with(&a, &["cannot both be zero"]);
+    fails_with(
+        &[
+            "gait",
+            "--segments",
+            "1",
+            "--length",
+            "1",
+            "--w",
+            "1",
+            "--p",
+            "3",
+        ],
+        &["--segments", "N ≥ 2"],
+    );
+    fails_with(
+        &[
+            "gait",
+            "--segments",
+            "6",
+            "--length",
+            "1",
+            "--w",
+            "1",
+            "--p",
+            "inf",
+        ],
+        &["--p", "finite"],
+    );
 }

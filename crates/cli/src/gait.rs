@@ -1,0 +1,181 @@
+//! `peristalsis gait`: the optimal gait of the small-deformation regime (sections 2.2, 3.2).
+
+use crate::args::{CostArg, DirectionArg, GaitArgs};
+use crate::output::{Table, emit};
+use crate::scenario::{Source, describe};
+use anyhow::{Result, anyhow};
+use peristalsis_dynamics::{Crawler, period_displacement};
+use peristalsis_friction::PModel;
+use peristalsis_kinematics::Harmonics;
+use peristalsis_optim::{CostMatrix, GaitProblem, OptimError};
+use serde_json::{Map, json};
+use std::f64::consts::TAU;
+
+fn cost(c: CostArg) -> CostMatrix {
+    match c {
+        CostArg::Zero => CostMatrix::Zero,
+        CostArg::Identity => CostMatrix::Identity,
+        CostArg::Dissipation => CostMatrix::Dissipation,
+    }
+}
+
+fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
+    match &e {
+        OptimError::InvalidParameter {
+            name,
+            value,
+            allowed,
+        } => {
+            anyhow!(
+                "{}: {name} = {value} is not allowed: {allowed}",
+                describe(src, name)
+            )
+        }
+        OptimError::NoMotion => anyhow!("{}: {e}", describe(src, "p")),
+        OptimError::NoCost => anyhow!("{}: {e}", describe(src, "b")),
+        OptimError::NotPositiveDefinite { .. } => anyhow!("{}: {e}", describe(src, "w")),
+        _ => anyhow!("{e}"),
+    }
+}
+
+pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
+    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    if a.field_samples == 0 {
+        return Err(anyhow!(
+            "{}: field-samples must be ≥ 1",
+            describe(src, "field-samples")
+        ));
+    }
+    let problem = GaitProblem {
+        segments: a.segments,
+        length: a.length,
+        friction,
+        w: a.w,
+        period: a.period,
+        cost: a.cost,
+        a: cost(a.a),
+        b: cost(a.b),
+    };
+    let gait = problem.solve().map_err(|e| explain(e, src))?;
+    let n = a.segments;
+    let k = gait.harmonic;
+    // the left-moving gait is the time reverse of the right-moving one: ϑ_n → −ϑ_n
+    let sign = match a.direction {
+        DirectionArg::Right => 1.0,
+        DirectionArg::Left => -1.0,
+    };
+    let phases: Vec<f64> = gait
+        .phases
+        .iter()
+        .map(|x| peristalsis_optim::wrap_angle(sign * x))
+        .collect();
+    let steps: Vec<f64> = gait
+        .phase_steps
+        .iter()
+        .map(|x| peristalsis_optim::wrap_angle(sign * x))
+        .collect();
+    let ipd = peristalsis_optim::ipd_fit(&gait.moduli, &steps);
+    let predicted = sign * gait.predicted_displacement;
+
+    let mut s = Map::new();
+    s.insert("command".into(), json!("gait"));
+    s.insert("segments".into(), json!(n));
+    s.insert("length".into(), json!(a.length));
+    s.insert("p".into(), a.p.to_json());
+    s.insert("w".into(), json!(a.w));
+    s.insert("a".into(), json!(format!("{:?}", a.a).to_lowercase()));
+    s.insert("b".into(), json!(format!("{:?}", a.b).to_lowercase()));
+    s.insert("period".into(), json!(a.period));
+    s.insert("cost".into(), json!(a.cost));
+    s.insert(
+        "direction".into(),
+        json!(format!("{:?}", a.direction).to_lowercase()),
+    );
+    s.insert("eigenvalue".into(), json!(gait.eigen.lambda));
+    s.insert("second_eigenvalue".into(), json!(gait.eigen.second));
+    s.insert("relative_gap".into(), json!(gait.eigen.relative_gap));
+    s.insert("residual".into(), json!(gait.eigen.residual));
+    s.insert("harmonic".into(), json!(k));
+    s.insert("moduli".into(), json!(gait.moduli));
+    s.insert("phases".into(), json!(phases));
+    s.insert("phase_steps".into(), json!(steps));
+    s.insert(
+        "ipd".into(),
+        json!({
+            "rho": ipd.rho,
+            "step": ipd.step,
+            "theta0": ipd.theta0,
+            "max_relative_error": ipd.max_relative_error,
+            "relative_errors": ipd.relative_errors,
+        }),
+    );
+    s.insert("displacement_per_period".into(), json!(predicted));
+    // the same gait through the nonlinear dynamics of eq. (11), when it is admissible
+    let sub_period = a.period / k as f64;
+    let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
+        .map_err(|e| anyhow!("{e}"))?;
+    let crawler = Crawler::new(n, a.length, friction, 1.0).map_err(|e| anyhow!("{e}"))?;
+    match period_displacement(&crawler, &history, 0.0, 1e-12) {
+        Ok(d) => {
+            s.insert(
+                "nonlinear_displacement_per_period".into(),
+                json!(k as f64 * d),
+            );
+        }
+        Err(e) => {
+            s.insert(
+                "nonlinear_note".into(),
+                json!(format!("not evaluated: {e}")),
+            );
+        }
+    }
+    let segs = Table {
+        header: vec![
+            "segment",
+            "modulus",
+            "phase",
+            "ipd_modulus",
+            "ipd_phase",
+            "relative_error",
+        ],
+        rows: (0..n)
+            .map(|i| {
+                let j = (i + 1) as f64;
+                vec![
+                    j,
+                    gait.moduli[i],
+                    phases[i],
+                    ipd.rho,
+                    peristalsis_optim::wrap_angle(j * ipd.step + ipd.theta0),
+                    ipd.relative_errors[i],
+                ]
+            })
+            .collect(),
+    };
+    // ε*(X, t) = ρ_n sin(2πk t/T + ϑ_n) on segment n, over one period (Figure 7)
+    let m = a.field_samples;
+    let mut field = Vec::with_capacity((m + 1) * n);
+    for jt in 0..=m {
+        let t = a.period * jt as f64 / m as f64;
+        for i in 0..n {
+            let e = gait.moduli[i] * (TAU * k as f64 * t / a.period + phases[i]).sin();
+            field.push(vec![
+                t,
+                (i + 1) as f64,
+                i as f64 * a.length,
+                (i + 1) as f64 * a.length,
+                e,
+            ]);
+        }
+    }
+    let field = Table {
+        header: vec!["t", "segment", "x_left", "x_right", "strain"],
+        rows: field,
+    };
+    emit(
+        a.format,
+        s,
+        &[("gait.csv", &segs), ("field.csv", &field)],
+        a.out.as_deref(),
+    )
+}
