@@ -53,20 +53,24 @@ pub fn largest_eigenpair(
     solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
     let mut z = y.transpose().to_owned();
     solve_lower_triangular_in_place(l, z.as_mut(), Par::Seq);
-    let h = Mat::<c64>::from_fn(n, n, |i, j| {
-        // S_ij = z_ji; keep it exactly skew
-        let s = 0.5 * (z[(j, i)] - z[(i, j)]);
-        c64::new(0.0, s)
-    });
-    let evd = h.self_adjoint_eigen(Side::Lower).map_err(|_| {
-        OptimError::EigenSolver("the Hermitian eigensolver did not converge".into())
+    // S_ij = z_ji, kept exactly skew
+    let sk = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (z[(j, i)] - z[(i, j)]));
+    // The eigenvalues of iS are ±σ_i, σ_i the singular values of S; the top eigenspace of the
+    // real symmetric M = SᵀS holds x and Sx/σ for the top pair, and u = x + i Sx/σ is the
+    // eigenvector of iS for +σ (iS u = iSx − S²x/σ = σ(Sx/σ)i + σx). Real arithmetic is about
+    // four times cheaper than the complex Hermitian eigensolver.
+    let m = sk.transpose() * &sk;
+    let evd = m.self_adjoint_eigen(Side::Lower).map_err(|_| {
+        OptimError::EigenSolver("the symmetric eigensolver did not converge".into())
     })?;
-    let s = evd.S();
-    let lambda = s[n - 1].re;
-    let second = if n >= 2 {
-        s[n - 2].re
+    let mu = evd.S();
+    let lambda = mu[n - 1].max(0.0).sqrt();
+    // the eigenvalues of M come in equal pairs; the next distinct one is two places down (for
+    // odd N the lone zero eigenvalue of S sits at the bottom and does not matter here)
+    let second = if n >= 3 {
+        mu[n - 3].max(0.0).sqrt()
     } else {
-        f64::NEG_INFINITY
+        0.0
     };
     if !(lambda > 0.0) {
         return Err(OptimError::NoMotion);
@@ -75,9 +79,17 @@ pub fn largest_eigenpair(
     if relative_gap <= DEGENERACY_TOLERANCE {
         return Err(OptimError::DegenerateEigenspace { lambda, second });
     }
-    let u = evd.U().col(n - 1);
+    let x = evd.U().col(n - 1);
+    let sx = &sk * x;
+    let scale = std::f64::consts::FRAC_1_SQRT_2 / x.norm_l2();
     // e = L⁻ᵀ u, real and imaginary parts separately
-    let mut re = Mat::<f64>::from_fn(n, 2, |i, k| if k == 0 { u[i].re } else { u[i].im });
+    let mut re = Mat::<f64>::from_fn(n, 2, |i, k| {
+        if k == 0 {
+            scale * x[i]
+        } else {
+            scale * sx[i] / lambda
+        }
+    });
     solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
     let vector: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
     let residual = residual(v, b, lambda, &vector);
