@@ -1,7 +1,7 @@
 //! TOML scenarios: `command = "<subcommand>"` plus the subcommand's option names as keys.
 //! Errors point at the file, line and column, and list the keys allowed.
 
-use crate::args::{GaitArgs, RunArgs, SimulateArgs, WaveArgs};
+use crate::args::{Format, GaitArgs, RunArgs, SimulateArgs, WaveArgs};
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
@@ -67,6 +67,40 @@ fn parse<T: serde::de::DeserializeOwned>(src: &Source) -> Result<T> {
     })
 }
 
+/// The options every subcommand shares, which `peristalsis run` may override.
+pub trait Overrides {
+    fn outputs(&mut self) -> (&mut Format, &mut Option<PathBuf>);
+}
+
+macro_rules! overrides {
+    ($($t:ty),*) => {$(
+        impl Overrides for $t {
+            fn outputs(&mut self) -> (&mut Format, &mut Option<PathBuf>) {
+                (&mut self.format, &mut self.out)
+            }
+        }
+    )*};
+}
+overrides!(WaveArgs, SimulateArgs, GaitArgs);
+
+/// Parses the scenario as the options of one subcommand, applies the command-line overrides
+/// and runs it.
+fn dispatch<T: serde::de::DeserializeOwned + Overrides>(
+    src: &Source,
+    r: RunArgs,
+    run: fn(T, Option<&Source>) -> Result<()>,
+) -> Result<()> {
+    let mut a: T = parse(src)?;
+    let (format, out) = a.outputs();
+    if let Some(f) = r.format {
+        *format = f;
+    }
+    if r.out.is_some() {
+        *out = r.out;
+    }
+    run(a, Some(src))
+}
+
 pub fn run(r: RunArgs) -> Result<()> {
     let text = std::fs::read_to_string(&r.file)
         .map_err(|e| anyhow!("cannot read scenario {}: {e}", r.file.display()))?;
@@ -94,36 +128,9 @@ pub fn run(r: RunArgs) -> Result<()> {
         ),
     };
     match command.as_str() {
-        "wave" => {
-            let mut a: WaveArgs = parse(&src)?;
-            if let Some(f) = r.format {
-                a.format = f;
-            }
-            if r.out.is_some() {
-                a.out = r.out;
-            }
-            crate::wave::run(a, Some(&src))
-        }
-        "simulate" => {
-            let mut a: SimulateArgs = parse(&src)?;
-            if let Some(f) = r.format {
-                a.format = f;
-            }
-            if r.out.is_some() {
-                a.out = r.out;
-            }
-            crate::simulate::run(a, Some(&src))
-        }
-        "gait" => {
-            let mut a: GaitArgs = parse(&src)?;
-            if let Some(f) = r.format {
-                a.format = f;
-            }
-            if r.out.is_some() {
-                a.out = r.out;
-            }
-            crate::gait::run(a, Some(&src))
-        }
+        "wave" => dispatch(&src, r, crate::wave::run),
+        "simulate" => dispatch(&src, r, crate::simulate::run),
+        "gait" => dispatch(&src, r, crate::gait::run),
         other => bail!(
             "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\"",
             src.key_position("command")
