@@ -97,7 +97,9 @@ pub fn emit(
                 let width = map.keys().map(|k| k.len()).max().unwrap_or(0);
                 for (k, v) in map {
                     let shown = match v {
-                        Value::Number(n) if n.is_f64() => n.as_f64().map(fmt_num).unwrap_or_default(),
+                        Value::Number(n) if n.is_f64() => {
+                            n.as_f64().map(fmt_num).unwrap_or_default()
+                        }
                         Value::Number(n) => n.to_string(),
                         Value::String(s) => s.clone(),
                         other => other.to_string(),
