@@ -3,4 +3,5 @@
 mod closed_forms;
 mod discrete;
 mod optim;
+mod periodic;
 mod symmetry;

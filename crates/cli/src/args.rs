@@ -325,6 +325,11 @@ pub struct GaitArgs {
     #[arg(long, value_enum, default_value_t = DirectionArg::Right)]
     #[serde(default)]
     pub direction: DirectionArg,
+    /// The periodic (infinite) crawler: Σε_n = 0, circulant u-matrices, exact peristalsis
+    /// (supports a = zero with b = dissipation or identity)
+    #[arg(long)]
+    #[serde(default)]
+    pub periodic: bool,
     /// Time samples per period in field.csv
     #[arg(long, default_value_t = 50)]
     #[serde(default = "default_field_samples")]

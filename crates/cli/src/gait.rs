@@ -38,6 +38,99 @@ fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
     }
 }
 
+/// The optimal gait of the periodic crawler (exact peristalsis), in the shape of the finite one.
+fn periodic_gait(
+    a: &GaitArgs,
+    friction: PModel,
+    src: Option<&Source>,
+) -> Result<peristalsis_optim::OptimalGait> {
+    use faer::c64;
+    let identity = match (a.a, a.b) {
+        (CostArg::Zero, CostArg::Dissipation) => false,
+        (CostArg::Zero, CostArg::Identity) => true,
+        _ => {
+            return Err(anyhow!(
+                "{}: --periodic supports a = zero with b = dissipation or identity",
+                describe(src, "a")
+            ));
+        }
+    };
+    for (name, v) in [("period", a.period), ("cost", a.cost)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(anyhow!(
+                "{}: {name} = {v} is not allowed: a finite number > 0",
+                describe(src, name)
+            ));
+        }
+    }
+    let n = a.segments;
+    let opt = peristalsis_optim::periodic_optimum_with(n, a.length, friction, a.w, identity)
+        .map_err(|e| explain(e, src))?;
+    let k = opt.wavenumber;
+    let theta = TAU * k as f64 / n as f64;
+    // eigenvector of +|μ| in ε-coordinates: f_k if μ_k > 0, its conjugate otherwise
+    let sgn = if opt.mode_eigenvalues[k] > 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    let e: Vec<c64> = (0..n)
+        .map(|j| c64::from_polar(1.0, sgn * theta * j as f64))
+        .collect();
+    // cost of ε = Re(a e^{2πit/T}): (T/2)(2π/T)² a^H B a
+    let b = if identity {
+        faer::Mat::<f64>::identity(n, n)
+    } else {
+        peristalsis_optim::g_matrix(n, a.length, a.w).map_err(|e| explain(e, src))?
+    };
+    let mut ebe = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            ebe += (e[i].conj() * e[j]).re * b[(i, j)];
+        }
+    }
+    let omega = TAU / a.period;
+    let alpha = (2.0 * a.cost / (a.period * omega * omega * ebe)).sqrt();
+    let amplitudes: Vec<c64> = e.iter().map(|z| z.conj() * alpha).collect();
+    let moduli: Vec<f64> = amplitudes.iter().map(|z| z.norm()).collect();
+    let arg0 = amplitudes[0].arg();
+    let phases: Vec<f64> = amplitudes
+        .iter()
+        .map(|z| peristalsis_optim::wrap_angle(z.arg() - arg0))
+        .collect();
+    let phase_steps: Vec<f64> = phases
+        .windows(2)
+        .map(|w| peristalsis_optim::wrap_angle(w[1] - w[0]))
+        .collect();
+    let ipd = peristalsis_optim::ipd_fit(&moduli, &phase_steps);
+    let mu = opt.eigenvalue;
+    let mut sorted: Vec<f64> = opt.mode_eigenvalues.iter().map(|m| m.abs()).collect();
+    sorted.sort_by(|x, y| y.total_cmp(x));
+    // each |μ| appears twice (modes k and N − k); the next distinct value is the gap
+    let second = sorted
+        .iter()
+        .copied()
+        .find(|&m| m < mu * (1.0 - 1e-12))
+        .unwrap_or(0.0);
+    Ok(peristalsis_optim::OptimalGait {
+        eigen: peristalsis_optim::Eigenpair {
+            lambda: mu,
+            vector: e,
+            second,
+            relative_gap: (mu - second) / mu,
+            residual: 0.0,
+        },
+        harmonic: 1,
+        amplitudes,
+        moduli,
+        phases,
+        phase_steps,
+        ipd,
+        predicted_displacement: mu * a.cost * a.period / TAU,
+        harmonics_examined: vec![(1, mu * a.cost * a.period / TAU)],
+    })
+}
+
 pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.field_samples == 0 {
@@ -56,7 +149,11 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
         a: cost(a.a),
         b: cost(a.b),
     };
-    let gait = problem.solve().map_err(|e| explain(e, src))?;
+    let gait = if a.periodic {
+        periodic_gait(&a, friction, src)?
+    } else {
+        problem.solve().map_err(|e| explain(e, src))?
+    };
     let n = a.segments;
     let k = gait.harmonic;
     // the left-moving gait is the time reverse of the right-moving one: ϑ_n → −ϑ_n
@@ -96,6 +193,17 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
     s.insert("relative_gap".into(), json!(gait.eigen.relative_gap));
     s.insert("residual".into(), json!(gait.eigen.residual));
     s.insert("harmonic".into(), json!(k));
+    s.insert("periodic".into(), json!(a.periodic));
+    if a.periodic {
+        // the wavenumber is the number of waves along the N segments: 2πk/N per segment
+        let steps0 = gait.phase_steps.first().copied().unwrap_or(0.0).abs();
+        let kw = (steps0 * n as f64 / TAU).round() as usize;
+        s.insert("wavenumber".into(), json!(kw));
+        s.insert(
+            "wavenumber_formula".into(),
+            json!(peristalsis_optim::wavenumber_formula(n, a.length, a.w)),
+        );
+    }
     s.insert("moduli".into(), json!(gait.moduli));
     s.insert("phases".into(), json!(phases));
     s.insert("phase_steps".into(), json!(steps));
@@ -115,18 +223,25 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
     let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
         .map_err(|e| anyhow!("{e}"))?;
     let crawler = Crawler::new(n, a.length, friction, 1.0).map_err(|e| anyhow!("{e}"))?;
-    match period_displacement(&crawler, &history, 0.0, 1e-12) {
-        Ok(d) => {
-            s.insert(
-                "nonlinear_displacement_per_period".into(),
-                json!(k as f64 * d),
-            );
-        }
-        Err(e) => {
-            s.insert(
-                "nonlinear_note".into(),
-                json!(format!("not evaluated: {e}")),
-            );
+    if a.periodic {
+        s.insert(
+            "nonlinear_note".into(),
+            json!("not evaluated: the nonlinear dynamics (eq. 11) is that of the finite crawler"),
+        );
+    } else {
+        match period_displacement(&crawler, &history, 0.0, 1e-12) {
+            Ok(d) => {
+                s.insert(
+                    "nonlinear_displacement_per_period".into(),
+                    json!(k as f64 * d),
+                );
+            }
+            Err(e) => {
+                s.insert(
+                    "nonlinear_note".into(),
+                    json!(format!("not evaluated: {e}")),
+                );
+            }
         }
     }
     let segs = Table {

@@ -492,3 +492,58 @@ fn gait_bad_input_says_why() {
         &["--p", "finite"],
     );
 }
+
+#[test]
+fn gait_periodic_is_exact_peristalsis() {
+    for (n, w) in [(8usize, 10.0f64), (30, 0.0), (25, 1.0)] {
+        let (ns, ws) = (n.to_string(), w.to_string());
+        let v = json(&[
+            "gait",
+            "--segments",
+            &ns,
+            "--length",
+            "1",
+            "--p",
+            "100",
+            "--w",
+            &ws,
+            "--periodic",
+            "--format",
+            "json",
+        ]);
+        let k = v["wavenumber"].as_u64().unwrap() as usize;
+        assert!(k >= 1 && k <= n / 2);
+        let kappa = num(&v, "wavenumber_formula");
+        assert!(
+            k == (kappa.floor() as usize).max(1) || k == (kappa.ceil() as usize).min(n / 2),
+            "k={k} κ={kappa}"
+        );
+        let moduli = arr(&v, "moduli");
+        assert!(
+            moduli
+                .iter()
+                .all(|m| (m - moduli[0]).abs() <= 1e-12 * moduli[0])
+        );
+        let step = std::f64::consts::TAU * k as f64 / n as f64;
+        for s in arr(&v, "phase_steps") {
+            assert!((s.abs() - step).abs() < 1e-12, "{s} vs ±{step}");
+        }
+        assert!(v["ipd"]["max_relative_error"].as_f64().unwrap() < 1e-12);
+    }
+    // w = 0: one wave every three segments
+    let v = json(&[
+        "gait",
+        "--segments",
+        "30",
+        "--length",
+        "1",
+        "--p",
+        "100",
+        "--w",
+        "0",
+        "--periodic",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["wavenumber"], 10);
+}

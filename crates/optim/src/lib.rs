@@ -11,10 +11,14 @@
 pub mod eigen;
 pub mod gait;
 pub mod matrices;
+pub mod periodic;
 
 pub use eigen::{Eigenpair, largest_eigenpair};
 pub use gait::{CostMatrix, GaitProblem, IpdFit, OptimalGait, ipd_fit, wrap_angle};
 pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
+pub use periodic::{
+    PeriodicOptimum, periodic_optimum, periodic_optimum_with, u_matrices, wavenumber_formula,
+};
 
 use peristalsis_dynamics::DynamicsError;
 use peristalsis_friction::FrictionError;

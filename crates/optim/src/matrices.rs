@@ -23,7 +23,7 @@ use faer::Mat;
 use peristalsis_dynamics::Crawler;
 use peristalsis_friction::{Exponent, PModel};
 
-fn check(n: usize, length: f64) -> Result<(), OptimError> {
+pub(crate) fn check(n: usize, length: f64) -> Result<(), OptimError> {
     if n < 2 {
         return Err(OptimError::InvalidParameter {
             name: "segments",
@@ -41,20 +41,35 @@ fn check(n: usize, length: f64) -> Result<(), OptimError> {
     Ok(())
 }
 
+/// The exponent as a finite number; `p = ∞` has no small-deformation theory.
+pub(crate) fn finite_p(friction: PModel) -> Result<f64, OptimError> {
+    match friction.exponent() {
+        Exponent::Finite(p) => Ok(p),
+        Exponent::Infinite => Err(OptimError::InvalidParameter {
+            name: "p",
+            value: f64::INFINITY,
+            allowed: "a finite p: V is proportional to p − 1, so the small-deformation theory has no p = ∞ limit",
+        }),
+    }
+}
+
+pub(crate) fn check_w(w: f64) -> Result<(), OptimError> {
+    if w.is_finite() {
+        Ok(())
+    } else {
+        Err(OptimError::InvalidParameter {
+            name: "w",
+            value: w,
+            allowed: "a finite number (w ≥ 0 keeps G positive definite)",
+        })
+    }
+}
+
 /// `V = skw(∂v/∂ε at 0)`, closed form (see the module docs). Fails for `p = ∞` (V grows like
 /// `p − 1`) and for `N < 2`.
 pub fn v_matrix(n: usize, length: f64, friction: PModel) -> Result<Mat<f64>, OptimError> {
     check(n, length)?;
-    let p = match friction.exponent() {
-        Exponent::Finite(p) => p,
-        Exponent::Infinite => {
-            return Err(OptimError::InvalidParameter {
-                name: "p",
-                value: f64::INFINITY,
-                allowed: "a finite p: V is proportional to p − 1, so the small-deformation theory has no p = ∞ limit",
-            });
-        }
-    };
+    let p = finite_p(friction)?;
     let nf = n as f64;
     let scale = length * (p - 1.0) / (2.0 * nf * nf);
     Ok(Mat::from_fn(n, n, |i, j| {
@@ -71,13 +86,7 @@ pub fn v_matrix(n: usize, length: f64, friction: PModel) -> Result<Mat<f64>, Opt
 /// `G = D(0) + w I`, closed form of section 3.2.
 pub fn g_matrix(n: usize, length: f64, w: f64) -> Result<Mat<f64>, OptimError> {
     check(n, length)?;
-    if !w.is_finite() {
-        return Err(OptimError::InvalidParameter {
-            name: "w",
-            value: w,
-            allowed: "a finite number (w ≥ 0 keeps G positive definite)",
-        });
-    }
+    check_w(w)?;
     let nf = n as f64;
     let l3 = length.powi(3);
     Ok(Mat::from_fn(n, n, |i0, j0| {

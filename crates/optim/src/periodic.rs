@@ -1,0 +1,269 @@
+//! The periodic ("infinite") crawler of section 3.2, "The Edge-Effect", eqs. (35)–(42).
+//!
+//! Periodicity of `u` imposes `Σ_n ε_n = 0` (eq. 37). With `ε = J_per u` (eq. 40–41) the
+//! matrices `V_u* = J_perᵀ V J_per` and `G_u* = J_perᵀ G J_per` are circulant, so the Fourier
+//! modes `f_k = (e^{2πikn/N})_n` diagonalise both and the pencil `(iV_u*, G_u*)` has the mode
+//! eigenvalues `μ_k = i v̂_k / ĝ_k`, `v̂_k = Σ_j c^V_j e^{2πijk/N}`, `ĝ_k = Σ_j c^G_j e^{2πijk/N}`
+//! (`c` the first rows). The constant mode `k = 0` is the kernel of `J_per` (both circulants
+//! vanish on it) and is excluded. The optimal periodic gait is the mode `k*` with the largest
+//! `μ_k` — exact peristalsis, wavenumber `k*`, phase step `2πk*/N`.
+//!
+//! First rows in O(N): `J_per e_0 = (e_0 − e_1)/L`, so `c^V = ((V_0 − V_1)/L) J_per` with `V_i`
+//! the rows of `V` (closed form), and likewise for `G`. The mode eigenvalues come from one FFT
+//! of each first row (rustfft).
+//!
+//! **Wavenumber.** Both circulants have the band structure seen in the first rows: `c^V` is
+//! non-zero only at `j = ±1` (`c^V_{±1} = ±(p−1)/(2NL)`), and `c^G` takes one value `c₀` at
+//! `j = 0`, `c₁` at `j = ±1` and a constant `c'` elsewhere. For `k ≠ 0` this gives
+//! `μ(θ) = −2c^V_1 sin θ / (c₀ − c' + 2(c₁ − c') cos θ)`, `θ = 2πk/N`, whose only critical point
+//! in `(0, π)` is `cos θ* = −2(c₁ − c')/(c₀ − c')`; with the closed forms of V and G this is the
+//! paper's `cos θ* = ½(6w − L³)/(3w + L³)`. So `μ` is unimodal in `θ` and **the optimal
+//! wavenumber is `⌊κ⌋` or `⌈κ⌉` (whichever has the larger `μ`, clamped to `1..=⌊N/2⌋`), with
+//! `κ = N θ*/(2π)`** — the precise meaning of the paper's "an integer close to". The tests
+//! check the unimodality claim and this relation against the FFT eigenvalues.
+
+use crate::OptimError;
+use crate::matrices::{g_matrix, v_matrix};
+use faer::Mat;
+use peristalsis_friction::PModel;
+use rustfft::FftPlanner;
+use rustfft::num_complex::Complex;
+use std::f64::consts::TAU;
+
+/// `J_per` of eq. (41): `(1/L)` on the diagonal, `−1/L` below it and in the top-right corner.
+pub fn j_periodic(n: usize, length: f64) -> Mat<f64> {
+    Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            1.0 / length
+        } else if j + 1 == i || (i == 0 && j == n - 1) {
+            -1.0 / length
+        } else {
+            0.0
+        }
+    })
+}
+
+/// `J` of eq. (15) as a faer matrix.
+pub fn j_finite(n: usize, length: f64) -> Mat<f64> {
+    Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            1.0 / length
+        } else if j + 1 == i {
+            -1.0 / length
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The u-coordinate matrices of the finite and the periodic crawler and the corrections
+/// `E_V = JᵀVJ − J_perᵀVJ_per`, `E_G = JᵀGJ − J_perᵀGJ_per` (computed, not copied: the
+/// extraction lost their entries).
+#[derive(Debug, Clone)]
+pub struct UMatrices {
+    pub v_u: Mat<f64>,
+    pub g_u: Mat<f64>,
+    pub v_u_star: Mat<f64>,
+    pub g_u_star: Mat<f64>,
+    pub e_v: Mat<f64>,
+    pub e_g: Mat<f64>,
+}
+
+/// Dense `V_u, G_u, V_u*, G_u*, E_V, E_G` (O(N³); for checks and small N).
+pub fn u_matrices(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+) -> Result<UMatrices, OptimError> {
+    let v = v_matrix(n, length, friction)?;
+    let g = g_matrix(n, length, w)?;
+    let j = j_finite(n, length);
+    let jp = j_periodic(n, length);
+    let v_u = j.transpose() * &v * &j;
+    let g_u = j.transpose() * &g * &j;
+    let v_u_star = jp.transpose() * &v * &jp;
+    let g_u_star = jp.transpose() * &g * &jp;
+    let e_v = &v_u - &v_u_star;
+    let e_g = &g_u - &g_u_star;
+    Ok(UMatrices {
+        v_u,
+        g_u,
+        v_u_star,
+        g_u_star,
+        e_v,
+        e_g,
+    })
+}
+
+/// First rows of the circulants `V_u*` and `G_u*` in O(N) from the closed forms.
+pub fn circulant_rows(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+) -> Result<(Vec<f64>, Vec<f64>), OptimError> {
+    // rows 0 and 1 of V and G from the closed forms (O(N) entries each)
+    let row = |m: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+        let d: Vec<f64> = (0..n).map(|j| (m(0, j) - m(1, j)) / length).collect();
+        // (d J_per)_j = (d_j − d_{j+1 mod N}) / L
+        (0..n).map(|j| (d[j] - d[(j + 1) % n]) / length).collect()
+    };
+    // small dense evaluations of single entries through the closed forms
+    let v = v_entry(n, length, friction)?;
+    let g = g_entry(n, length, w)?;
+    Ok((row(&v), row(&g)))
+}
+
+fn v_entry(
+    n: usize,
+    length: f64,
+    friction: PModel,
+) -> Result<impl Fn(usize, usize) -> f64, OptimError> {
+    crate::matrices::check(n, length)?;
+    let p = crate::matrices::finite_p(friction)?;
+    let nf = n as f64;
+    let scale = length * (p - 1.0) / (2.0 * nf * nf);
+    Ok(move |i: usize, j: usize| {
+        if i < j {
+            scale * (nf + i as f64 - j as f64)
+        } else if i > j {
+            -scale * (nf + j as f64 - i as f64)
+        } else {
+            0.0
+        }
+    })
+}
+
+fn g_entry(n: usize, length: f64, w: f64) -> Result<impl Fn(usize, usize) -> f64, OptimError> {
+    crate::matrices::check(n, length)?;
+    crate::matrices::check_w(w)?;
+    let nf = n as f64;
+    let l3 = length.powi(3);
+    Ok(move |i0: usize, j0: usize| {
+        let (i, j) = ((i0 + 1) as f64, (j0 + 1) as f64);
+        if i0 == j0 {
+            l3 / (12.0 * nf) * (4.0 * nf * (3.0 * i - 2.0) - 3.0 * (2.0 * i - 1.0).powi(2)) + w
+        } else {
+            let (a, b) = if i0 < j0 { (i, j) } else { (j, i) };
+            l3 / (4.0 * nf) * (2.0 * a - 1.0) * (2.0 * (nf - b) + 1.0)
+        }
+    })
+}
+
+/// The mode eigenvalues `μ_k` of `(iV_u*, G_u*)` for `k = 0..N` (`μ_0 = 0` by convention: the
+/// constant mode is the kernel of `J_per`), by FFT of the first rows.
+pub fn mode_eigenvalues(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+) -> Result<Vec<f64>, OptimError> {
+    let (cv, cg) = circulant_rows(n, length, friction, w)?;
+    mode_eigenvalues_for(&cv, &cg)
+}
+
+/// First row of `J_perᵀ J_per` (the identity cost in u-coordinates): `(2, −1, 0, …, 0, −1)/L²`.
+pub fn identity_row(n: usize, length: f64) -> Vec<f64> {
+    let mut r = vec![0.0; n];
+    let l2 = length * length;
+    r[0] += 2.0 / l2;
+    r[1 % n] -= 1.0 / l2;
+    r[(n - 1) % n] -= 1.0 / l2;
+    r
+}
+
+/// `μ_k = i v̂_k / m̂_k` for the circulant first rows `cv` (of `V_u*`) and `cm` (of the cost).
+pub fn mode_eigenvalues_for(cv: &[f64], cg: &[f64]) -> Result<Vec<f64>, OptimError> {
+    let n = cv.len();
+    let mut planner = FftPlanner::<f64>::new();
+    // Σ_j c_j e^{+2πijk/N} is the inverse transform (unnormalised)
+    let fft = planner.plan_fft_inverse(n);
+    let mut bv: Vec<Complex<f64>> = cv.iter().map(|&x| Complex::new(x, 0.0)).collect();
+    let mut bg: Vec<Complex<f64>> = cg.iter().map(|&x| Complex::new(x, 0.0)).collect();
+    fft.process(&mut bv);
+    fft.process(&mut bg);
+    let mut mu = vec![0.0; n];
+    for k in 1..n {
+        // i v̂_k / ĝ_k: v̂ is imaginary (skew), ĝ real and positive for k ≠ 0
+        let num = Complex::new(0.0, 1.0) * bv[k];
+        if !(bg[k].re > 0.0) {
+            return Err(OptimError::NotPositiveDefinite {
+                matrix: "G_u* (the periodic cost)",
+                pivot: k + 1,
+            });
+        }
+        mu[k] = num.re / bg[k].re;
+    }
+    Ok(mu)
+}
+
+/// The optimal periodic gait: wavenumber `k*` in `1..=⌊N/2⌋`, its eigenvalue, and the
+/// continuous maximiser `κ = Nθ*/(2π)` of the paper's formula.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicOptimum {
+    pub wavenumber: usize,
+    pub eigenvalue: f64,
+    /// `N/(2π) arccos(½(6w − L³)/(3w + L³))`.
+    pub kappa: f64,
+    /// All `μ_k`, `k = 0..N`.
+    pub mode_eigenvalues: Vec<f64>,
+}
+
+/// The paper's `κ = N/(2π) arccos(½ (6w − L³)/(3w + L³))`.
+pub fn wavenumber_formula(n: usize, length: f64, w: f64) -> f64 {
+    let l3 = length.powi(3);
+    let x = (0.5 * (6.0 * w - l3) / (3.0 * w + l3)).clamp(-1.0, 1.0);
+    n as f64 / TAU * x.acos()
+}
+
+/// Solves the periodic problem (38) through its Fourier modes.
+pub fn periodic_optimum(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+) -> Result<PeriodicOptimum, OptimError> {
+    periodic_optimum_with(n, length, friction, w, false)
+}
+
+/// As [`periodic_optimum`], with the identity instead of `G` as the cost when `identity_cost`.
+pub fn periodic_optimum_with(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+    identity_cost: bool,
+) -> Result<PeriodicOptimum, OptimError> {
+    if friction.is_neutral() {
+        return Err(OptimError::NoMotion);
+    }
+    if n < 2 {
+        return Err(OptimError::InvalidParameter {
+            name: "segments",
+            value: n as f64,
+            allowed: "N ≥ 2",
+        });
+    }
+    let (cv, cg) = circulant_rows(n, length, friction, w)?;
+    let cm = if identity_cost {
+        identity_row(n, length)
+    } else {
+        cg
+    };
+    let mu = mode_eigenvalues_for(&cv, &cm)?;
+    // the ± pairs: μ_{N−k} = −μ_k; the top modulus is attained for some k ≤ N/2 up to sign
+    let (mut best, mut arg) = (f64::NEG_INFINITY, 1);
+    for (k, &m) in mu.iter().enumerate().take(n / 2 + 1).skip(1) {
+        if m.abs() > best * (1.0 + 1e-14) {
+            best = m.abs();
+            arg = k;
+        }
+    }
+    Ok(PeriodicOptimum {
+        wavenumber: arg,
+        eigenvalue: best,
+        kappa: wavenumber_formula(n, length, w),
+        mode_eigenvalues: mu,
+    })
+}

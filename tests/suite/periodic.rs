@@ -1,0 +1,136 @@
+//! The periodic crawler (section 3.2 "The Edge-Effect", "Wavenumber"): circulant u-matrices,
+//! the quasi-circulant corrections, the FFT mode eigenvalues against a dense eigensolve, and
+//! the relation between the optimal wavenumber and the paper's formula.
+
+use faer::Mat;
+use peristalsis_optim::periodic::{circulant_rows, mode_eigenvalues};
+use peristalsis_optim::{largest_eigenpair, periodic_optimum, u_matrices, wavenumber_formula};
+use peristalsis_suite::pmodel;
+use proptest::prelude::*;
+
+fn max_abs(m: &Mat<f64>) -> f64 {
+    let mut x: f64 = 0.0;
+    for i in 0..m.nrows() {
+        for j in 0..m.ncols() {
+            x = x.max(m[(i, j)].abs());
+        }
+    }
+    x
+}
+
+#[test]
+fn u_star_matrices_are_circulant_and_corrections_live_in_the_last_row_and_column() {
+    for (n, p, w) in [(3, 0.0, 0.0), (8, 100.0, 10.0), (21, 3.0, 0.5)] {
+        let u = u_matrices(n, 1.0, pmodel(p), w).unwrap();
+        let (cv, cg) = circulant_rows(n, 1.0, pmodel(p), w).unwrap();
+        for (m, row) in [(&u.v_u_star, &cv), (&u.g_u_star, &cg)] {
+            let s = max_abs(m);
+            for i in 0..n {
+                for j in 0..n {
+                    // circulant: M_ij = c_{(j − i) mod N}, with c the O(N) first row
+                    assert!(
+                        (m[(i, j)] - row[(j + n - i) % n]).abs() <= 1e-12 * s,
+                        "N={n} ({i},{j})"
+                    );
+                }
+            }
+        }
+        for (e, s) in [(&u.e_v, max_abs(&u.v_u)), (&u.e_g, max_abs(&u.g_u))] {
+            for i in 0..n - 1 {
+                for j in 0..n - 1 {
+                    assert!(
+                        e[(i, j)].abs() <= 1e-12 * s,
+                        "N={n}: E has an entry at ({i},{j})"
+                    );
+                }
+            }
+            assert!(max_abs(e) > 1e-6 * s, "the correction is not zero");
+        }
+    }
+}
+
+#[test]
+fn fft_mode_eigenvalues_match_a_dense_eigensolve() {
+    for n in [3usize, 8, 17, 40, 80] {
+        for (p, w) in [(100.0, 1.0), (0.0, 10.0), (5.0, 0.0)] {
+            let u = u_matrices(n, 1.0, pmodel(p), w).unwrap();
+            // the constant vector spans the common kernel; adding 𝟙𝟙ᵀ to G_u* makes it definite
+            // without moving the other eigenvalues
+            let g = Mat::from_fn(n, n, |i, j| u.g_u_star[(i, j)] + 1.0);
+            let dense = largest_eigenpair(&u.v_u_star, &g, "G_u* + 11ᵀ").unwrap();
+            let opt = periodic_optimum(n, 1.0, pmodel(p), w).unwrap();
+            assert!(
+                (dense.lambda - opt.eigenvalue).abs() <= 1e-11 * opt.eigenvalue,
+                "N={n} p={p} w={w}: dense {} vs FFT {}",
+                dense.lambda,
+                opt.eigenvalue
+            );
+            // the dense eigenvector is the Fourier mode of the optimal wavenumber
+            let e = &dense.vector;
+            let k = opt.wavenumber as f64;
+            let step = std::f64::consts::TAU * k / n as f64;
+            for i in 1..n {
+                let r = e[i] / e[i - 1];
+                assert!((r.norm() - 1.0).abs() < 1e-8, "equal moduli");
+                let d = (r.arg().abs() - step).abs();
+                assert!(
+                    d < 1e-8 || opt.wavenumber * 2 == n,
+                    "phase step ±2πk/N: {} vs {step}",
+                    r.arg()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn wavenumber_limits() {
+    // w = 0: κ = N/3 exactly; w → ∞: κ → 0 and the wavenumber is 1
+    for n in [9, 30, 99] {
+        assert!((wavenumber_formula(n, 1.0, 0.0) - n as f64 / 3.0).abs() < 1e-12);
+        let k = periodic_optimum(n, 1.0, pmodel(100.0), 0.0)
+            .unwrap()
+            .wavenumber;
+        assert_eq!(k, n / 3, "N={n}");
+        assert_eq!(
+            periodic_optimum(n, 1.0, pmodel(100.0), 1e6)
+                .unwrap()
+                .wavenumber,
+            1
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// The optimal wavenumber is ⌊κ⌋ or ⌈κ⌉ (clamped to 1..=N/2), κ the paper's formula, the
+    /// mode eigenvalue is unimodal in k, and neither depends on p.
+    #[test]
+    fn wavenumber_is_floor_or_ceil_of_the_formula(
+        n in 3usize..=250, w in prop_oneof![Just(0.0), 1e-3..1e3f64], l in 0.3..3.0f64, p in prop_oneof![0.0..0.9f64, 1.5..300.0f64]
+    ) {
+        let opt = periodic_optimum(n, l, pmodel(p), w).unwrap();
+        let kappa = wavenumber_formula(n, l, w);
+        let half = n / 2;
+        let lo = (kappa.floor() as usize).clamp(1, half);
+        let hi = (kappa.ceil() as usize).clamp(1, half);
+        prop_assert!(opt.wavenumber == lo || opt.wavenumber == hi, "N={} w={}: k*={} κ={}", n, w, opt.wavenumber, kappa);
+        let mu: Vec<f64> = opt.mode_eigenvalues[1..=half].iter().map(|m| m.abs()).collect();
+        let peak = opt.wavenumber - 1;
+        for i in 0..mu.len().saturating_sub(1) {
+            if i < peak { prop_assert!(mu[i] <= mu[i + 1] * (1.0 + 1e-12)); }
+            if i >= peak { prop_assert!(mu[i + 1] <= mu[i] * (1.0 + 1e-12)); }
+        }
+        let other = periodic_optimum(n, l, pmodel(if p < 1.0 { 7.0 } else { 0.2 }), w).unwrap();
+        prop_assert_eq!(other.wavenumber, opt.wavenumber);
+    }
+}
+
+#[test]
+fn mode_eigenvalues_pair_up() {
+    let mu = mode_eigenvalues(12, 1.0, pmodel(100.0), 1.0).unwrap();
+    for k in 1..12 {
+        assert!((mu[k] + mu[12 - k]).abs() <= 1e-12 * mu[1].abs());
+    }
+}
