@@ -134,3 +134,14 @@ fn mode_eigenvalues_pair_up() {
         assert!((mu[k] + mu[12 - k]).abs() <= 1e-12 * mu[1].abs());
     }
 }
+
+#[test]
+fn two_segments_cannot_crawl_periodically() {
+    assert!(matches!(
+        periodic_optimum(2, 1.0, pmodel(3.0), 1.0),
+        Err(peristalsis_optim::OptimError::InvalidParameter {
+            name: "segments",
+            ..
+        })
+    ));
+}

@@ -238,11 +238,11 @@ pub fn periodic_optimum_with(
     if friction.is_neutral() {
         return Err(OptimError::NoMotion);
     }
-    if n < 2 {
+    if n < 3 {
         return Err(OptimError::InvalidParameter {
             name: "segments",
             value: n as f64,
-            allowed: "N ≥ 2",
+            allowed: "N ≥ 3 for the periodic crawler (with N = 2, Σε = 0 leaves the single mode k = 1 = N/2, which does not move the body)",
         });
     }
     let (cv, cg) = circulant_rows(n, length, friction, w)?;
