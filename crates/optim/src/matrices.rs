@@ -65,14 +65,18 @@ pub(crate) fn check_w(w: f64) -> Result<(), OptimError> {
     }
 }
 
-/// `V = skw(∂v/∂ε at 0)`, closed form (see the module docs). Fails for `p = ∞` (V grows like
-/// `p − 1`) and for `N < 2`.
-pub fn v_matrix(n: usize, length: f64, friction: PModel) -> Result<Mat<f64>, OptimError> {
+/// The entries `V_{ij}` (0-based) of the closed form, validated once; O(1) per entry, so
+/// structured callers (the periodic crawler) need not form the matrix.
+pub fn v_entries(
+    n: usize,
+    length: f64,
+    friction: PModel,
+) -> Result<impl Fn(usize, usize) -> f64, OptimError> {
     check(n, length)?;
     let p = finite_p(friction)?;
     let nf = n as f64;
     let scale = length * (p - 1.0) / (2.0 * nf * nf);
-    Ok(Mat::from_fn(n, n, |i, j| {
+    Ok(move |i: usize, j: usize| {
         if i < j {
             scale * (nf + i as f64 - j as f64)
         } else if i > j {
@@ -80,16 +84,20 @@ pub fn v_matrix(n: usize, length: f64, friction: PModel) -> Result<Mat<f64>, Opt
         } else {
             0.0
         }
-    }))
+    })
 }
 
-/// `G = D(0) + w I`, closed form of section 3.2.
-pub fn g_matrix(n: usize, length: f64, w: f64) -> Result<Mat<f64>, OptimError> {
+/// The entries `G_{ij}` (0-based) of the closed form of section 3.2, validated once.
+pub fn g_entries(
+    n: usize,
+    length: f64,
+    w: f64,
+) -> Result<impl Fn(usize, usize) -> f64, OptimError> {
     check(n, length)?;
     check_w(w)?;
     let nf = n as f64;
     let l3 = length.powi(3);
-    Ok(Mat::from_fn(n, n, |i0, j0| {
+    Ok(move |i0: usize, j0: usize| {
         let (i, j) = ((i0 + 1) as f64, (j0 + 1) as f64);
         if i0 == j0 {
             l3 / (12.0 * nf) * (4.0 * nf * (3.0 * i - 2.0) - 3.0 * (2.0 * i - 1.0).powi(2)) + w
@@ -97,7 +105,20 @@ pub fn g_matrix(n: usize, length: f64, w: f64) -> Result<Mat<f64>, OptimError> {
             let (a, b) = if i0 < j0 { (i, j) } else { (j, i) };
             l3 / (4.0 * nf) * (2.0 * a - 1.0) * (2.0 * (nf - b) + 1.0)
         }
-    }))
+    })
+}
+
+/// `V = skw(∂v/∂ε at 0)`, closed form (see the module docs). Fails for `p = ∞` (V grows like
+/// `p − 1`) and for `N < 2`.
+pub fn v_matrix(n: usize, length: f64, friction: PModel) -> Result<Mat<f64>, OptimError> {
+    let v = v_entries(n, length, friction)?;
+    Ok(Mat::from_fn(n, n, v))
+}
+
+/// `G = D(0) + w I`, closed form of section 3.2.
+pub fn g_matrix(n: usize, length: f64, w: f64) -> Result<Mat<f64>, OptimError> {
+    let g = g_entries(n, length, w)?;
+    Ok(Mat::from_fn(n, n, g))
 }
 
 /// The exact dissipation matrix `D(ε)` (`d₁ = ε̇·D(ε)ε̇`, divided by μ) for an admissible

@@ -23,7 +23,7 @@
 //! check the unimodality claim and this relation against the FFT eigenvalues.
 
 use crate::OptimError;
-use crate::matrices::{g_matrix, v_matrix};
+use crate::matrices::{g_entries, g_matrix, v_entries, v_matrix};
 use faer::Mat;
 use peristalsis_friction::PModel;
 use rustfft::FftPlanner;
@@ -109,46 +109,9 @@ pub fn circulant_rows(
         // (d J_per)_j = (d_j − d_{j+1 mod N}) / L
         (0..n).map(|j| (d[j] - d[(j + 1) % n]) / length).collect()
     };
-    // small dense evaluations of single entries through the closed forms
-    let v = v_entry(n, length, friction)?;
-    let g = g_entry(n, length, w)?;
+    let v = v_entries(n, length, friction)?;
+    let g = g_entries(n, length, w)?;
     Ok((row(&v), row(&g)))
-}
-
-fn v_entry(
-    n: usize,
-    length: f64,
-    friction: PModel,
-) -> Result<impl Fn(usize, usize) -> f64, OptimError> {
-    crate::matrices::check(n, length)?;
-    let p = crate::matrices::finite_p(friction)?;
-    let nf = n as f64;
-    let scale = length * (p - 1.0) / (2.0 * nf * nf);
-    Ok(move |i: usize, j: usize| {
-        if i < j {
-            scale * (nf + i as f64 - j as f64)
-        } else if i > j {
-            -scale * (nf + j as f64 - i as f64)
-        } else {
-            0.0
-        }
-    })
-}
-
-fn g_entry(n: usize, length: f64, w: f64) -> Result<impl Fn(usize, usize) -> f64, OptimError> {
-    crate::matrices::check(n, length)?;
-    crate::matrices::check_w(w)?;
-    let nf = n as f64;
-    let l3 = length.powi(3);
-    Ok(move |i0: usize, j0: usize| {
-        let (i, j) = ((i0 + 1) as f64, (j0 + 1) as f64);
-        if i0 == j0 {
-            l3 / (12.0 * nf) * (4.0 * nf * (3.0 * i - 2.0) - 3.0 * (2.0 * i - 1.0).powi(2)) + w
-        } else {
-            let (a, b) = if i0 < j0 { (i, j) } else { (j, i) };
-            l3 / (4.0 * nf) * (2.0 * a - 1.0) * (2.0 * (nf - b) + 1.0)
-        }
-    })
 }
 
 /// The mode eigenvalues `μ_k` of `(iV_u*, G_u*)` for `k = 0..N` (`μ_0 = 0` by convention: the
