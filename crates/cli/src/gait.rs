@@ -219,16 +219,16 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
     );
     s.insert("displacement_per_period".into(), json!(predicted));
     // the same gait through the nonlinear dynamics of eq. (11), when it is admissible
-    let sub_period = a.period / k as f64;
-    let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
-        .map_err(|e| anyhow!("{e}"))?;
-    let crawler = Crawler::new(n, a.length, friction, 1.0).map_err(|e| anyhow!("{e}"))?;
     if a.periodic {
         s.insert(
             "nonlinear_note".into(),
             json!("not evaluated: the nonlinear dynamics (eq. 11) is that of the finite crawler"),
         );
     } else {
+        let sub_period = a.period / k as f64;
+        let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
+            .map_err(|e| anyhow!("{e}"))?;
+        let crawler = Crawler::new(n, a.length, friction, 1.0).map_err(|e| anyhow!("{e}"))?;
         match period_displacement(&crawler, &history, 0.0, 1e-12) {
             Ok(d) => {
                 s.insert(
