@@ -1,19 +1,54 @@
 #!/usr/bin/env bash
-# Runs the simulate benchmark (criterion) and the SciPy baseline on this machine and prints
-# both timings and their ratios. Needs: python3 with numpy and scipy (pip install numpy scipy).
+# Runs criterion benches and their Python baselines on this machine and prints both timings and
+# their ratios: `simulate` against SciPy (issue 2) and the Figure 10 wavenumber map against
+# NumPy (issue 4). Usage: benches/compare.sh [simulate|fig10|all] (default all).
+# Needs: python3 with numpy and scipy (pip install numpy scipy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo bench -p peristalsis-suite --bench simulate -- --noplot 2>/dev/null | tee /tmp/peristalsis-bench.txt | grep -E "^(simulate|integrate)|time:"
-python3 benches/scipy_simulate.py | tee /tmp/peristalsis-scipy.txt
-python3 - <<'PY'
-import re
-txt = open('/tmp/peristalsis-bench.txt').read()
+which="${1:-all}"
+case "$which" in simulate|fig10|all) ;; *) echo "usage: $0 [simulate|fig10|all]" >&2; exit 2;; esac
+
+# median of a criterion result in seconds: criterion_median FILE NAME
+criterion_median() {
+    python3 - "$1" "$2" <<'PY'
+import re, sys
+txt = open(sys.argv[1]).read()
 units = {'ns': 1e-9, 'µs': 1e-6, 'us': 1e-6, 'ms': 1e-3, 's': 1.0}
-def median(name):
-    m = re.search(name + r'\s*\n?\s*time:\s*\[\S+ \S+ (\S+) (\S+)', txt)
-    return float(m.group(1)) * units[m.group(2)]
-scipy = float(re.search(r'scipy_seconds (\S+)', open('/tmp/peristalsis-scipy.txt').read()).group(1))
-for name in ['simulate_n50_p100_50periods', 'integrate_n50_p100_50periods_direct']:
-    t = median(name)
-    print(f'{name}: {t*1e3:.3f} ms; SciPy RK45 {scipy*1e3:.1f} ms; ratio {scipy/t:.0f}x')
+m = re.search(re.escape(sys.argv[2]) + r'\s*\n?\s*time:\s*\[\S+ \S+ (\S+) (\S+)', txt)
+print(float(m.group(1)) * units[m.group(2)])
 PY
+}
+
+if [[ "$which" == simulate || "$which" == all ]]; then
+    cargo bench -p peristalsis-suite --bench simulate -- --noplot 2>/dev/null | tee /tmp/peristalsis-bench.txt | grep -E "^(simulate|integrate)|time:"
+    python3 benches/scipy_simulate.py | tee /tmp/peristalsis-scipy.txt
+    scipy=$(sed -n 's/.*scipy_seconds \([^ ]*\).*/\1/p' /tmp/peristalsis-scipy.txt)
+    for name in simulate_n50_p100_50periods integrate_n50_p100_50periods_direct; do
+        t=$(criterion_median /tmp/peristalsis-bench.txt "$name")
+        python3 -c "import sys; t, s = map(float, sys.argv[2:]); print(f'{sys.argv[1]}: {t*1e3:.3f} ms; SciPy RK45 {s*1e3:.1f} ms; ratio {s/t:.0f}x')" "$name" "$t" "$scipy"
+    done
+fi
+
+if [[ "$which" == fig10 || "$which" == all ]]; then
+    # the Rust map is written before timing (FIG10_MAP) and compared point by point with NumPy's
+    FIG10_MAP=/tmp/peristalsis-fig10-map.csv cargo bench -p peristalsis-suite --bench fig10 -- --noplot \
+        2>/tmp/peristalsis-fig10-stderr.txt | tee /tmp/peristalsis-fig10-bench.txt | grep -E "^fig10|time:"
+    grep '^fig10:' /tmp/peristalsis-fig10-stderr.txt
+    python3 benches/numpy_fig10.py --out /tmp/numpy_fig10.csv | tee /tmp/peristalsis-numpy-fig10.txt
+    python3 benches/numpy_fig10.py --compare /tmp/peristalsis-fig10-map.csv --out /tmp/numpy_fig10.csv
+    args=()
+    for name in fig10_closed_form/rayon fig10_closed_form/single_thread fig10_fft/rayon fig10_fft/single_thread; do
+        args+=("$name" "$(criterion_median /tmp/peristalsis-fig10-bench.txt "$name")")
+    done
+    python3 - "${args[@]}" <<'PY'
+import re, sys
+txt = open('/tmp/peristalsis-numpy-fig10.txt').read()
+numpy = {k: float(re.search(rf'numpy_{k}_seconds (\S+)', txt).group(1)) for k in ('dense', 'rows', 'batched')}
+pairs = sys.argv[1:]
+for name, t in zip(pairs[::2], map(float, pairs[1::2])):
+    ratios = ', '.join(f'{k} {s/t:.0f}x' for k, s in numpy.items())
+    goal = 'goals met' if t < 0.1 and numpy['dense'] / t >= 900 else 'goals NOT met'
+    print(f'{name}: {t*1e3:.3f} ms; NumPy dense {numpy["dense"]:.1f} s, rows {numpy["rows"]:.2f} s, '
+          f'batched {numpy["batched"]*1e3:.0f} ms; ratios {ratios} (< 0.1 s and >= 900x dense: {goal})')
+PY
+fi

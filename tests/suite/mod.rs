@@ -4,4 +4,5 @@ mod closed_forms;
 mod discrete;
 mod optim;
 mod periodic;
+mod structured;
 mod symmetry;

@@ -4,7 +4,10 @@
 
 use faer::Mat;
 use peristalsis_optim::periodic::{circulant_rows, mode_eigenvalues};
-use peristalsis_optim::{largest_eigenpair, periodic_optimum, u_matrices, wavenumber_formula};
+use peristalsis_optim::{
+    largest_eigenpair, optimal_wavenumber, periodic_optimum, periodic_optimum_with, u_matrices,
+    wavenumber_formula,
+};
 use peristalsis_suite::pmodel;
 use proptest::prelude::*;
 
@@ -144,4 +147,46 @@ fn two_segments_cannot_crawl_periodically() {
             ..
         })
     ));
+}
+
+/// The O(1) closed-form path (`optimal_wavenumber`) agrees with the FFT of the circulant first
+/// rows on the whole Figure 10 grid (N = 3..250, w = 0 and 60 log-spaced values in [1e-3, 1e2]),
+/// for both costs and for p on either side of 1: same wavenumber, eigenvalue to 1e-11 relative (the FFT's rounding
+/// grows with N: about 1e-12 at N = 250 with the identity cost, whose k = 1 mode is ill-scaled).
+/// A different wavenumber is accepted only at a genuine tie (eigenvalues equal to 1e-12).
+#[test]
+fn closed_form_wavenumber_matches_the_fft_path_on_the_figure_10_grid() {
+    let mut ws = vec![0.0];
+    ws.extend((0..60).map(|i| 10f64.powf(-3.0 + 5.0 * i as f64 / 59.0)));
+    let mut ties = 0;
+    let mut worst: f64 = 0.0;
+    for &(p, l) in &[(100.0, 1.0), (0.3, 0.7)] {
+        for identity in [false, true] {
+            for n in 3..=250 {
+                for &w in &ws {
+                    let fft = periodic_optimum_with(n, l, pmodel(p), w, identity).unwrap();
+                    let (k, mu) = optimal_wavenumber(n, l, pmodel(p), w, identity).unwrap();
+                    let rel = (mu - fft.eigenvalue).abs() / fft.eigenvalue;
+                    worst = worst.max(rel);
+                    assert!(
+                        rel <= 1e-11,
+                        "N={n} w={w} p={p}: μ {mu} vs {}",
+                        fft.eigenvalue
+                    );
+                    if k != fft.wavenumber {
+                        let other = fft.mode_eigenvalues[k].abs();
+                        assert!(
+                            (other - fft.eigenvalue).abs() <= 1e-12 * fft.eigenvalue,
+                            "N={n} w={w} p={p}: k {k} vs {}",
+                            fft.wavenumber
+                        );
+                        ties += 1;
+                    }
+                }
+            }
+        }
+    }
+    // ties are exceptional (κ exactly half-way between two integers)
+    assert!(ties <= 10, "{ties} ties");
+    eprintln!("closed form vs FFT: worst relative difference {worst:.1e}, {ties} ties");
 }

@@ -276,6 +276,16 @@ pub enum CostArg {
     Dissipation,
 }
 
+/// Eigensolver of `peristalsis gait`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverArg {
+    Dense,
+    Structured,
+    #[default]
+    Auto,
+}
+
 /// Direction of motion of the reported gait.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -330,6 +340,20 @@ pub struct GaitArgs {
     #[arg(long)]
     #[serde(default)]
     pub periodic: bool,
+    /// Eigensolver: dense (O(N³)), structured (Fourier modes + rank-2 edge correction,
+    /// O(N log N)) or auto (structured from N ≥ 24 segments)
+    #[arg(long, value_enum, default_value_t = SolverArg::Auto)]
+    #[serde(default)]
+    pub solver: SolverArg,
+    /// Also report the K best gaits (the near-optimal band) and the gap after them (a = zero)
+    #[arg(long, value_name = "K")]
+    #[serde(default)]
+    pub band: Option<usize>,
+    /// Leave the per-segment arrays out of the JSON (with --out they are still written as
+    /// CSV; field.csv is not written)
+    #[arg(long)]
+    #[serde(default)]
+    pub summary: bool,
     /// Time samples per period in field.csv
     #[arg(long, default_value_t = 50)]
     #[serde(default = "default_field_samples")]

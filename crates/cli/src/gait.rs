@@ -1,13 +1,13 @@
 //! `peristalsis gait`: the optimal gait of the small-deformation regime (sections 2.2, 3.2).
 
-use crate::args::{CostArg, DirectionArg, GaitArgs};
-use crate::output::{Table, emit};
+use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
+use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, period_displacement};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::Harmonics;
-use peristalsis_optim::{CostMatrix, GaitProblem, OptimError};
+use peristalsis_optim::{CostMatrix, GaitProblem, OptimError, Solver};
 use serde_json::{Map, json};
 use std::f64::consts::TAU;
 
@@ -77,18 +77,23 @@ fn periodic_gait(
     let e: Vec<c64> = (0..n)
         .map(|j| c64::from_polar(1.0, sgn * theta * j as f64))
         .collect();
-    // cost of ε = Re(a e^{2πit/T}): (T/2)(2π/T)² a^H B a
-    let b = if identity {
-        faer::Mat::<f64>::identity(n, n)
+    // cost of ε = Re(a e^{2πit/T}): (T/2)(2π/T)² a^H B a. With ε = J_per u, e = f_k is
+    // J_per applied to u = L f_k/(1 − e^{−iθ}), so e^H G e = u^H G_u* u
+    // = N L² ĝ_k / (4 sin²(θ/2)), ĝ_k the mode eigenvalue of the circulant G_u*: O(N), not the
+    // O(N²) quadratic form (for the identity cost ĝ_k = 4 sin²(θ/2)/L², so e^H e = N)
+    let ebe = if identity {
+        n as f64
     } else {
-        peristalsis_optim::g_matrix(n, a.length, a.w).map_err(|e| explain(e, src))?
+        let (_, cg) = peristalsis_optim::periodic::circulant_rows(n, a.length, friction, a.w)
+            .map_err(|e| explain(e, src))?;
+        let g_hat: f64 = cg
+            .iter()
+            .enumerate()
+            .map(|(j, c)| c * (theta * j as f64).cos())
+            .sum();
+        let s = (0.5 * theta).sin();
+        n as f64 * a.length * a.length * g_hat / (4.0 * s * s)
     };
-    let mut ebe = 0.0;
-    for i in 0..n {
-        for j in 0..n {
-            ebe += (e[i].conj() * e[j]).re * b[(i, j)];
-        }
-    }
     let omega = TAU / a.period;
     let alpha = (2.0 * a.cost / (a.period * omega * omega * ebe)).sqrt();
     let amplitudes: Vec<c64> = e.iter().map(|z| z.conj() * alpha).collect();
@@ -131,7 +136,21 @@ fn periodic_gait(
     })
 }
 
+/// Relative gap below which the JSON warns that the optimum is nearly degenerate.
+const NEAR_DEGENERATE: f64 = 1e-6;
+
+/// Largest N for which the gait's nonlinear displacement is evaluated by default.
+const NONLINEAR_CHECK_MAX: usize = 5000;
+
 pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
+    // the per-segment tables only when they are written or printed (they are O(N) rows)
+    let tables = a.out.is_some() || a.format == crate::args::Format::Csv;
+    let c = compute(&a, src, tables)?;
+    emit(a.format, c.summary, &c.tables, a.out.as_deref())
+}
+
+/// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
+pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.field_samples == 0 {
         return Err(anyhow!(
@@ -149,10 +168,25 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
         a: cost(a.a),
         b: cost(a.b),
     };
+    let solver = match a.solver {
+        SolverArg::Dense => Solver::Dense,
+        SolverArg::Structured => Solver::Structured,
+        SolverArg::Auto => Solver::Auto,
+    };
     let gait = if a.periodic {
-        periodic_gait(&a, friction, src)?
+        periodic_gait(a, friction, src)?
     } else {
-        problem.solve().map_err(|e| explain(e, src))?
+        problem.solve_with(solver).map_err(|e| explain(e, src))?
+    };
+    let band = match a.band {
+        Some(k) if a.periodic => {
+            return Err(anyhow!(
+                "{}: --band is for the finite crawler (the periodic modes are listed by `mode_eigenvalues` in the library); drop --periodic or --band (K = {k})",
+                describe(src, "band")
+            ));
+        }
+        Some(k) => Some(problem.band(k, solver).map_err(|e| explain(e, src))?),
+        None => None,
     };
     let n = a.segments;
     let k = gait.harmonic;
@@ -191,8 +225,27 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
     s.insert("eigenvalue".into(), json!(gait.eigen.lambda));
     s.insert("second_eigenvalue".into(), json!(gait.eigen.second));
     s.insert("relative_gap".into(), json!(gait.eigen.relative_gap));
+    if gait.eigen.relative_gap < NEAR_DEGENERATE && !a.periodic {
+        s.insert(
+            "warning".into(),
+            json!(format!(
+                "near-degenerate optimum: the second-best gait's eigenvalue is only {:.1e} (relative) below the best, so gaits mixing the two are almost equally good (list them with --band K)",
+                gait.eigen.relative_gap
+            )),
+        );
+    }
     s.insert("residual".into(), json!(gait.eigen.residual));
     s.insert("harmonic".into(), json!(k));
+    s.insert(
+        "solver".into(),
+        json!(if a.periodic {
+            "periodic"
+        } else if solver.resolve(n) == Solver::Structured {
+            "structured"
+        } else {
+            "dense"
+        }),
+    );
     s.insert("periodic".into(), json!(a.periodic));
     if a.periodic {
         // the wavenumber is the number of waves along the N segments: 2πk/N per segment
@@ -204,25 +257,79 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
             json!(peristalsis_optim::wavenumber_formula(n, a.length, a.w)),
         );
     }
-    s.insert("moduli".into(), json!(gait.moduli));
-    s.insert("phases".into(), json!(phases));
-    s.insert("phase_steps".into(), json!(steps));
-    s.insert(
-        "ipd".into(),
-        json!({
-            "rho": ipd.rho,
-            "step": ipd.step,
-            "theta0": ipd.theta0,
-            "max_relative_error": ipd.max_relative_error,
-            "relative_errors": ipd.relative_errors,
-        }),
-    );
+    if !a.summary {
+        s.insert("moduli".into(), json!(gait.moduli));
+        s.insert("phases".into(), json!(phases));
+        s.insert("phase_steps".into(), json!(steps));
+    }
+    let mut ipd_json = json!({
+        "rho": ipd.rho,
+        "step": ipd.step,
+        "theta0": ipd.theta0,
+        "max_relative_error": ipd.max_relative_error,
+    });
+    if !a.summary {
+        ipd_json["relative_errors"] = json!(ipd.relative_errors);
+    }
+    s.insert("ipd".into(), ipd_json);
+    let mut band_table = None;
+    if let Some(b) = &band {
+        let lam1 = b.gaits[0].eigen.lambda;
+        let last = b.gaits.last().map(|g| g.eigen.lambda).unwrap_or(lam1);
+        let signed = |x: &[f64]| -> Vec<f64> {
+            x.iter()
+                .map(|v| peristalsis_optim::wrap_angle(sign * v))
+                .collect()
+        };
+        let mut bj = json!({
+            "eigenvalues": b.gaits.iter().map(|g| g.eigen.lambda).collect::<Vec<_>>(),
+            "displacements_per_period": b.gaits.iter().map(|g| sign * g.predicted_displacement).collect::<Vec<_>>(),
+            "relative_gaps": b.gaits.iter().map(|g| (lam1 - g.eigen.lambda) / lam1).collect::<Vec<_>>(),
+            "residuals": b.gaits.iter().map(|g| g.eigen.residual).collect::<Vec<_>>(),
+            "next_eigenvalue": b.next,
+            "gap_after": (last - b.next) / lam1,
+        });
+        if !a.summary {
+            bj["moduli"] = json!(b.gaits.iter().map(|g| g.moduli.clone()).collect::<Vec<_>>());
+            bj["phases"] = json!(
+                b.gaits
+                    .iter()
+                    .map(|g| signed(&g.phases))
+                    .collect::<Vec<_>>()
+            );
+        }
+        s.insert("band".into(), bj);
+        let mut rows = Vec::new();
+        for (r, g) in b.gaits.iter().enumerate() {
+            let ph = signed(&g.phases);
+            for i in 0..n {
+                rows.push(vec![
+                    (r + 1) as f64,
+                    (i + 1) as f64,
+                    g.eigen.lambda,
+                    g.moduli[i],
+                    ph[i],
+                ]);
+            }
+        }
+        band_table = Some(Table {
+            header: vec!["rank", "segment", "eigenvalue", "modulus", "phase"],
+            rows,
+        });
+    }
     s.insert("displacement_per_period".into(), json!(predicted));
     // the same gait through the nonlinear dynamics of eq. (11), when it is admissible
     if a.periodic {
         s.insert(
             "nonlinear_note".into(),
             json!("not evaluated: the nonlinear dynamics (eq. 11) is that of the finite crawler"),
+        );
+    } else if n > NONLINEAR_CHECK_MAX {
+        s.insert(
+            "nonlinear_note".into(),
+            json!(format!(
+                "not evaluated: N > {NONLINEAR_CHECK_MAX} (the time quadrature of eq. 11 costs O(N) per node; use `peristalsis simulate` on gait.csv)"
+            )),
         );
     } else {
         let sub_period = a.period / k as f64;
@@ -243,6 +350,12 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
                 );
             }
         }
+    }
+    if !tables {
+        return Ok(Computed {
+            summary: s,
+            tables: vec![],
+        });
     }
     let segs = Table {
         header: vec![
@@ -267,6 +380,13 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
             })
             .collect(),
     };
+    let mut tables = vec![("gait.csv", segs)];
+    if let Some(t) = band_table {
+        tables.push(("band.csv", t));
+    }
+    if a.summary {
+        return Ok(Computed { summary: s, tables });
+    }
     // ε*(X, t) = ρ_n sin(2πk t/T + ϑ_n) on segment n, over one period (Figure 7)
     let m = a.field_samples;
     let mut field = Vec::with_capacity((m + 1) * n);
@@ -287,10 +407,6 @@ pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
         header: vec!["t", "segment", "x_left", "x_right", "strain"],
         rows: field,
     };
-    emit(
-        a.format,
-        s,
-        &[("gait.csv", &segs), ("field.csv", &field)],
-        a.out.as_deref(),
-    )
+    tables.push(("field.csv", field));
+    Ok(Computed { summary: s, tables })
 }

@@ -8,8 +8,10 @@ mod args;
 mod gait;
 mod gait_csv;
 mod output;
+mod plot;
 mod scenario;
 mod simulate;
+mod sweep;
 mod wave;
 
 use clap::{Parser, Subcommand};
@@ -35,6 +37,11 @@ enum Command {
     /// Run a TOML scenario file (`command = "wave"`, `"simulate"` or `"gait"`; other keys =
     /// option names)
     Run(args::RunArgs),
+    /// Run a computation over a grid of its numeric options (TOML sweep file with [grid]):
+    /// parallel, checkpointed, resumable, shardable; CSV in grid order, heatmap for 2D grids
+    Sweep(sweep::SweepArgs),
+    /// Join the shard directories of one sweep into the CSV a single run writes
+    Merge(sweep::MergeArgs),
 }
 
 fn main() -> ExitCode {
@@ -46,11 +53,13 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a, None),
         Command::Gait(a) => gait::run(a, None),
         Command::Run(r) => scenario::run(r),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => sweep::merge(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {e:#}");
             ExitCode::from(1)
         }
     }

@@ -6,6 +6,13 @@ use serde_json::{Map, Value};
 use std::io::Write;
 use std::path::Path;
 
+/// What a computation returns: its summary and its named CSV tables (the first one is what
+/// `--format csv` prints).
+pub struct Computed {
+    pub summary: Map<String, Value>,
+    pub tables: Vec<(&'static str, Table)>,
+}
+
 /// A CSV table: header and rows of numbers.
 pub struct Table {
     pub header: Vec<&'static str>,
@@ -34,21 +41,26 @@ pub fn fmt_num(x: f64) -> String {
     }
 }
 
-/// Refuses non-finite numbers anywhere in the summary (they would print as `null`).
+/// Refuses non-finite numbers anywhere in the summary (they would print as `null`). The path
+/// of the offending entry is built only on failure.
 pub fn check_finite(v: &Value, path: &str) -> Result<()> {
-    match v {
-        Value::Number(n) if n.as_f64().is_some_and(|x| !x.is_finite()) => {
-            anyhow::bail!("numerical failure: {path} is not finite")
+    fn bad(v: &Value) -> Option<String> {
+        match v {
+            Value::Number(n) if n.as_f64().is_some_and(|x| !x.is_finite()) => Some(String::new()),
+            Value::Null => Some(String::new()),
+            Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .find_map(|(i, x)| bad(x).map(|p| format!("[{i}]{p}"))),
+            Value::Object(o) => o
+                .iter()
+                .find_map(|(k, x)| bad(x).map(|p| format!(".{k}{p}"))),
+            _ => None,
         }
-        Value::Null => anyhow::bail!("numerical failure: {path} is not a finite number"),
-        Value::Array(a) => a
-            .iter()
-            .enumerate()
-            .try_for_each(|(i, x)| check_finite(x, &format!("{path}[{i}]"))),
-        Value::Object(o) => o
-            .iter()
-            .try_for_each(|(k, x)| check_finite(x, &format!("{path}.{k}"))),
-        _ => Ok(()),
+    }
+    match bad(v) {
+        Some(p) => anyhow::bail!("numerical failure: {path}{p} is not a finite number"),
+        None => Ok(()),
     }
 }
 
@@ -72,13 +84,13 @@ pub fn write_atomic(dir: &Path, name: &str, contents: &str) -> Result<()> {
 pub fn emit(
     format: crate::args::Format,
     summary: Map<String, Value>,
-    tables: &[(&str, &Table)],
+    tables: &[(&'static str, Table)],
     out: Option<&Path>,
 ) -> Result<()> {
     let summary = Value::Object(summary);
     check_finite(&summary, "summary")?;
     let json = serde_json::to_string_pretty(&summary)? + "\n";
-    let csv = tables[0].1.to_csv();
+    let csv = tables.first().map(|t| t.1.to_csv()).unwrap_or_default();
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create output directory {}", dir.display()))?;

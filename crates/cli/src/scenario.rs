@@ -115,6 +115,14 @@ pub fn run(r: RunArgs) -> Result<()> {
             .unwrap_or_else(|| src.path.display().to_string());
         anyhow!("{at}: {}", e.message().trim())
     })?;
+    if table.contains_key("grid") {
+        bail!(
+            "{}: this file has a [grid]: it is a sweep; run it with `peristalsis sweep {}`",
+            src.key_position("[grid]")
+                .unwrap_or_else(|| src.path.display().to_string()),
+            src.path.display()
+        );
+    }
     let command = match table.get("command") {
         Some(toml::Value::String(s)) => s.clone(),
         Some(other) => bail!(

@@ -1,7 +1,7 @@
 //! `peristalsis simulate`: the N-segment crawler of section 2.2.
 
 use crate::args::{InterpolationArg, SimulateArgs};
-use crate::output::{Table, emit};
+use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
 use anyhow::{Result, anyhow};
@@ -14,6 +14,12 @@ use serde_json::{Map, json};
 use std::f64::consts::TAU;
 
 pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
+    let c = compute(&a, src, true)?;
+    emit(a.format, c.summary, &c.tables, a.out.as_deref())
+}
+
+/// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
+pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if !(a.period.is_finite() && a.period > 0.0) {
         return Err(anyhow!(
@@ -202,5 +208,8 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
             })
             .collect(),
     };
-    emit(a.format, s, &[("trajectory.csv", &table)], a.out.as_deref())
+    Ok(Computed {
+        summary: s,
+        tables: vec![("trajectory.csv", table)],
+    })
 }

@@ -1,7 +1,7 @@
 //! `peristalsis wave`: the continuous crawler of section 2.1 under a travelling wave.
 
 use crate::args::{Shape, WaveArgs};
-use crate::output::{Table, emit};
+use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::closed_form;
@@ -38,6 +38,12 @@ pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
 }
 
 pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
+    let c = compute(&a, src, true)?;
+    emit(a.format, c.summary, &c.tables, a.out.as_deref())
+}
+
+/// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
+pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let wavelength = a.wavelength.unwrap_or(a.length);
     let profile = match a.shape {
@@ -135,7 +141,7 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
             a.amplitude.abs().max(1e-300) * a.speed.abs()
         )),
     );
-    if let Some(cf) = closed(&a, wavelength, friction)? {
+    if let Some(cf) = closed(a, wavelength, friction)? {
         s.insert("closed_form".into(), Value::Object(cf));
     }
     let table = Table {
@@ -151,7 +157,10 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
             })
             .collect(),
     };
-    emit(a.format, s, &[("trajectory.csv", &table)], a.out.as_deref())
+    Ok(Computed {
+        summary: s,
+        tables: vec![("trajectory.csv", table)],
+    })
 }
 
 /// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the

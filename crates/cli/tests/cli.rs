@@ -162,7 +162,24 @@ fn every_shipped_scenario_runs() {
         }
     }
     assert!(files.len() >= 14);
+    let tmp = tempfile::tempdir().unwrap();
     for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        if text.contains("\n[grid]") {
+            // a sweep file: `run` points to `sweep`, and the sweep writes its CSV and heatmap
+            let out = run(&["run", f.to_str().unwrap()]);
+            assert!(!out.status.success());
+            assert!(String::from_utf8_lossy(&out.stderr).contains("peristalsis sweep"));
+            let dir = tmp.path().join(f.file_stem().unwrap());
+            let out = run(&["sweep", f.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(dir.join("sweep.csv").exists() && dir.join("heatmap.png").exists());
+            continue;
+        }
         let v = json(&["run", f.to_str().unwrap(), "--format", "json"]);
         assert!(
             v.get("displacement_per_period").is_some(),
@@ -546,4 +563,76 @@ fn gait_periodic_is_exact_peristalsis() {
         "json",
     ]);
     assert_eq!(v["wavenumber"], 10);
+}
+
+#[test]
+fn gait_solvers_band_and_summary() {
+    let base = [
+        "gait",
+        "--segments",
+        "60",
+        "--length",
+        "1",
+        "--p",
+        "100",
+        "--w",
+        "1",
+        "--format",
+        "json",
+    ];
+    let with = |extra: &[&str]| {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        json(&v)
+    };
+    let d = with(&["--solver", "dense"]);
+    let s = with(&["--solver", "structured"]);
+    let auto = with(&[]);
+    assert_eq!(d["solver"], "dense");
+    assert_eq!(s["solver"], "structured");
+    assert_eq!(auto["solver"], "structured"); // N = 60 ≥ the auto threshold
+    let (ld, ls) = (num(&d, "eigenvalue"), num(&s, "eigenvalue"));
+    assert!((ld - ls).abs() <= 1e-12 * ld, "{ld} vs {ls}");
+    assert!(num(&s, "residual") <= 1e-10 && num(&d, "residual") <= 1e-10);
+    for i in 0..60 {
+        let (a, b) = (
+            d["moduli"][i].as_f64().unwrap(),
+            s["moduli"][i].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() <= 1e-8 * a.max(1e-3));
+    }
+    // the band: K eigenvalues, best first, the first the optimum, and the gap after them
+    let b = with(&["--band", "3"]);
+    let ev: Vec<f64> = b["band"]["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(ev.len(), 3);
+    assert!((ev[0] - ls).abs() <= 1e-12 * ls && ev[0] > ev[1] && ev[1] > ev[2]);
+    let next = num(&b["band"], "next_eigenvalue");
+    assert!(next < ev[2]);
+    assert!((num(&b["band"], "gap_after") - (ev[2] - next) / ev[0]).abs() <= 1e-12);
+    assert_eq!(b["band"]["moduli"].as_array().unwrap().len(), 3);
+    // --summary drops the per-segment arrays; --out still writes them as CSV
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let sm = with(&["--band", "3", "--summary", "--out", out]);
+    assert!(sm.get("moduli").is_none() && sm["band"].get("moduli").is_none());
+    assert!(sm["ipd"].get("relative_errors").is_none());
+    assert_eq!(num(&sm, "eigenvalue"), num(&b, "eigenvalue"));
+    let gait_csv = std::fs::read_to_string(dir.path().join("gait.csv")).unwrap();
+    assert_eq!(gait_csv.lines().count(), 61);
+    let band_csv = std::fs::read_to_string(dir.path().join("band.csv")).unwrap();
+    assert_eq!(band_csv.lines().count(), 1 + 3 * 60);
+    assert!(!dir.path().join("field.csv").exists());
+    // bad input
+    fails_with(&[&base[..], &["--band", "0"]].concat(), &["band", "1 ≤ K"]);
+    fails_with(&[&base[..], &["--band", "31"]].concat(), &["band", "⌊N/2⌋"]);
+    fails_with(
+        &[&base[..], &["--band", "2", "--periodic"]].concat(),
+        &["--band", "periodic"],
+    );
+    fails_with(&[&base[..], &["--solver", "fast"]].concat(), &["fast"]);
 }

@@ -118,3 +118,51 @@ pub fn residual(v: &Mat<f64>, b: &Mat<f64>, lambda: f64, e: &[c64]) -> f64 {
     }
     num.sqrt() / (vnorm.sqrt() * enorm.sqrt()).max(f64::MIN_POSITIVE)
 }
+
+/// The `k` largest eigenvalues of `iV e = λ B e` with their eigenvectors (`e^H B e = 1`) and
+/// residuals, and the eigenvalue after them (0 if there is none above 0), by the complex
+/// Hermitian eigensolver on `L⁻¹ (iV) L⁻ᵀ` (dense, O(N³)).
+#[allow(clippy::type_complexity)]
+pub fn top_eigenpairs(
+    v: &Mat<f64>,
+    b: &Mat<f64>,
+    k: usize,
+    b_name: &'static str,
+) -> Result<(Vec<(f64, Vec<c64>, f64)>, f64), OptimError> {
+    let n = v.nrows();
+    let llt = b.llt(Side::Lower).map_err(|e| match e {
+        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
+            OptimError::NotPositiveDefinite {
+                matrix: b_name,
+                pivot: index + 1,
+            }
+        }
+    })?;
+    let l = llt.L();
+    let mut y = v.clone();
+    solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
+    let mut z = y.transpose().to_owned();
+    solve_lower_triangular_in_place(l, z.as_mut(), Par::Seq);
+    let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, 0.5 * (z[(j, i)] - z[(i, j)])));
+    let evd = h.self_adjoint_eigen(Side::Lower).map_err(|_| {
+        OptimError::EigenSolver("the Hermitian eigensolver did not converge".into())
+    })?;
+    let vals = evd.S();
+    let mut out = Vec::with_capacity(k);
+    for j in 0..k.min(n) {
+        let idx = n - 1 - j;
+        let lambda = vals[idx].re;
+        let u = evd.U().col(idx);
+        let mut re = Mat::<f64>::from_fn(n, 2, |i, c| if c == 0 { u[i].re } else { u[i].im });
+        solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
+        let e: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
+        let r = residual(v, b, lambda, &e);
+        out.push((lambda, e, r));
+    }
+    let next = if n > k {
+        vals[n - 1 - k].re.max(0.0)
+    } else {
+        0.0
+    };
+    Ok((out, next))
+}

@@ -24,9 +24,37 @@
 use crate::OptimError;
 use crate::eigen::{Eigenpair, largest_eigenpair};
 use crate::matrices::{g_matrix, v_matrix};
+use crate::structured::{Cost, StructuredPencil};
 use faer::{Mat, c64};
 use peristalsis_friction::PModel;
 use std::f64::consts::{PI, TAU};
+
+/// Which eigensolver runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Solver {
+    /// Cholesky reduction and a dense symmetric eigensolve, O(N³) ([`crate::eigen`]).
+    Dense,
+    /// Fourier modes plus the rank-2 edge correction, O(N log N) ([`crate::structured`]).
+    Structured,
+    /// `Structured` from [`AUTO_THRESHOLD`] segments on, `Dense` below.
+    #[default]
+    Auto,
+}
+
+/// The segment count from which `Solver::Auto` uses the structured solver: measured with
+/// `cargo bench --bench gait` (`benches/README.md`), the two cost the same near N ≈ 20.
+pub const AUTO_THRESHOLD: usize = 24;
+
+impl Solver {
+    /// `Dense` or `Structured` for `n` segments.
+    pub fn resolve(self, n: usize) -> Solver {
+        match self {
+            Solver::Auto if n >= AUTO_THRESHOLD => Solver::Structured,
+            Solver::Auto => Solver::Dense,
+            s => s,
+        }
+    }
+}
 
 /// A quadratic cost term of eq. (17).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,31 +163,129 @@ impl GaitProblem {
         Ok(())
     }
 
-    /// Solves the problem (see the module docs).
+    /// Solves the problem (see the module docs) with the dense solver.
     pub fn solve(&self) -> Result<OptimalGait, OptimError> {
+        self.solve_with(Solver::Dense)
+    }
+
+    /// `sa·A + sb·B` as `scale·G(w')` or `scale·I` (`G(w') = D(0) + w' I`).
+    fn combine(&self, sa: f64, sb: f64) -> Option<(Cost, f64)> {
+        let coeff = |kind: CostMatrix, want: CostMatrix| if kind == want { 1.0 } else { 0.0 };
+        let ci =
+            sa * coeff(self.a, CostMatrix::Identity) + sb * coeff(self.b, CostMatrix::Identity);
+        let cg = sa * coeff(self.a, CostMatrix::Dissipation)
+            + sb * coeff(self.b, CostMatrix::Dissipation);
+        if cg > 0.0 {
+            Some((
+                Cost::Dissipation {
+                    w: self.w + ci / cg,
+                },
+                cg,
+            ))
+        } else if ci > 0.0 {
+            Some((Cost::Identity, ci))
+        } else {
+            None
+        }
+    }
+
+    /// The top eigenpair of `(iV, scale·M)` by the chosen solver, normalised `e^H (scale·M) e = 1`.
+    fn eigenpair(
+        &self,
+        v: &Mat<f64>,
+        dense: &Mat<f64>,
+        cost: Cost,
+        scale: f64,
+        solver: Solver,
+        b_name: &'static str,
+    ) -> Result<Eigenpair, OptimError> {
+        match solver.resolve(self.segments) {
+            Solver::Structured => {
+                let e = StructuredPencil::new(self.segments, self.length, self.friction, cost)?
+                    .largest_eigenpair()?;
+                let r = scale.sqrt();
+                Ok(Eigenpair {
+                    lambda: e.lambda / scale,
+                    vector: e.vector.iter().map(|z| z / r).collect(),
+                    second: e.second / scale,
+                    relative_gap: e.relative_gap,
+                    residual: e.residual,
+                })
+            }
+            _ => largest_eigenpair(v, dense, b_name),
+        }
+    }
+
+    /// Solves the problem with the dense (O(N³)) or the structured (O(N log N), module
+    /// [`crate::structured`]) eigensolver; `Auto` picks by [`AUTO_THRESHOLD`].
+    pub fn solve_with(&self, solver: Solver) -> Result<OptimalGait, OptimError> {
         self.validate()?;
-        let v = v_matrix(self.segments, self.length, self.friction)?;
-        let g = g_matrix(self.segments, self.length, self.w)?;
-        let a = cost_matrix(self.a, &g);
-        let b = cost_matrix(self.b, &g);
+        let structured = solver.resolve(self.segments) == Solver::Structured;
+        // the dense matrices only when the dense solver runs
+        let (v, g) = if structured {
+            crate::matrices::check(self.segments, self.length)?;
+            crate::matrices::check_w(self.w)?;
+            (Mat::zeros(0, 0), Mat::zeros(0, 0))
+        } else {
+            (
+                v_matrix(self.segments, self.length, self.friction)?,
+                g_matrix(self.segments, self.length, self.w)?,
+            )
+        };
+        let empty = Mat::<f64>::zeros(0, 0);
+        let a = if structured {
+            None
+        } else {
+            cost_matrix(self.a, &g)
+        };
+        let b = if structured {
+            None
+        } else {
+            cost_matrix(self.b, &g)
+        };
         let (t, c) = (self.period, self.cost);
-        let (eigen, harmonic, examined, lambda_m) = match (&a, &b) {
-            (None, Some(bm)) => {
-                let e = largest_eigenpair(&v, bm, name(self.b, "b"))?;
+        let (has_a, has_b) = (self.a != CostMatrix::Zero, self.b != CostMatrix::Zero);
+        let (eigen, harmonic, examined, lambda_m) = match (has_a, has_b) {
+            (false, true) => {
+                let (cost, sc) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
+                let e = self.eigenpair(
+                    &v,
+                    b.as_ref().unwrap_or(&empty),
+                    cost,
+                    sc,
+                    solver,
+                    name(self.b, "b"),
+                )?;
                 // M_1 = (2π/T)² B: λ_M = λ_B (T/2π)², e_M = e_B (T/2π)... normalised below
                 let lm = e.lambda * (t / TAU).powi(2);
                 let d = TAU * lm * c / t;
                 (e, 1, vec![(1, d)], lm)
             }
-            (Some(am), None) => {
-                let e = largest_eigenpair(&v, am, name(self.a, "a"))?;
+            (true, false) => {
+                let (cost, sc) = self.combine(1.0, 0.0).ok_or(OptimError::NoCost)?;
+                let e = self.eigenpair(
+                    &v,
+                    a.as_ref().unwrap_or(&empty),
+                    cost,
+                    sc,
+                    solver,
+                    name(self.a, "a"),
+                )?;
                 let d = TAU * e.lambda * c / t;
                 let lm = e.lambda;
                 (e, 1, vec![(1, d)], lm)
             }
-            (Some(am), Some(bm)) => {
+            (true, true) => {
                 // bound from B alone
-                let eb = largest_eigenpair(&v, bm, name(self.b, "b"))?;
+                let (cost_b, sb) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
+                let eb = self.eigenpair(
+                    &v,
+                    b.as_ref().unwrap_or(&empty),
+                    cost_b,
+                    sb,
+                    solver,
+                    name(self.b, "b"),
+                )?;
                 let mut best: Option<(Eigenpair, usize, f64)> = None;
                 let mut examined = Vec::new();
                 let mut k = 1usize;
@@ -171,9 +297,14 @@ impl GaitProblem {
                         }
                     }
                     let s = (TAU * k as f64 / t).powi(2);
-                    let m =
-                        Mat::from_fn(am.nrows(), am.ncols(), |i, j| am[(i, j)] + s * bm[(i, j)]);
-                    let e = largest_eigenpair(&v, &m, "A + (2πk/T)²·B")?;
+                    let m = match (&a, &b) {
+                        (Some(am), Some(bm)) => {
+                            Mat::from_fn(am.nrows(), am.ncols(), |i, j| am[(i, j)] + s * bm[(i, j)])
+                        }
+                        _ => Mat::zeros(0, 0),
+                    };
+                    let (cost_k, sk) = self.combine(1.0, s).ok_or(OptimError::NoCost)?;
+                    let e = self.eigenpair(&v, &m, cost_k, sk, solver, "A + (2πk/T)²·B")?;
                     let d = TAU * k as f64 * e.lambda * c / t;
                     examined.push((k, d));
                     if best.as_ref().is_none_or(|(_, _, bd)| d > *bd) {
@@ -188,11 +319,24 @@ impl GaitProblem {
                 let lm = e.lambda;
                 (e, k, examined, lm)
             }
-            (None, None) => return Err(OptimError::NoCost),
+            (false, false) => return Err(OptimError::NoCost),
         };
+        Ok(self.gait_from(eigen, harmonic, lambda_m, has_a, examined))
+    }
+
+    /// The gait of an eigenpair of the k-th cost matrix (see the module docs).
+    fn gait_from(
+        &self,
+        eigen: Eigenpair,
+        harmonic: usize,
+        lambda_m: f64,
+        has_a: bool,
+        examined: Vec<(usize, f64)>,
+    ) -> OptimalGait {
+        let (t, c) = (self.period, self.cost);
         // e normalised with e^H M e = 1 where M is the k-th cost matrix: for A = 0 the
         // eigenvector of (iV, B) has e^H B e = 1, so e^H M e = (2π/T)²: rescale by T/2π.
-        let norm = if a.is_none() { t / TAU } else { 1.0 };
+        let norm = if has_a { 1.0 } else { t / TAU };
         let alpha = (2.0 * c / t).sqrt() * norm;
         let amplitudes: Vec<c64> = eigen.vector.iter().map(|z| z.conj() * alpha).collect();
         let predicted = TAU * harmonic as f64 * lambda_m * c / t;
@@ -204,7 +348,7 @@ impl GaitProblem {
             .collect();
         let phase_steps: Vec<f64> = phases.windows(2).map(|w| wrap_angle(w[1] - w[0])).collect();
         let ipd = ipd_fit(&moduli, &phase_steps);
-        Ok(OptimalGait {
+        OptimalGait {
             eigen,
             harmonic,
             amplitudes,
@@ -214,8 +358,88 @@ impl GaitProblem {
             ipd,
             predicted_displacement: predicted,
             harmonics_examined: examined,
+        }
+    }
+
+    /// The `k` best gaits (the near-optimal band, section "band" of issue 7) for `A = 0`: the
+    /// eigenvectors of the `k` largest eigenvalues of `(iV, B)`, each as a gait of cost `c`, and
+    /// the eigenvalue after them (`band_next`), so `(λ_k − λ_{k+1})/λ_1` is the gap after the band.
+    pub fn band(&self, k: usize, solver: Solver) -> Result<Band, OptimError> {
+        self.validate()?;
+        if self.a != CostMatrix::Zero {
+            return Err(OptimError::InvalidParameter {
+                name: "band",
+                value: k as f64,
+                allowed: "a band of gaits only for a = zero (one harmonic, one pencil (iV, B))",
+            });
+        }
+        let n = self.segments;
+        if k == 0 || k > n / 2 {
+            return Err(OptimError::InvalidParameter {
+                name: "band",
+                value: k as f64,
+                allowed: "1 ≤ K ≤ ⌊N/2⌋ (the positive eigenvalues of (iV, B))",
+            });
+        }
+        let (cost, scale) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
+        let (pairs, next) = match solver.resolve(n) {
+            Solver::Structured => {
+                let sp = StructuredPencil::new(n, self.length, self.friction, cost)?;
+                let positive = sp.count_above(0.0)?;
+                let lams = sp.largest_eigenvalues(k.min(positive))?;
+                let next = if positive > k {
+                    sp.largest_eigenvalues(k + 1)?[k]
+                } else {
+                    0.0
+                };
+                let mut pairs = Vec::with_capacity(k);
+                for l in lams {
+                    let (lambda, e) = sp.refine(l)?;
+                    let residual = sp.residual(lambda, &e);
+                    pairs.push((lambda, e, residual));
+                }
+                (pairs, next)
+            }
+            _ => {
+                let v = v_matrix(n, self.length, self.friction)?;
+                let m = match cost {
+                    Cost::Dissipation { w } => g_matrix(n, self.length, w)?,
+                    Cost::Identity => Mat::identity(n, n),
+                };
+                crate::eigen::top_eigenpairs(&v, &m, k, name(self.b, "b"))?
+            }
+        };
+        let r = scale.sqrt();
+        let top = pairs.first().map(|p| p.0 / scale).unwrap_or(0.0);
+        let gaits = pairs
+            .into_iter()
+            .map(|(lambda, e, residual)| {
+                let lambda = lambda / scale;
+                let eigen = Eigenpair {
+                    lambda,
+                    vector: e.iter().map(|z| z / r).collect(),
+                    second: f64::NAN,
+                    relative_gap: (top - lambda) / top,
+                    residual,
+                };
+                let lm = lambda * (self.period / TAU).powi(2);
+                let d = TAU * lm * self.cost / self.period;
+                self.gait_from(eigen, 1, lm, false, vec![(1, d)])
+            })
+            .collect();
+        Ok(Band {
+            gaits,
+            next: next / scale,
         })
     }
+}
+
+/// The near-optimal band: the `K` best gaits (best first) and the eigenvalue after them. In each
+/// gait `eigen.relative_gap` is `(λ₁ − λ_j)/λ₁`, its distance below the optimum.
+#[derive(Debug, Clone)]
+pub struct Band {
+    pub gaits: Vec<OptimalGait>,
+    pub next: f64,
 }
 
 /// Least-squares IPD fit `ρ_n ≈ ρ̄`, `ϑ_n ≈ nϑ* + ϑ₀` of a gait given by its moduli and phase

@@ -12,13 +12,18 @@ pub mod eigen;
 pub mod gait;
 pub mod matrices;
 pub mod periodic;
+pub mod structured;
 
 pub use eigen::{Eigenpair, largest_eigenpair};
-pub use gait::{CostMatrix, GaitProblem, IpdFit, OptimalGait, ipd_fit, wrap_angle};
+pub use gait::{
+    AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit, wrap_angle,
+};
 pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
 pub use periodic::{
-    PeriodicOptimum, periodic_optimum, periodic_optimum_with, u_matrices, wavenumber_formula,
+    PeriodicOptimum, optimal_wavenumber, periodic_optimum, periodic_optimum_with, u_matrices,
+    wavenumber_formula,
 };
+pub use structured::{Cost, StructuredPencil};
 
 use peristalsis_dynamics::DynamicsError;
 use peristalsis_friction::FrictionError;

@@ -28,7 +28,12 @@ use faer::Mat;
 use peristalsis_friction::PModel;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
+use std::cell::RefCell;
 use std::f64::consts::TAU;
+
+thread_local! {
+    static PLANNER: RefCell<FftPlanner<f64>> = RefCell::new(FftPlanner::new());
+}
 
 /// `J_per` of eq. (41): `(1/L)` on the diagonal, `−1/L` below it and in the top-right corner.
 pub fn j_periodic(n: usize, length: f64) -> Mat<f64> {
@@ -139,9 +144,9 @@ pub fn identity_row(n: usize, length: f64) -> Vec<f64> {
 /// `μ_k = i v̂_k / m̂_k` for the circulant first rows `cv` (of `V_u*`) and `cm` (of the cost).
 pub fn mode_eigenvalues_for(cv: &[f64], cg: &[f64]) -> Result<Vec<f64>, OptimError> {
     let n = cv.len();
-    let mut planner = FftPlanner::<f64>::new();
-    // Σ_j c_j e^{+2πijk/N} is the inverse transform (unnormalised)
-    let fft = planner.plan_fft_inverse(n);
+    // Σ_j c_j e^{+2πijk/N} is the inverse transform (unnormalised); the planner is kept per
+    // thread, so a sweep over many N plans each length once (plans depend only on the length)
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n));
     let mut bv: Vec<Complex<f64>> = cv.iter().map(|&x| Complex::new(x, 0.0)).collect();
     let mut bg: Vec<Complex<f64>> = cg.iter().map(|&x| Complex::new(x, 0.0)).collect();
     fft.process(&mut bv);
@@ -229,4 +234,93 @@ pub fn periodic_optimum_with(
         kappa: wavenumber_formula(n, length, w),
         mode_eigenvalues: mu,
     })
+}
+
+/// The mode eigenvalues `(i v̂_k, m̂_k)` of the circulants `iV_u*` and `M_u*` (`M = G` or, with
+/// `identity`, `I`) for `k ≠ 0`, in closed form: with `θ = 2πk/N` and `s = sin(θ/2)`,
+///
+/// `i v̂_k = −(p − 1) sin θ / (N L)`, `ĝ_k = L (1 − ⅔ s²) + 4 w s² / L²`, `Î_k = 4 s² / L²`.
+///
+/// Derivation: the first rows (module docs) are `c^V_{±1} = ±(p − 1)/(2NL)` and, for `G`,
+/// `c₀ = L(⅔ − 1/N) + 2w/L²`, `c₁ = L(⅙ − 1/N) − w/L²`, `c' = −L/N`; the band sum gives
+/// `ĝ = c₀ − c' + 2(c₁ − c') cos θ`, rewritten with `cos θ = 1 − 2s²`. Written in `s` the small
+/// modes keep full relative accuracy (an FFT of the first row loses `ε/θ²` there). The tests
+/// check these against the FFT of the first rows and against the dense circulants.
+pub fn mode_closed_forms(
+    n: usize,
+    length: f64,
+    p: f64,
+    w: f64,
+    identity: bool,
+    k: usize,
+) -> (f64, f64) {
+    let nf = n as f64;
+    let th = TAU * k as f64 / nf;
+    let s = (0.5 * th).sin();
+    let s2 = s * s;
+    let l2 = length * length;
+    let v = -(p - 1.0) * th.sin() / (nf * length);
+    let m = if identity {
+        4.0 * s2 / l2
+    } else {
+        length * (1.0 - 2.0 / 3.0 * s2) + 4.0 * w * s2 / l2
+    };
+    (v, m)
+}
+
+/// The optimal periodic wavenumber and its eigenvalue in O(1), without forming the circulants:
+/// the mode eigenvalues have the closed forms of [`mode_closed_forms`], and `μ` is unimodal on
+/// `(0, π)` with its maximum at `θ*`, so only `⌊κ⌋` and `⌈κ⌉` (clamped to `1..=⌊N/2⌋`) need
+/// evaluating. With the identity cost, `ĝ(θ) = (2 − 2 cos θ)/L²` and `|μ| ∝ cot(θ/2)` decreases,
+/// so `k* = 1`. Ties are broken as in [`periodic_optimum_with`] (the smaller `k` unless the
+/// larger one is better by more than a relative `1e-14`). Returns `(k*, μ_{k*})` with
+/// `μ_{k*} > 0` the modulus of the mode eigenvalue. The tests check it against the FFT path.
+pub fn optimal_wavenumber(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+    identity_cost: bool,
+) -> Result<(usize, f64), OptimError> {
+    if friction.is_neutral() {
+        return Err(OptimError::NoMotion);
+    }
+    if n < 3 {
+        return Err(OptimError::InvalidParameter {
+            name: "segments",
+            value: n as f64,
+            allowed: "N ≥ 3 for the periodic crawler (with N = 2, Σε = 0 leaves the single mode k = 1 = N/2, which does not move the body)",
+        });
+    }
+    crate::matrices::check(n, length)?;
+    crate::matrices::check_w(w)?;
+    let p = crate::matrices::finite_p(friction)?;
+    let mu = |k: usize| -> Result<f64, OptimError> {
+        let (v, m) = mode_closed_forms(n, length, p, w, identity_cost, k);
+        if !(m > 0.0) {
+            return Err(OptimError::NotPositiveDefinite {
+                matrix: "G_u* (the periodic cost)",
+                pivot: k + 1,
+            });
+        }
+        Ok((v / m).abs())
+    };
+    let top = n / 2;
+    let candidates: Vec<usize> = if identity_cost {
+        vec![1]
+    } else {
+        let kappa = wavenumber_formula(n, length, w);
+        let lo = (kappa.floor() as usize).clamp(1, top);
+        let hi = (kappa.ceil() as usize).clamp(1, top);
+        if lo == hi { vec![lo] } else { vec![lo, hi] }
+    };
+    let (mut best, mut arg) = (f64::NEG_INFINITY, 1);
+    for k in candidates {
+        let m = mu(k)?;
+        if m > best * (1.0 + 1e-14) {
+            best = m;
+            arg = k;
+        }
+    }
+    Ok((arg, best))
 }

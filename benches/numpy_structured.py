@@ -1,0 +1,348 @@
+"""Baseline for benches/structured.rs: the structured O(N log N) optimal-gait solver of
+crates/optim/src/structured.rs written in NumPy, step for step, and the dense SciPy solve.
+
+The pencil (iV, G), G = D(0) + w I, of the N-segment crawler (A = 0, B = G; p = 100, L = 1,
+w = 1) in u-coordinates is circulant plus a rank-2 edge correction. In Fourier modes,
+F^H (iV_u - s G_u) F = D(s) + W Gamma W^H with D real diagonal (closed-form mode eigenvalues),
+W = [x, e], x = F^H(i a - s g), e = F^H e_{N-1}. The number of eigenvalues above s is
+#{k not in Z : d_k(s) > 0} + pi(S(s)) - 1 with the small capacitance matrix
+S = -Gamma^-1 - W^H D~^-1 W (Haynsworth inertia additivity; Z = the vanishing diagonal entries,
+k = 0 included, moved into the low-rank part). As in the Rust code:
+- count_above(s): one vectorised pass over the modes, paired k <-> N - k;
+- bisection on the count for the top two eigenvalues (an upper bound doubled from the periodic
+  estimate, brackets shared between the two bisections, stop at 2 eps relative);
+- eigenvector from the kernel of S(lambda) and one inverse FFT, e = J u, e^H G e = 1;
+- Rayleigh quotient e^H iV e / e^H G e (O(N) products by V and G with prefix sums) as lambda,
+  and the residual |iVe - lambda Ge| / (|V|_F |e|);
+- the gait of the eigenvector (moduli, phases, IPD fit), as GaitProblem::solve_with does.
+
+Timed (best of several runs) at N = 1e3, 1e4, 1e5, 1e6; prints `numpy_structured_n{N} seconds
+lambda ...`. Then scipy.linalg.eigh(1j*V, G) at N = 1000 with the matrices of
+benches/scipy_gait.py (imported from it), best of 3.
+
+Usage: python3 benches/numpy_structured.py [--rust FILE] [--sizes N,N,...]
+With --rust FILE (the stderr of `cargo bench --bench structured`, lines
+`structured: N=... lambda=...`) the Rust eigenvalues are compared with NumPy's."""
+import argparse
+import os
+import re
+import sys
+import time
+
+import numpy as np
+
+EPS = np.finfo(float).eps
+TINY = np.finfo(float).tiny
+DEGENERACY_TOLERANCE = 1e-13
+
+
+class StructuredPencil:
+    """The pencil (iV, G) in Fourier/low-rank form (crates/optim/src/structured.rs)."""
+
+    def __init__(self, n, length=1.0, p=100.0, w=1.0):
+        if n < 2:
+            raise ValueError("N >= 2")
+        self.n, self.length, self.w = n, length, w
+        nf, l = float(n), length
+        l2 = l * l
+        k = np.arange(n)
+        th = 2.0 * np.pi * k / nf
+        # mode eigenvalues of iV_u* and G_u*, closed forms (crate::periodic::mode_closed_forms)
+        s2 = np.sin(0.5 * th) ** 2
+        dv = -(p - 1.0) * np.sin(th) / (nf * l)
+        dm = l * (1.0 - 2.0 / 3.0 * s2) + 4.0 * w * s2 / l2
+        dv[0] = dm[0] = 0.0
+        self.dv, self.dm = dv, dm
+        # edge vectors a = (s/L^2)(N e0 - 1), g = beta 1 + (g0 - beta) e0 + (g_{N-1} - beta) e_{N-1}
+        s_v = l * (p - 1.0) / (2.0 * nf * nf)
+        beta = l / (2.0 * nf)
+        g0 = (l**3 * (3.0 - nf) / (6.0 * nf) + w) / l2
+        glast = (l**3 * (9.0 - 4.0 * nf) / (24.0 * nf) - 0.5 * w) / l2
+        sq = np.sqrt(nf)
+        # their unitary DFTs in closed form
+        self.e_hat = (np.cos(th) + 1j * np.sin(th)) / sq
+        self.a_hat = np.full(n, s_v * sq / l2, dtype=complex)
+        self.a_hat[0] = 0.0
+        self.g_hat = self.e_hat * (glast - beta) + (g0 - beta) / sq
+        self.g_hat[0] += beta * sq
+        self.v_scale = s_v
+        self.dv_max = np.abs(dv).max()
+        self.dm_max = np.abs(dm).max()
+        self.a_c, self.g_c0, self.g_c1 = s_v * sq / l2, (g0 - beta) / sq, glast - beta
+        self.cv = -(p - 1.0) / (nf * l)
+        # the modes of the count, paired as in count_above: k = 1..half, then N - k (conj ê,
+        # -i v̂_k, the same m̂_k), then N/2 for even N
+        half = (n - 1) // 2
+        kk = np.arange(1, half + 1)
+        er, ei = self.e_hat.real[kk], self.e_hat.imag[kk]
+        cdv = self.cv * sq * ei
+        idx = [kk, n - kk]
+        c_er, c_ei, c_dv, c_dm = [er, er], [ei, -ei], [cdv, -cdv], [dm[kk], dm[kk]]
+        if n % 2 == 0:
+            h = np.array([n // 2])
+            idx.append(h)
+            c_er.append(self.e_hat.real[h])
+            c_ei.append(self.e_hat.imag[h])
+            c_dv.append(dv[h])
+            c_dm.append(dm[h])
+        self.c_k = np.concatenate(idx)
+        self.c_er, self.c_ei = np.concatenate(c_er), np.concatenate(c_ei)
+        self.c_dv, self.c_dm = np.concatenate(c_dv), np.concatenate(c_dm)
+        # x = i â − σ ĝ = −σ c1 + i (a_c − σ c2) with c1 = ĝ⁰ + ĝ¹ Re ê, c2 = ĝ¹ Im ê
+        self.c_c1 = self.g_c0 + self.g_c1 * self.c_er
+        self.c_c2 = self.g_c1 * self.c_ei
+
+    def _delta_tol(self, sigma):
+        scale = self.dv_max + abs(sigma) * self.dm_max
+        return (scale if scale > 0.0 else 1.0), 1e-13 * scale
+
+    def _border(self, s, z, x_of, sigma, delta):
+        """The rows/columns of S for the singular set Z."""
+        for c, k in enumerate(z):
+            xk = x_of(k)
+            s[0, 2 + c] = -np.conj(xk) / delta
+            s[2 + c, 0] = np.conj(s[0, 2 + c])
+            s[1, 2 + c] = -np.conj(self.e_hat[k]) / delta
+            s[2 + c, 1] = np.conj(s[1, 2 + c])
+            dk = self.dv[k] - sigma * self.dm[k]
+            s[2 + c, 2 + c] = 1.0 / (delta - dk) - 1.0 / delta
+
+    def _x(self, k, sigma):
+        return 1j * self.a_hat[k] - self.g_hat[k] * sigma
+
+    def count_above(self, sigma):
+        """Number of eigenvalues of the pencil greater than sigma, in O(N)."""
+        n = self.n
+        delta, tol = self._delta_tol(sigma)
+        d = self.c_dv - sigma * self.c_dm
+        zmask = np.abs(d) <= tol
+        pos = int(np.count_nonzero(d > 0.0))
+        if zmask.any():
+            pos -= int(np.count_nonzero(zmask & (d > 0.0)))
+            d = np.where(zmask, delta, d)
+            z = [0] + sorted(self.c_k[zmask].tolist())
+        else:
+            z = [0]
+        inv = 1.0 / d
+        xr = -sigma * self.c_c1
+        xi = self.a_c - sigma * self.c_c2
+        er, ei = self.c_er, self.c_ei
+        q11 = np.dot(xr * xr + xi * xi, inv)
+        q12r = np.dot(xr * er + xi * ei, inv)
+        q12i = np.dot(xr * ei - xi * er, inv)
+        inv_sum = inv.sum()
+        # k = 0, in Z with D~ = delta
+        x0 = self._x(0, sigma)
+        c = np.conj(x0) * self.e_hat[0] / delta
+        q11 += abs(x0) ** 2 / delta
+        q12r += c.real
+        q12i += c.imag
+        inv_sum += 1.0 / delta
+        q22 = inv_sum / n
+        m = 2 + len(z)
+        s = np.zeros((m, m), dtype=complex)
+        s[0, 0] = -q11
+        s[0, 1] = -1.0 - q12r - 1j * q12i
+        s[1, 0] = np.conj(s[0, 1])
+        s[1, 1] = -q22
+        self._border(s, z, lambda k: self._x(k, sigma), sigma, delta)
+        p = int(np.count_nonzero(np.linalg.eigvalsh(s) > 0.0))
+        if pos + p < 1:
+            raise ArithmeticError(f"inconsistent inertia at sigma = {sigma}")
+        return pos + p - 1
+
+    def largest_eigenvalues(self, k):
+        """The k largest eigenvalues by bisection on count_above, as in the Rust code."""
+        positive = self.count_above(0.0)
+        if positive < k:
+            raise ValueError("fewer positive eigenvalues than asked")
+        ok = self.dm[1:] > 0.0
+        hi = max(float(np.abs(self.dv[1:][ok] / self.dm[1:][ok]).max(initial=0.0)), TINY)
+        evaluated = [(0.0, positive)]
+        tries = 0
+        while True:
+            c = self.count_above(hi)
+            evaluated.append((hi, c))
+            if c == 0:
+                break
+            hi *= 2.0
+            tries += 1
+            if tries > 2000:
+                raise OverflowError("the eigenvalue bracket")
+        out = []
+        for j in range(1, k + 1):
+            lo = max((s for s, c in evaluated if c >= j), default=-np.inf)
+            hi = min((s for s, c in evaluated if c < j), default=np.inf)
+            for _ in range(1100):
+                mid = 0.5 * (lo + hi)
+                if not (lo < mid < hi) or hi - lo <= 2.0 * EPS * hi:
+                    break
+                c = self.count_above(mid)
+                evaluated.append((mid, c))
+                if c >= j:
+                    lo = mid
+                else:
+                    hi = mid
+            out.append(0.5 * (lo + hi))
+        return out
+
+    def eigenvector(self, lam):
+        """The eigenvector at lam (epsilon-coordinates, e^H G e = 1)."""
+        n = self.n
+        delta, tol = self._delta_tol(lam)
+        d = self.dv - lam * self.dm
+        zmask = np.abs(d) <= tol
+        zmask[0] = True
+        d = np.where(zmask, delta, d)
+        z = np.flatnonzero(zmask).tolist()
+        x = 1j * self.a_hat - self.g_hat * lam
+        inv = 1.0 / d
+        m = 2 + len(z)
+        s = np.zeros((m, m), dtype=complex)
+        s[0, 0] = -np.dot(x.real**2 + x.imag**2, inv)
+        s[0, 1] = -1.0 - np.dot(np.conj(x) * self.e_hat, inv)
+        s[1, 0] = np.conj(s[0, 1])
+        s[1, 1] = -np.dot(self.e_hat.real**2 + self.e_hat.imag**2, inv)
+        self._border(s, z, lambda k: x[k], lam, delta)
+        vals, vecs = np.linalg.eigh(s)
+        y = vecs[:, int(np.argmin(np.abs(vals)))]
+        wy = x * y[0] + self.e_hat * y[1]
+        wy[z] += y[2:]
+        zk = -wy * inv
+        # u = F z (unitary): NumPy's ifft divides by N
+        u = np.fft.ifft(zk) * np.sqrt(n)
+        e = np.diff(u, prepend=0.0) / self.length
+        norm = np.vdot(e, self.apply_cost(e)).real
+        if not norm > 0.0:
+            raise ArithmeticError("the structured eigenvector vanished")
+        return e / np.sqrt(norm)
+
+    def apply_v(self, x):
+        """V x in O(N): V_ij = s (N + i - j) for i < j, skew-symmetric."""
+        n = self.n
+        j = np.arange(n, dtype=float)
+        c0 = np.cumsum(x)
+        c1 = np.cumsum(x * j)
+        pre0, pre1 = c0 - x, c1 - x * j
+        suf0, suf1 = c0[-1] - c0, c1[-1] - c1
+        return ((suf0 * (n + j) - suf1) - (pre0 * (n - j) + pre1)) * self.v_scale
+
+    def apply_cost(self, x):
+        """G x in O(N): G_ij = c f(min) h(max) off the diagonal plus the diagonal."""
+        n, l = self.n, self.length
+        i = np.arange(n, dtype=float)
+        f = 2.0 * i + 1.0
+        h = 2.0 * n - 2.0 * i - 1.0
+        c = l**3 / (4.0 * n)
+        xf, xh = np.cumsum(x * f), np.cumsum(x * h)
+        pre = xf - x * f
+        suf = xh[-1] - xh
+        i1 = i + 1.0
+        gdiag = l**3 / (12.0 * n) * (4.0 * n * (3.0 * i1 - 2.0) - 3.0 * (2.0 * i1 - 1.0) ** 2) + self.w
+        return (pre * h + suf * f) * c + x * gdiag
+
+    def rayleigh_quotient(self, e):
+        return np.vdot(e, 1j * self.apply_v(e)).real / np.vdot(e, self.apply_cost(e)).real
+
+    def residual(self, lam, e):
+        r = np.linalg.norm(1j * self.apply_v(e) - lam * self.apply_cost(e))
+        nf = float(self.n)
+        vf = abs(self.v_scale) * np.sqrt(2.0) * nf * (nf - 1.0) / 2.0
+        return r / max(vf * np.linalg.norm(e), TINY)
+
+    def largest_eigenpair(self):
+        k = min(max(self.count_above(0.0), 1), 2)
+        top = self.largest_eigenvalues(k)
+        lam = top[0]
+        second = top[1] if len(top) > 1 else 0.0
+        if not lam > 0.0:
+            raise ArithmeticError("no motion")
+        gap = (lam - second) / lam
+        if gap <= DEGENERACY_TOLERANCE:
+            raise ArithmeticError(f"degenerate top eigenspace: {lam} {second}")
+        e = self.eigenvector(lam)
+        rq = self.rayleigh_quotient(e)
+        if not abs(rq - lam) <= 1e-8 * abs(lam):
+            raise ArithmeticError(f"bisection {lam}, Rayleigh quotient {rq}")
+        return rq, e, second, gap, self.residual(rq, e)
+
+
+def wrap(x):
+    y = np.mod(x, 2.0 * np.pi)
+    return np.where(y > np.pi, y - 2.0 * np.pi, y)
+
+
+def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0):
+    """The optimal gait for A = 0, B = G (GaitProblem::solve_with, structured)."""
+    lam, e, second, gap, residual = StructuredPencil(n, l, p, w).largest_eigenpair()
+    alpha = np.sqrt(2.0 * cost / period) * period / (2.0 * np.pi)
+    amp = np.conj(e) * alpha
+    moduli = np.abs(amp)
+    phases = wrap(np.angle(amp) - np.angle(amp[0]))
+    steps = wrap(np.diff(phases))
+    # IPD fit (eqs. 32-33): regression of the unwrapped phases on j = 1..N
+    theta = np.concatenate(([0.0], np.cumsum(steps)))
+    js = np.arange(1, n + 1, dtype=float)
+    rho = moduli.mean()
+    jc, tc = js - js.mean(), theta - theta.mean()
+    sxx = np.dot(jc, jc)
+    step = np.dot(jc, tc) / sxx if sxx > 0.0 else 0.0
+    theta0 = theta.mean() - step * js.mean()
+    fit = rho * np.exp(1j * (js * step + theta0))
+    rel = np.abs(moduli * np.exp(1j * theta) - fit) / np.maximum(moduli, TINY)
+    return {
+        "lambda": lam,
+        "second": second,
+        "gap": gap,
+        "residual": residual,
+        "step": step,
+        "max_relative_error": rel.max(),
+    }
+
+
+def best_of(fn, runs):
+    best, out = np.inf, None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rust", help="stderr of `cargo bench --bench structured` to compare lambda")
+    ap.add_argument("--sizes", default="1000,10000,100000,1000000")
+    ap.add_argument("--no-scipy", action="store_true")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    lams = {}
+    for n in sizes:
+        runs = 3 if n >= 1_000_000 else 5 if n >= 100_000 else 10
+        t, g = best_of(lambda: gait(n), runs)
+        lams[n] = g["lambda"]
+        print(
+            f"numpy_structured_n{n} {t:.6f} lambda {g['lambda']:.17e} second {g['second']:.17e} "
+            f"residual {g['residual']:.3e} ipd_step {g['step']:.12f}",
+            flush=True,
+        )
+    if not args.no_scipy:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import scipy_gait  # V and G of the dense baseline, from benches/scipy_gait.py
+
+        t, (lam, _) = best_of(lambda: scipy_gait.gait(1000), 3)
+        print(f"scipy_eigh_n1000 {t:.6f} lambda {lam:.17e}", flush=True)
+        if 1000 in lams:
+            print(f"numpy_vs_scipy_n1000 rel_diff {abs(lams[1000] - lam) / lam:.3e}")
+    if args.rust:
+        txt = open(args.rust).read()
+        for m in re.finditer(r"structured: N=(\d+) lambda=(\S+)", txt):
+            n, lr = int(m.group(1)), float(m.group(2))
+            if n in lams:
+                print(f"rust_vs_numpy_n{n} rust {lr:.17e} numpy {lams[n]:.17e} "
+                      f"rel_diff {abs(lr - lams[n]) / abs(lr):.3e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1348 @@
+//! `peristalsis sweep` and `peristalsis merge`: batch runs of one computation over a grid of
+//! its numeric options.
+//!
+//! A sweep file is a scenario (`command = "gait"` and fixed options as top-level keys) plus a
+//! `[grid]` table of axes and an optional `[sweep]` table of settings:
+//!
+//! ```toml
+//! command = "gait"
+//! periodic = true
+//! length = 1.0
+//! p = 100
+//!
+//! [grid]
+//! segments = { range = [3, 250] }              # integers, inclusive (optional 3rd entry: step)
+//! w = [0.0, { logspace = [1e-3, 100.0, 199] }] # literal values and generators, concatenated
+//!
+//! [sweep]
+//! heatmap = "wavenumber"                       # the column drawn for a 2D grid
+//! title = "Figure 10"                          # the heatmap's title
+//! checkpoint-every = 256                       # points per checkpoint
+//! ```
+//!
+//! An axis is a generator table or an array of numbers and generator tables. Generators:
+//! `range = [from, to]` or `[from, to, step]` (integers, `from ≤ to`), `linspace = [from, to,
+//! points]`, `logspace = [from, to, points]` (`0 < from < to`, geometric, the endpoints exact),
+//! `list = [..]`. The grid is the Cartesian product of the axes in the order they are written,
+//! the first axis outermost (rows of the CSV in that order).
+//!
+//! **Determinism.** Each point is computed independently (dense linear algebra single-threaded)
+//! and its outputs are stored as text in `checkpoint.jsonl`; the CSV is always assembled from
+//! that file in grid order, so the thread count, the chunking, an interruption and a resume
+//! cannot change a byte of it. **Crash safety.** Completed chunks are appended to the
+//! checkpoint; `--resume` drops a torn last line, checks the fingerprint of the sweep in
+//! `manifest.json` and computes only the missing points. **Shards.** `--shard K/M` (0 ≤ K < M)
+//! takes the points with index ≡ K (mod M); `merge` joins the checkpoints of the M shard
+//! directories and writes exactly the CSV of a single run.
+
+use crate::args::{GaitArgs, SimulateArgs, WaveArgs};
+use crate::output::{fmt_num, write_atomic};
+use crate::scenario::Source;
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use rayon::prelude::*;
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+/// `peristalsis sweep`: run a computation over a grid.
+#[derive(Debug, Clone, Args)]
+pub struct SweepArgs {
+    /// The TOML sweep file (`command`, fixed options, `[grid]`, optional `[sweep]`)
+    pub file: PathBuf,
+    /// Output directory: sweep.csv, manifest.json, checkpoint.jsonl, heatmap.svg/.png for a
+    /// 2D grid [default: out/<file stem>]
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Finish an interrupted sweep in --out (refused if that directory holds another sweep)
+    #[arg(long)]
+    pub resume: bool,
+    /// Run the points whose index is K modulo M (0 ≤ K < M), for M machines sharing a sweep
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<Shard>,
+    /// Worker threads [default: one per core]
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// `peristalsis merge`: join the shard directories of one sweep.
+#[derive(Debug, Clone, Args)]
+pub struct MergeArgs {
+    /// The shard directories (each written by `sweep --shard K/M`)
+    #[arg(required = true, num_args = 1..)]
+    pub dirs: Vec<PathBuf>,
+    /// Directory for the merged sweep.csv (and heatmap) [default: the CSV on stdout]
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `K/M`: this is shard K of M.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub k: usize,
+    pub m: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("`{s}` is not K/M with integers 0 ≤ K < M (e.g. 0/4 … 3/4)");
+        let (k, m) = s.split_once('/').ok_or_else(bad)?;
+        let k: usize = k.trim().parse().map_err(|_| bad())?;
+        let m: usize = m.trim().parse().map_err(|_| bad())?;
+        if m == 0 || k >= m {
+            return Err(format!(
+                "shard {k}/{m} does not exist: K counts from 0 and must be < M (shards of {m}: 0/{m} … {}/{m})",
+                m.saturating_sub(1)
+            ));
+        }
+        Ok(Shard { k, m })
+    }
+}
+
+/// The computations a sweep can run, with their numeric options (kebab-case, as in the CLI)
+/// and which of those are integers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Command {
+    Gait,
+    Simulate,
+    Wave,
+}
+
+impl Command {
+    fn parse(s: &str) -> Option<Self> {
+        match s {
+            "gait" => Some(Self::Gait),
+            "simulate" => Some(Self::Simulate),
+            "wave" => Some(Self::Wave),
+            _ => None,
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Self::Gait => "gait",
+            Self::Simulate => "simulate",
+            Self::Wave => "wave",
+        }
+    }
+    /// Numeric options that may be grid axes.
+    fn numeric(self) -> &'static [&'static str] {
+        match self {
+            Self::Gait => &["segments", "length", "p", "w", "period", "cost"],
+            Self::Simulate => &[
+                "segments",
+                "length",
+                "p",
+                "amplitude",
+                "phase-step",
+                "period",
+                "periods",
+                "force",
+                "mu",
+                "rtol",
+            ],
+            Self::Wave => &[
+                "amplitude",
+                "speed",
+                "length",
+                "wavelength",
+                "p",
+                "xi",
+                "mean",
+                "mu",
+                "force",
+                "t-end",
+            ],
+        }
+    }
+    fn integer(self, key: &str) -> bool {
+        matches!(key, "segments" | "periods")
+    }
+    /// The column a 2D heatmap shows unless `[sweep] heatmap` says otherwise.
+    fn default_heatmap(self, fixed: &toml::Table) -> &'static str {
+        match self {
+            Self::Gait if fixed.get("periodic") == Some(&toml::Value::Boolean(true)) => {
+                "wavenumber"
+            }
+            Self::Gait => "eigenvalue",
+            Self::Simulate => "displacement_per_period",
+            Self::Wave => "mean_velocity",
+        }
+    }
+    /// Runs the computation at one point: its scalar outputs as text.
+    fn evaluate(self, t: &toml::Table, src: &Source) -> Result<BTreeMap<String, String>> {
+        let value = toml::Value::Table(t.clone());
+        let summary = match self {
+            Self::Gait => {
+                let a: GaitArgs = value.try_into()?;
+                crate::gait::compute(&a, Some(src), false)?.summary
+            }
+            Self::Simulate => {
+                let a: SimulateArgs = value.try_into()?;
+                crate::simulate::compute(&a, Some(src), false)?.summary
+            }
+            Self::Wave => {
+                let a: WaveArgs = value.try_into()?;
+                crate::wave::compute(&a, Some(src), false)?.summary
+            }
+        };
+        let summary = Value::Object(summary);
+        crate::output::check_finite(&summary, "summary")?;
+        let mut cells = BTreeMap::new();
+        flatten("", &summary, &mut cells);
+        Ok(cells)
+    }
+    /// Checks that the options at a point parse (types, unknown keys) without computing; on
+    /// failure, the message and the key at fault (found by re-parsing the point as TOML text,
+    /// whose errors carry a span).
+    fn check(self, t: &toml::Table) -> Result<(), (String, Option<String>)> {
+        fn parse<T: serde::de::DeserializeOwned>(
+            t: &toml::Table,
+        ) -> Result<(), (String, Option<String>)> {
+            let text = toml::to_string(t).map_err(|e| (e.to_string(), None))?;
+            toml::from_str::<T>(&text).map(drop).map_err(|e| {
+                let key = e.span().and_then(|sp| {
+                    let line_start = text[..sp.start].rfind('\n').map(|i| i + 1).unwrap_or(0);
+                    let line = &text[line_start..];
+                    line.split_once('=')
+                        .map(|(k, _)| k.trim().trim_matches('"').to_string())
+                });
+                (e.message().trim().to_string(), key)
+            })
+        }
+        match self {
+            Self::Gait => parse::<GaitArgs>(t),
+            Self::Simulate => parse::<SimulateArgs>(t),
+            Self::Wave => parse::<WaveArgs>(t),
+        }
+    }
+}
+
+/// Scalars of a summary as CSV cells (`ipd.rho` for nested objects; arrays are left out: they
+/// are per-segment data, which `peristalsis gait --out` writes for one point).
+fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, String>) {
+    match v {
+        Value::Object(map) => {
+            for (k, x) in map {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, x, out);
+            }
+        }
+        Value::Number(n) => {
+            let text = match (n.as_i64(), n.as_u64()) {
+                (Some(i), _) => i.to_string(),
+                (None, Some(u)) => u.to_string(),
+                _ => fmt_num(n.as_f64().unwrap_or(f64::NAN)),
+            };
+            out.insert(prefix.to_string(), text);
+        }
+        Value::String(s) => {
+            out.insert(prefix.to_string(), s.clone());
+        }
+        Value::Bool(b) => {
+            out.insert(prefix.to_string(), b.to_string());
+        }
+        Value::Array(_) | Value::Null => {}
+    }
+}
+
+/// One axis of the grid: its option name and values.
+#[derive(Debug, Clone)]
+struct Axis {
+    name: String,
+    values: Vec<toml::Value>,
+    /// Built from a logspace only: drawn on a log scale.
+    log: bool,
+}
+
+fn text_of(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::Float(x) => fmt_num(*x),
+        other => other.to_string(),
+    }
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(x) => Some(*x),
+        _ => None,
+    }
+}
+
+/// A parsed sweep file.
+struct Sweep {
+    src: Source,
+    command: Command,
+    fixed: toml::Table,
+    axes: Vec<Axis>,
+    heatmap: String,
+    title: Option<String>,
+    checkpoint_every: usize,
+    fingerprint: String,
+}
+
+impl Sweep {
+    fn points(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    /// The axis values of point `i` (first axis outermost).
+    fn coordinates(&self, mut i: usize) -> Vec<&toml::Value> {
+        let mut c = vec![&self.axes[0].values[0]; self.axes.len()];
+        for (slot, axis) in c.iter_mut().zip(&self.axes).rev() {
+            let n = axis.values.len();
+            *slot = &axis.values[i % n];
+            i /= n;
+        }
+        c
+    }
+
+    fn table_at(&self, i: usize) -> toml::Table {
+        let mut t = self.fixed.clone();
+        for (axis, v) in self.axes.iter().zip(self.coordinates(i)) {
+            t.insert(axis.name.clone(), v.clone());
+        }
+        t
+    }
+
+    fn describe_point(&self, i: usize) -> String {
+        let parts: Vec<String> = self
+            .axes
+            .iter()
+            .zip(self.coordinates(i))
+            .map(|(a, v)| format!("{} = {}", a.name, text_of(v)))
+            .collect();
+        format!("point {i} ({})", parts.join(", "))
+    }
+}
+
+/// `FILE:LINE` of `key` inside the table `[section]` (or at the top level when `section` is
+/// empty).
+fn key_in(src: &Source, section: &str, key: &str) -> String {
+    let mut current = String::new();
+    let mut offset = 0;
+    for line in src.text.split_inclusive('\n') {
+        let t = line.trim_start();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h.split(']').next().unwrap_or("").trim().to_string();
+        } else if current == section {
+            if let Some(rest) = t.strip_prefix(key) {
+                let rest = rest.trim_start();
+                if rest.starts_with('=') {
+                    return src.position(offset + (line.len() - t.len()));
+                }
+            }
+        }
+        offset += line.len();
+    }
+    if section.is_empty() {
+        format!("{}", src.path.display())
+    } else {
+        format!("{} [{section}]", src.path.display())
+    }
+}
+
+fn int_of(v: &toml::Value, what: &str) -> Result<i64, String> {
+    match v {
+        toml::Value::Integer(i) => Ok(*i),
+        other => Err(format!("{what} must be an integer, found {other}")),
+    }
+}
+
+fn float_of(v: &toml::Value, what: &str) -> Result<f64, String> {
+    match number(v) {
+        Some(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("{what} must be a finite number, found {v}")),
+    }
+}
+
+/// The values of one generator table.
+fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
+    const KINDS: &str = "`range = [from, to]` or `[from, to, step]`, `linspace = [from, to, points]`, `logspace = [from, to, points]`, `list = [..]`";
+    if t.len() != 1 {
+        let keys: Vec<&String> = t.keys().collect();
+        return Err(format!(
+            "a generator has exactly one of {KINDS}; found keys {keys:?}"
+        ));
+    }
+    let (kind, v) = t.iter().next().expect("one key");
+    let arr = match v {
+        toml::Value::Array(a) => a,
+        other => return Err(format!("`{kind}` must be an array, found {other}")),
+    };
+    match kind.as_str() {
+        "range" => {
+            if !(arr.len() == 2 || arr.len() == 3) {
+                return Err(format!(
+                    "range = [from, to] or [from, to, step]; found {} entries",
+                    arr.len()
+                ));
+            }
+            let from = int_of(&arr[0], "range: from")?;
+            let to = int_of(&arr[1], "range: to")?;
+            let step = if arr.len() == 3 {
+                int_of(&arr[2], "range: step")?
+            } else {
+                1
+            };
+            if step <= 0 {
+                return Err(format!("range: step = {step} must be ≥ 1"));
+            }
+            if from > to {
+                return Err(format!(
+                    "range [{from}, {to}] is reversed (empty): from must be ≤ to"
+                ));
+            }
+            let count = (to - from) / step + 1;
+            if count > 100_000_000 {
+                return Err(format!("range [{from}, {to}] has {count} values: too many"));
+            }
+            Ok((
+                (0..count)
+                    .map(|i| toml::Value::Integer(from + i * step))
+                    .collect(),
+                false,
+            ))
+        }
+        "linspace" | "logspace" => {
+            if arr.len() != 3 {
+                return Err(format!(
+                    "{kind} = [from, to, points]; found {} entries",
+                    arr.len()
+                ));
+            }
+            let from = float_of(&arr[0], &format!("{kind}: from"))?;
+            let to = float_of(&arr[1], &format!("{kind}: to"))?;
+            let n = int_of(&arr[2], &format!("{kind}: points"))?;
+            if n < 2 {
+                return Err(format!(
+                    "{kind}: points = {n} must be ≥ 2 (use a list for one value)"
+                ));
+            }
+            if n > 100_000_000 {
+                return Err(format!("{kind}: points = {n}: too many"));
+            }
+            if !(from < to) {
+                return Err(format!(
+                    "{kind} [{from}, {to}] is reversed or empty: from must be < to"
+                ));
+            }
+            let log = kind == "logspace";
+            if log && !(from > 0.0) {
+                return Err(format!(
+                    "logspace needs positive bounds; from = {from} (put 0 in a literal list beside it: [0.0, {{ logspace = [...] }}])"
+                ));
+            }
+            let last = (n - 1) as f64;
+            let vals = (0..n)
+                .map(|i| {
+                    let x = if i == 0 {
+                        from
+                    } else if i == n - 1 {
+                        to
+                    } else if log {
+                        10f64.powf(from.log10() + (to.log10() - from.log10()) * i as f64 / last)
+                    } else {
+                        from + (to - from) * i as f64 / last
+                    };
+                    toml::Value::Float(x)
+                })
+                .collect();
+            Ok((vals, log))
+        }
+        "list" => {
+            if arr.is_empty() {
+                return Err("list = [] is empty".into());
+            }
+            let vals = arr
+                .iter()
+                .map(|v| match v {
+                    toml::Value::Integer(_) | toml::Value::Float(_) => Ok(v.clone()),
+                    other => Err(format!("list entries must be numbers, found {other}")),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok((vals, false))
+        }
+        other => Err(format!("unknown generator `{other}`; allowed: {KINDS}")),
+    }
+}
+
+fn axis(name: &str, v: &toml::Value) -> Result<Axis, String> {
+    let (values, log) = match v {
+        toml::Value::Table(t) => generator(t)?,
+        toml::Value::Array(items) => {
+            let mut values = Vec::new();
+            let mut log = false;
+            for item in items {
+                match item {
+                    toml::Value::Integer(_) | toml::Value::Float(_) => values.push(item.clone()),
+                    toml::Value::Table(t) => {
+                        let (v, l) = generator(t)?;
+                        log |= l;
+                        values.extend(v);
+                    }
+                    other => {
+                        return Err(format!(
+                            "axis entries are numbers or generator tables, found {other}"
+                        ));
+                    }
+                }
+            }
+            (values, log)
+        }
+        other => {
+            return Err(format!(
+                "an axis is an array of values and generators or a generator table \
+                 (e.g. {{ range = [3, 250] }}); found {other}"
+            ));
+        }
+    };
+    if values.is_empty() {
+        return Err("the axis is empty".into());
+    }
+    for (i, x) in values.iter().enumerate() {
+        if let Some(f) = number(x) {
+            if f.is_nan() {
+                return Err("NaN is not a grid value".into());
+            }
+        }
+        if let Some(j) = values[..i].iter().position(|y| number(y) == number(x)) {
+            return Err(format!(
+                "value {} appears twice (entries {} and {}); each grid point must be distinct",
+                text_of(x),
+                j + 1,
+                i + 1
+            ));
+        }
+    }
+    Ok(Axis {
+        name: name.to_string(),
+        values,
+        log,
+    })
+}
+
+/// FNV-1a, 64 bits: a stable fingerprint (std's hasher is not stable across releases).
+fn fnv1a(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    format!("{h:016x}")
+}
+
+fn toml_to_json(v: &toml::Value) -> Value {
+    match v {
+        toml::Value::String(s) => json!(s),
+        toml::Value::Integer(i) => json!(i),
+        toml::Value::Float(x) => json!(fmt_num(*x)),
+        toml::Value::Boolean(b) => json!(b),
+        toml::Value::Datetime(d) => json!(d.to_string()),
+        toml::Value::Array(a) => Value::Array(a.iter().map(toml_to_json).collect()),
+        toml::Value::Table(t) => Value::Object(
+            t.iter()
+                .map(|(k, x)| (k.clone(), toml_to_json(x)))
+                .collect(),
+        ),
+    }
+}
+
+fn load(path: &Path) -> Result<Sweep> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow!("cannot read sweep file {}: {e}", path.display()))?;
+    let src = Source {
+        path: path.to_path_buf(),
+        text,
+    };
+    let mut table: toml::Table = toml::from_str(&src.text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| src.position(s.start))
+            .unwrap_or_else(|| src.path.display().to_string());
+        anyhow!("{at}: {}", e.message().trim())
+    })?;
+    let command = match table.remove("command") {
+        Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
+            anyhow!(
+                "{}: unknown command `{s}`; a sweep runs \"gait\", \"simulate\" or \"wave\"",
+                key_in(&src, "", "command")
+            )
+        })?,
+        Some(other) => bail!(
+            "{}: `command` must be a string (\"gait\", \"simulate\" or \"wave\"), found {other}",
+            key_in(&src, "", "command")
+        ),
+        None => bail!(
+            "{}: missing key `command`: the computation run at each point (\"gait\", \"simulate\" or \"wave\")",
+            src.path.display()
+        ),
+    };
+    let grid = match table.remove("grid") {
+        Some(toml::Value::Table(t)) => t,
+        Some(_) => bail!(
+            "{}: `grid` must be a table ([grid])",
+            key_in(&src, "", "grid")
+        ),
+        None => bail!(
+            "{}: missing table [grid]: the axes of the sweep, e.g. segments = {{ range = [3, 250] }}",
+            src.path.display()
+        ),
+    };
+    if grid.is_empty() {
+        bail!("{}: [grid] has no axes", key_in(&src, "", "grid"));
+    }
+    let settings = match table.remove("sweep") {
+        Some(toml::Value::Table(t)) => t,
+        Some(_) => bail!(
+            "{}: `sweep` must be a table ([sweep])",
+            key_in(&src, "", "sweep")
+        ),
+        None => toml::Table::new(),
+    };
+    let mut heatmap = None;
+    let mut title = None;
+    let mut checkpoint_every = 256usize;
+    for (k, v) in &settings {
+        match (k.as_str(), v) {
+            ("heatmap", toml::Value::String(s)) => heatmap = Some(s.clone()),
+            ("title", toml::Value::String(s)) => title = Some(s.clone()),
+            ("checkpoint-every", toml::Value::Integer(i)) if *i >= 1 => {
+                checkpoint_every = *i as usize
+            }
+            ("heatmap" | "title" | "checkpoint-every", other) => bail!(
+                "{}: [sweep] {k} = {other} is not allowed: heatmap is a column name and title a string, checkpoint-every an integer ≥ 1",
+                key_in(&src, "sweep", k)
+            ),
+            _ => bail!(
+                "{}: unknown key `{k}` in [sweep]; allowed: heatmap, title, checkpoint-every",
+                key_in(&src, "sweep", k)
+            ),
+        }
+    }
+    for k in ["out", "format"] {
+        if table.contains_key(k) {
+            bail!(
+                "{}: `{k}` is not a sweep option: the sweep writes one CSV into `sweep --out DIR`",
+                key_in(&src, "", k)
+            );
+        }
+    }
+    let mut axes = Vec::new();
+    for (name, v) in &grid {
+        let at = || key_in(&src, "grid", name);
+        if !command.numeric().contains(&name.as_str()) {
+            bail!(
+                "{}: grid key `{name}` is not a numeric option of `{}`; allowed: {}",
+                at(),
+                command.name(),
+                command.numeric().join(", ")
+            );
+        }
+        if table.contains_key(name) {
+            bail!(
+                "{}: `{name}` is both a fixed option ({}) and a grid axis; keep one",
+                at(),
+                key_in(&src, "", name)
+            );
+        }
+        let a = axis(name, v).map_err(|e| anyhow!("{}: grid axis `{name}`: {e}", at()))?;
+        if command.integer(name) {
+            if let Some(x) = a
+                .values
+                .iter()
+                .find(|x| !matches!(x, toml::Value::Integer(_)))
+            {
+                bail!(
+                    "{}: grid axis `{name}` takes integers; {} is not one (use range or a list of integers)",
+                    at(),
+                    text_of(x)
+                );
+            }
+        }
+        axes.push(a);
+    }
+    let count = axes
+        .iter()
+        .try_fold(1usize, |acc, a| acc.checked_mul(a.values.len()));
+    match count {
+        Some(c) if c <= 100_000_000 => {}
+        _ => bail!("{}: the grid has too many points", src.path.display()),
+    }
+    let heatmap = heatmap.unwrap_or_else(|| command.default_heatmap(&table).to_string());
+    let canonical = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "command": command.name(),
+        "fixed": toml_to_json(&toml::Value::Table(table.clone())),
+        "axes": axes.iter().map(|a| json!({
+            "name": a.name,
+            "values": a.values.iter().map(text_of).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    });
+    let fingerprint = fnv1a(canonical.to_string().as_bytes());
+    let sweep = Sweep {
+        src,
+        command,
+        fixed: table,
+        axes,
+        heatmap,
+        title,
+        checkpoint_every,
+        fingerprint,
+    };
+    // every point must at least parse as the command's options: fail before any file is written
+    for i in 0..sweep.points() {
+        if let Err((message, key)) = sweep.command.check(&sweep.table_at(i)) {
+            let at = match &key {
+                Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
+                    format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
+                }
+                Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
+                None => sweep.src.path.display().to_string(),
+            };
+            bail!(
+                "{at}: at {} of the grid: {message}",
+                sweep.describe_point(i)
+            );
+        }
+    }
+    Ok(sweep)
+}
+
+const MANIFEST: &str = "manifest.json";
+const CHECKPOINT: &str = "checkpoint.jsonl";
+const CSV: &str = "sweep.csv";
+/// A copy of the sweep file, so that `merge` needs nothing but the shard directories.
+const COPY: &str = "sweep.toml";
+
+/// What a run records about itself, to refuse resuming or merging foreign results.
+#[derive(Debug, Clone, PartialEq)]
+struct Manifest {
+    fingerprint: String,
+    points: usize,
+    shard: Option<Shard>,
+    complete: bool,
+}
+
+impl Manifest {
+    fn to_json(&self, sweep: &Sweep) -> String {
+        let v = json!({
+            "fingerprint": self.fingerprint,
+            "file": sweep.src.path.display().to_string(),
+            "command": sweep.command.name(),
+            "points": self.points,
+            "axes": sweep.axes.iter().map(|a| json!({"name": a.name, "values": a.values.len()})).collect::<Vec<_>>(),
+            "shard": self.shard.map(|s| json!([s.k, s.m])),
+            "complete": self.complete,
+        });
+        serde_json::to_string_pretty(&v).expect("serialisable") + "\n"
+    }
+
+    fn read(dir: &Path) -> Result<Option<Manifest>> {
+        let path = dir.join(MANIFEST);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(anyhow!("cannot read {}: {e}", path.display())),
+        };
+        let v: Value = serde_json::from_str(&text)
+            .map_err(|e| anyhow!("{} is not a sweep manifest: {e}", path.display()))?;
+        let bad = || anyhow!("{} is not a sweep manifest", path.display());
+        let shard = match &v["shard"] {
+            Value::Null => None,
+            Value::Array(a) if a.len() == 2 => Some(Shard {
+                k: a[0].as_u64().ok_or_else(bad)? as usize,
+                m: a[1].as_u64().ok_or_else(bad)? as usize,
+            }),
+            _ => return Err(bad()),
+        };
+        Ok(Some(Manifest {
+            fingerprint: v["fingerprint"].as_str().ok_or_else(bad)?.to_string(),
+            points: v["points"].as_u64().ok_or_else(bad)? as usize,
+            shard,
+            complete: v["complete"].as_bool().ok_or_else(bad)?,
+        }))
+    }
+}
+
+/// A point's stored result: its scalar outputs, or the error that stopped it.
+type Outcome = Result<BTreeMap<String, String>, String>;
+
+fn record(i: usize, o: &Outcome) -> String {
+    let v = match o {
+        Ok(cells) => json!({"i": i, "ok": cells}),
+        Err(e) => json!({"i": i, "error": e}),
+    };
+    v.to_string() + "\n"
+}
+
+/// Reads a checkpoint; a torn last line (a crash mid-write) is dropped and cut off the file.
+fn read_checkpoint(dir: &Path, points: usize) -> Result<BTreeMap<usize, Outcome>> {
+    let path = dir.join(CHECKPOINT);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
+        Err(e) => return Err(anyhow!("cannot read {}: {e}", path.display())),
+    };
+    let complete_len = text.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    if complete_len < text.len() {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .with_context(|| format!("cannot repair {}", path.display()))?;
+        f.set_len(complete_len as u64)?;
+    }
+    let mut done = BTreeMap::new();
+    for (n, line) in text[..complete_len].lines().enumerate() {
+        let v: Value = serde_json::from_str(line)
+            .map_err(|e| anyhow!("{}:{}: corrupt checkpoint line: {e}", path.display(), n + 1))?;
+        let i = v["i"]
+            .as_u64()
+            .map(|i| i as usize)
+            .filter(|&i| i < points)
+            .ok_or_else(|| anyhow!("{}:{}: bad point index", path.display(), n + 1))?;
+        let outcome = if let Some(e) = v["error"].as_str() {
+            Err(e.to_string())
+        } else if let Value::Object(m) = &v["ok"] {
+            Ok(m.iter()
+                .map(|(k, x)| (k.clone(), x.as_str().unwrap_or_default().to_string()))
+                .collect())
+        } else {
+            bail!("{}:{}: corrupt checkpoint line", path.display(), n + 1);
+        };
+        done.entry(i).or_insert(outcome);
+    }
+    Ok(done)
+}
+
+/// The CSV of a sweep from the outcomes of its points (all of them, or one shard's), in grid
+/// order: the axes, then every output column any point produced (sorted), then `error` when a
+/// point failed.
+fn assemble(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Result<String> {
+    let snake: Vec<String> = sweep
+        .axes
+        .iter()
+        .map(|a| a.name.replace('-', "_"))
+        .collect();
+    let mut columns: std::collections::BTreeSet<&str> = Default::default();
+    let mut failed = false;
+    for o in done.values() {
+        match o {
+            Ok(cells) => columns.extend(cells.keys().map(String::as_str)),
+            Err(_) => failed = true,
+        }
+    }
+    // the summaries echo their inputs: the axis columns come first, once, and the fixed
+    // options (constant, recorded in sweep.toml) are left out
+    let fixed: Vec<String> = sweep.fixed.keys().map(|k| k.replace('-', "_")).collect();
+    let outputs: Vec<&str> = columns
+        .into_iter()
+        .filter(|c| *c != "command" && !snake.iter().chain(&fixed).any(|s| s == c))
+        .collect();
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    let mut header: Vec<&str> = sweep.axes.iter().map(|a| a.name.as_str()).collect();
+    header.extend(outputs.iter());
+    if failed {
+        header.push("error");
+    }
+    w.write_record(&header)?;
+    for (&i, o) in done {
+        let mut row: Vec<String> = sweep.coordinates(i).into_iter().map(text_of).collect();
+        match o {
+            Ok(cells) => {
+                row.extend(
+                    outputs
+                        .iter()
+                        .map(|c| cells.get(*c).cloned().unwrap_or_default()),
+                );
+                if failed {
+                    row.push(String::new());
+                }
+            }
+            Err(e) => {
+                row.extend(outputs.iter().map(|_| String::new()));
+                row.push(e.clone());
+            }
+        }
+        w.write_record(&row)?;
+    }
+    let bytes = w.into_inner().map_err(|e| anyhow!("{e}"))?;
+    Ok(String::from_utf8(bytes)?)
+}
+
+/// The heatmap of a complete 2D sweep (SVG and PNG), if the grid is 2D.
+fn heatmap(sweep: &Sweep, done: &BTreeMap<usize, Outcome>, dir: &Path) -> Result<Vec<PathBuf>> {
+    if sweep.axes.len() != 2 {
+        return Ok(vec![]);
+    }
+    let column = &sweep.heatmap;
+    let (ny, nx) = (sweep.axes[0].values.len(), sweep.axes[1].values.len());
+    let mut cells = vec![None; nx * ny];
+    let mut seen = false;
+    for (&i, o) in done {
+        if let Ok(c) = o {
+            if let Some(text) = c.get(column) {
+                seen = true;
+                cells[i] = text.parse::<f64>().ok().filter(|x| x.is_finite());
+            }
+        }
+    }
+    if !seen {
+        eprintln!(
+            "warning: no point has a numeric column `{column}`; no heatmap (set [sweep] heatmap to one of the CSV's columns)"
+        );
+        return Ok(vec![]);
+    }
+    let nums = |a: &Axis| a.values.iter().map(|v| number(v).unwrap_or(0.0)).collect();
+    let fixed: Vec<String> = sweep
+        .fixed
+        .iter()
+        .map(|(k, v)| format!("{k} = {}", toml_to_json(v).to_string().trim_matches('"')))
+        .collect();
+    let map = crate::plot::Heatmap {
+        title: sweep.title.clone().unwrap_or_else(|| {
+            format!(
+                "{column} over {} and {}",
+                sweep.axes[0].name, sweep.axes[1].name
+            )
+        }),
+        caption: format!("{}: {}", sweep.command.name(), fixed.join(", ")),
+        x_label: sweep.axes[1].name.clone(),
+        y_label: sweep.axes[0].name.clone(),
+        x_values: nums(&sweep.axes[1]),
+        y_values: nums(&sweep.axes[0]),
+        x_log: sweep.axes[1].log,
+        y_log: sweep.axes[0].log,
+        value_label: column.clone(),
+        values: cells,
+        nx,
+        ny,
+    };
+    crate::plot::write_heatmap(&map, dir, "heatmap")
+}
+
+fn default_out(file: &Path) -> PathBuf {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "sweep".into());
+    PathBuf::from("out").join(stem)
+}
+
+pub fn run(a: SweepArgs) -> Result<()> {
+    let sweep = load(&a.file)?;
+    let dir = a.out.clone().unwrap_or_else(|| default_out(&a.file));
+    let threads = match a.threads {
+        Some(0) => bail!("option --threads: 0 is not allowed: at least 1 thread"),
+        Some(t) => t,
+        None => std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+    };
+    let points = sweep.points();
+    let manifest = Manifest {
+        fingerprint: sweep.fingerprint.clone(),
+        points,
+        shard: a.shard,
+        complete: false,
+    };
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let existing = Manifest::read(&dir)?;
+    match (&existing, a.resume) {
+        (Some(m), true) => {
+            if m.fingerprint != manifest.fingerprint || m.points != points {
+                bail!(
+                    "{} holds results of a different sweep (fingerprint {} vs {} of {}); refusing to mix them: use another --out",
+                    dir.display(),
+                    m.fingerprint,
+                    manifest.fingerprint,
+                    a.file.display()
+                );
+            }
+            if m.shard != a.shard {
+                let show = |s: Option<Shard>| {
+                    s.map(|s| format!("--shard {}/{}", s.k, s.m))
+                        .unwrap_or_else(|| "no --shard".into())
+                };
+                bail!(
+                    "{} was written with {}, not {}; resume it with the same shard",
+                    dir.display(),
+                    show(m.shard),
+                    show(a.shard)
+                );
+            }
+        }
+        (Some(_), false) => bail!(
+            "{} already holds a sweep ({MANIFEST}); pass --resume to finish it, or choose another --out (nothing was overwritten)",
+            dir.display()
+        ),
+        (None, _) => {
+            if dir.join(CHECKPOINT).exists() {
+                bail!(
+                    "{} has a {CHECKPOINT} but no {MANIFEST}; refusing to guess whose it is",
+                    dir.display()
+                );
+            }
+            write_atomic(&dir, COPY, &sweep.src.text)?;
+            write_atomic(&dir, MANIFEST, &manifest.to_json(&sweep))?;
+        }
+    }
+    let mine = |i: &usize| a.shard.is_none_or(|s| i % s.m == s.k);
+    let mut done = read_checkpoint(&dir, points)?;
+    done.retain(|i, _| mine(i));
+    let todo: Vec<usize> = (0..points)
+        .filter(|i| mine(i) && !done.contains_key(i))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| anyhow!("cannot start {threads} threads: {e}"))?;
+    let bar = if std::io::stderr().is_terminal() && !todo.is_empty() {
+        let b = indicatif::ProgressBar::new(todo.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_prefix(format!("sweep {}", sweep.command.name()));
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(dir.join(CHECKPOINT))
+        .with_context(|| format!("cannot write {}", dir.join(CHECKPOINT).display()))?;
+    let mut last_sync = std::time::Instant::now();
+    for chunk in todo.chunks(sweep.checkpoint_every.max(1)) {
+        let results: Vec<(usize, Outcome)> = pool.install(|| {
+            chunk
+                .par_iter()
+                .map(|&i| {
+                    let o = sweep
+                        .command
+                        .evaluate(&sweep.table_at(i), &sweep.src)
+                        .map_err(|e| format!("{e:#}"));
+                    bar.inc(1);
+                    (i, o)
+                })
+                .collect()
+        });
+        let mut text = String::new();
+        for (i, o) in &results {
+            text.push_str(&record(*i, o));
+        }
+        log.write_all(text.as_bytes())
+            .with_context(|| format!("cannot write {}", dir.join(CHECKPOINT).display()))?;
+        if last_sync.elapsed().as_secs_f64() > 2.0 {
+            log.sync_data()?;
+            last_sync = std::time::Instant::now();
+        }
+        done.extend(results);
+    }
+    log.sync_data()?;
+    bar.finish_and_clear();
+    finish(&sweep, &done, &dir, a.shard, &manifest)
+}
+
+/// Writes the CSV (and heatmap), marks the manifest complete and reports.
+fn finish(
+    sweep: &Sweep,
+    done: &BTreeMap<usize, Outcome>,
+    dir: &Path,
+    shard: Option<Shard>,
+    manifest: &Manifest,
+) -> Result<()> {
+    let csv = assemble(sweep, done)?;
+    write_atomic(dir, CSV, &csv)?;
+    let figures = if shard.is_none() {
+        heatmap(sweep, done, dir)?
+    } else {
+        vec![]
+    };
+    let complete = Manifest {
+        complete: true,
+        ..manifest.clone()
+    };
+    write_atomic(dir, MANIFEST, &complete.to_json(sweep))?;
+    report(sweep, done, &dir.join(CSV), &figures)
+}
+
+fn report(
+    sweep: &Sweep,
+    done: &BTreeMap<usize, Outcome>,
+    csv: &Path,
+    figures: &[PathBuf],
+) -> Result<()> {
+    let failed: Vec<(&usize, &String)> = done
+        .iter()
+        .filter_map(|(i, o)| o.as_ref().err().map(|e| (i, e)))
+        .collect();
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{} points -> {}", done.len(), csv.display())?;
+    for f in figures {
+        writeln!(out, "heatmap -> {}", f.display())?;
+    }
+    if let Some((i, e)) = failed.first() {
+        eprintln!(
+            "warning: {} of {} points failed (see the `error` column); the first, {}: {e}",
+            failed.len(),
+            done.len(),
+            sweep.describe_point(**i)
+        );
+        if failed.len() == done.len() {
+            bail!("every point of the sweep failed");
+        }
+    }
+    Ok(())
+}
+
+pub fn merge(a: MergeArgs) -> Result<()> {
+    let mut first: Option<(PathBuf, Manifest)> = None;
+    let mut seen = BTreeMap::new();
+    let mut done = BTreeMap::new();
+    for dir in &a.dirs {
+        let m = Manifest::read(dir)?
+            .ok_or_else(|| anyhow!("{} is not a sweep directory (no {MANIFEST})", dir.display()))?;
+        let shard = m.shard.unwrap_or(Shard { k: 0, m: 1 });
+        if let Some((d0, m0)) = &first {
+            if m0.fingerprint != m.fingerprint || m0.points != m.points {
+                bail!(
+                    "{} and {} hold different sweeps (fingerprints {} and {}); refusing to merge them",
+                    d0.display(),
+                    dir.display(),
+                    m0.fingerprint,
+                    m.fingerprint
+                );
+            }
+            let m0s = m0.shard.unwrap_or(Shard { k: 0, m: 1 });
+            if m0s.m != shard.m {
+                bail!(
+                    "{} is shard {}/{} but {} is shard {}/{}: shards of one split only",
+                    d0.display(),
+                    m0s.k,
+                    m0s.m,
+                    dir.display(),
+                    shard.k,
+                    shard.m
+                );
+            }
+        } else {
+            first = Some((dir.clone(), m.clone()));
+        }
+        if !m.complete {
+            bail!(
+                "{} is incomplete (shard {}/{}): finish it with `peristalsis sweep FILE --out {} --shard {}/{} --resume`",
+                dir.display(),
+                shard.k,
+                shard.m,
+                dir.display(),
+                shard.k,
+                shard.m
+            );
+        }
+        if let Some(other) = seen.insert(shard.k, dir.clone()) {
+            bail!(
+                "{} and {} are both shard {}/{}",
+                other.display(),
+                dir.display(),
+                shard.k,
+                shard.m
+            );
+        }
+        let part = read_checkpoint(dir, m.points)?;
+        done.extend(part.into_iter().filter(|(i, _)| i % shard.m == shard.k));
+    }
+    let (dir0, m0) = first.expect("at least one directory");
+    let total = m0.shard.map(|s| s.m).unwrap_or(1);
+    let missing: Vec<usize> = (0..total).filter(|k| !seen.contains_key(k)).collect();
+    if !missing.is_empty() {
+        bail!(
+            "shards {missing:?} of {total} are missing; merge needs all of 0/{total} … {}/{total}",
+            total - 1
+        );
+    }
+    if done.len() != m0.points {
+        bail!(
+            "the shards hold {} of {} points; their checkpoints are incomplete",
+            done.len(),
+            m0.points
+        );
+    }
+    // the copy of the sweep file in the first shard gives the axes and the columns
+    let sweep = load(&dir0.join(COPY))?;
+    if sweep.fingerprint != m0.fingerprint {
+        bail!(
+            "{} does not match the shards' fingerprint ({} vs {}); refusing to merge",
+            dir0.join(COPY).display(),
+            sweep.fingerprint,
+            m0.fingerprint
+        );
+    }
+    match &a.out {
+        None => {
+            let csv = assemble(&sweep, &done)?;
+            std::io::stdout().lock().write_all(csv.as_bytes())?;
+            Ok(())
+        }
+        Some(out) => {
+            std::fs::create_dir_all(out)
+                .with_context(|| format!("cannot create output directory {}", out.display()))?;
+            if Manifest::read(out)?.is_some() {
+                bail!(
+                    "{} already holds a sweep ({MANIFEST}); choose another --out (nothing was overwritten)",
+                    out.display()
+                );
+            }
+            let mut text = String::new();
+            for (i, o) in &done {
+                text.push_str(&record(*i, o));
+            }
+            write_atomic(out, CHECKPOINT, &text)?;
+            write_atomic(out, COPY, &sweep.src.text)?;
+            let manifest = Manifest {
+                fingerprint: m0.fingerprint.clone(),
+                points: m0.points,
+                shard: None,
+                complete: false,
+            };
+            finish(&sweep, &done, out, None, &manifest)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn src(text: &str) -> Source {
+        Source {
+            path: "t.toml".into(),
+            text: text.into(),
+        }
+    }
+
+    #[test]
+    fn every_numeric_option_is_an_option_of_its_command() {
+        // a grid key that the command's options would not accept would fail at the first point
+        for (cmd, base) in [
+            (
+                Command::Gait,
+                "segments = 4\nlength = 1.0\np = 3\nw = 1.0\n",
+            ),
+            (
+                Command::Simulate,
+                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nphase-step = 0.5\nperiod = 1.0\nperiods = 1\n",
+            ),
+            (
+                Command::Wave,
+                "shape = \"smooth\"\nspeed = 1.0\nlength = 1.0\np = 3\nt-end = 1.0\n",
+            ),
+        ] {
+            for key in cmd.numeric() {
+                let mut t: toml::Table = toml::from_str(base).unwrap();
+                let v = if cmd.integer(key) {
+                    toml::Value::Integer(3)
+                } else {
+                    toml::Value::Float(0.25)
+                };
+                t.insert(key.to_string(), v);
+                cmd.check(&t)
+                    .unwrap_or_else(|e| panic!("{}: {key}: {e:?}", cmd.name()));
+            }
+            let mut t: toml::Table = toml::from_str(base).unwrap();
+            t.insert("no-such-option".into(), toml::Value::Float(1.0));
+            let (_, key) = cmd.check(&t).unwrap_err();
+            assert_eq!(key.as_deref(), Some("no-such-option"));
+        }
+    }
+
+    #[test]
+    fn generators() {
+        let t: toml::Table = toml::from_str(
+            "a = { range = [3, 9, 3] }\nb = [0.0, { logspace = [0.01, 100.0, 5] }]\nc = { linspace = [0.0, 1.0, 5] }",
+        )
+        .unwrap();
+        let a = axis("a", &t["a"]).unwrap();
+        assert_eq!(
+            a.values.iter().map(text_of).collect::<Vec<_>>(),
+            ["3", "6", "9"]
+        );
+        let b = axis("b", &t["b"]).unwrap();
+        let bv: Vec<f64> = b.values.iter().map(|v| number(v).unwrap()).collect();
+        assert_eq!(bv[0], 0.0);
+        assert_eq!(bv[1], 0.01);
+        assert_eq!(bv[5], 100.0);
+        for (x, e) in bv[1..].iter().zip([1e-2, 1e-1, 1.0, 1e1, 1e2]) {
+            assert!((x / e - 1.0).abs() < 1e-14, "{x} vs {e}");
+        }
+        assert!(b.log);
+        let c = axis("c", &t["c"]).unwrap();
+        let cv: Vec<f64> = c.values.iter().map(|v| number(v).unwrap()).collect();
+        assert_eq!(cv, [0.0, 0.25, 0.5, 0.75, 1.0]);
+    }
+
+    #[test]
+    fn bad_axes_are_refused_with_the_reason() {
+        for (text, needle) in [
+            ("a = { range = [9, 3] }", "reversed"),
+            ("a = { range = [3, 9, 0] }", "step"),
+            ("a = { logspace = [0.0, 1.0, 5] }", "positive"),
+            ("a = { logspace = [-1.0, 1.0, 5] }", "positive"),
+            ("a = { linspace = [1.0, 0.0, 5] }", "reversed"),
+            ("a = { linspace = [0.0, 1.0, 1] }", "≥ 2"),
+            ("a = []", "empty"),
+            ("a = { list = [] }", "empty"),
+            ("a = [1.0, 1.0]", "twice"),
+            ("a = { ranges = [1, 2] }", "unknown generator"),
+            ("a = \"x\"", "axis"),
+        ] {
+            let t: toml::Table = toml::from_str(text).unwrap();
+            let e = axis("a", &t["a"]).unwrap_err();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn grid_order_is_row_major_in_declaration_order() {
+        let text = "command = \"gait\"\nlength = 1.0\np = 3\n[grid]\nw = [1.0, 2.0, 3.0]\nsegments = [4, 5]\n";
+        let dir = std::env::temp_dir().join(format!("sweep-order-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("s.toml");
+        std::fs::write(&f, text).unwrap();
+        let s = load(&f).unwrap();
+        let pts: Vec<(String, String)> = (0..s.points())
+            .map(|i| {
+                let c = s.coordinates(i);
+                (text_of(c[0]), text_of(c[1]))
+            })
+            .collect();
+        assert_eq!(pts[0], ("1.0".into(), "4".into()));
+        assert_eq!(pts[1], ("1.0".into(), "5".into()));
+        assert_eq!(pts[5], ("3.0".into(), "5".into()));
+        assert_eq!(key_in(&src(text), "grid", "segments"), "t.toml:6:1");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn shard_syntax() {
+        assert_eq!("1/4".parse::<Shard>().unwrap(), Shard { k: 1, m: 4 });
+        assert!("3/2".parse::<Shard>().is_err());
+        assert!("2/2".parse::<Shard>().is_err());
+        assert!("0/0".parse::<Shard>().is_err());
+        assert!("a/b".parse::<Shard>().is_err());
+    }
+}

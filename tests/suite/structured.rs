@@ -1,0 +1,352 @@
+//! The structured O(N log N) solver (issue 7) against dense linear algebra: its pieces (mode
+//! eigenvalues of the circulants, edge vectors) against the dense u-matrices, its eigenvalue
+//! counts against a dense eigensolve at many shifts (including shifts on a diagonal zero), and
+//! its top eigenpairs against the dense solver.
+
+use faer::{Mat, Side, c64};
+use peristalsis_optim::matrices::{g_matrix, v_matrix};
+use peristalsis_optim::periodic::{j_finite, j_periodic};
+use peristalsis_optim::{Cost, StructuredPencil, largest_eigenpair};
+use peristalsis_suite::pmodel;
+
+fn cost_matrix(n: usize, l: f64, cost: Cost) -> Mat<f64> {
+    match cost {
+        Cost::Dissipation { w } => g_matrix(n, l, w).unwrap(),
+        Cost::Identity => Mat::identity(n, n),
+    }
+}
+
+/// All eigenvalues of (iV, M), ascending, by a dense Cholesky reduction to the Hermitian L⁻¹(iV)L⁻ᴴ.
+fn dense_eigenvalues(v: &Mat<f64>, m: &Mat<f64>) -> Vec<f64> {
+    let n = v.nrows();
+    let l = m.llt(Side::Lower).unwrap().L().to_owned();
+    // explicit inverse of L by solving L X = I
+    let mut x = Mat::<f64>::identity(n, n);
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        l.as_ref(),
+        x.as_mut(),
+        faer::Par::Seq,
+    );
+    let s = &x * v * x.transpose();
+    let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, 0.5 * (s[(i, j)] - s[(j, i)])));
+    h.self_adjoint_eigenvalues(Side::Lower).unwrap()
+}
+
+const CASES: [(f64, f64, Cost); 5] = [
+    (100.0, 1.0, Cost::Dissipation { w: 1.0 }),
+    (0.3, 0.7, Cost::Dissipation { w: 0.0 }),
+    (5.0, 1.3, Cost::Dissipation { w: 10.0 }),
+    (100.0, 1.0, Cost::Identity),
+    (0.0, 2.0, Cost::Dissipation { w: 0.1 }),
+];
+
+#[test]
+fn pieces_match_the_dense_u_matrices() {
+    for n in [2usize, 3, 4, 7, 16, 61, 300] {
+        for (p, l, cost) in CASES {
+            let sp = StructuredPencil::new(n, l, pmodel(p), cost).unwrap();
+            let v = v_matrix(n, l, pmodel(p)).unwrap();
+            let m = cost_matrix(n, l, cost);
+            let (j, jp) = (j_finite(n, l), j_periodic(n, l));
+            let (vu, mu) = (j.transpose() * &v * &j, j.transpose() * &m * &j);
+            let (vs, ms) = (jp.transpose() * &v * &jp, jp.transpose() * &m * &jp);
+            // scales of the u-matrices: the largest entries of V and M over L²
+            let entry_max = |x: &Mat<f64>| {
+                (0..n)
+                    .flat_map(|i| (0..n).map(move |j| (i, j)))
+                    .map(|(i, j)| x[(i, j)].abs())
+                    .fold(0.0, f64::max)
+            };
+            let scale_v = entry_max(&v) / (l * l);
+            let scale_m = entry_max(&m) / (l * l);
+            let (dv, dm) = sp.mode_eigenvalues();
+            // f_k^H C f_k / N for the dense circulants, all k at once: diag(F^H C F)
+            let f = Mat::<c64>::from_fn(n, n, |i, k| {
+                c64::from_polar(1.0, std::f64::consts::TAU * ((i * k) % n) as f64 / n as f64)
+            });
+            let ivs = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, vs[(i, j)]));
+            let msc = Mat::<c64>::from_fn(n, n, |i, j| c64::new(ms[(i, j)], 0.0));
+            let (cvf, cmf) = (&ivs * &f, &msc * &f);
+            let nf = n as f64;
+            for k in 0..n {
+                let (mut qv, mut qm) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+                for a in 0..n {
+                    qv += f[(a, k)].conj() * cvf[(a, k)];
+                    qm += f[(a, k)].conj() * cmf[(a, k)];
+                }
+                assert!(
+                    (qv.re / nf - dv[k]).abs() <= 1e-12 * scale_v * nf,
+                    "N={n} p={p} k={k}: iv̂ {} vs {}",
+                    dv[k],
+                    qv.re / nf
+                );
+                assert!(
+                    (qm.re / nf - dm[k]).abs() <= 1e-12 * scale_m * nf,
+                    "N={n} k={k}: m̂ {} vs {}",
+                    dm[k],
+                    qm.re / nf
+                );
+            }
+            let (a, g) = sp.edge_vectors();
+            let last = n - 1;
+            for i in 0..n {
+                // E_V = a e_Nᵀ − e_N aᵀ and E_G = g e_Nᵀ + e_N gᵀ: read them off the last column
+                let ev = vu[(i, last)] - vs[(i, last)];
+                let eg = mu[(i, last)] - ms[(i, last)];
+                if i < last {
+                    assert!(
+                        (ev - a[i]).abs() <= 1e-12 * scale_v.max(a[i].abs()),
+                        "N={n} a[{i}]"
+                    );
+                    assert!(
+                        (eg - g[i]).abs() <= 1e-12 * scale_m.max(g[i].abs()),
+                        "N={n} g[{i}]"
+                    );
+                } else {
+                    assert!(ev.abs() <= 1e-12 * scale_v);
+                    assert!(
+                        (eg - 2.0 * g[i]).abs() <= 1e-12 * scale_m.max(g[i].abs()),
+                        "N={n} g[last]"
+                    );
+                }
+                // and nothing else differs
+                for jx in 0..last {
+                    if i < last {
+                        assert!((vu[(i, jx)] - vs[(i, jx)]).abs() <= 1e-12 * scale_v);
+                        assert!((mu[(i, jx)] - ms[(i, jx)]).abs() <= 1e-12 * scale_m.max(1e-300));
+                    }
+                }
+            }
+            // the O(N) products by V and M against the dense ones
+            let x: Vec<c64> = (0..n)
+                .map(|i| c64::new((i as f64 * 0.7).sin(), (i as f64 * 0.3).cos()))
+                .collect();
+            let (vx, mx) = (sp.apply_v(&x), sp.apply_cost(&x));
+            let vmax = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| v[(i, j)].abs())
+                .fold(0.0, f64::max);
+            let mmax = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| m[(i, j)].abs())
+                .fold(0.0, f64::max);
+            for i in 0..n {
+                let dvx: c64 = (0..n).map(|jx| x[jx] * v[(i, jx)]).sum();
+                let dmx: c64 = (0..n).map(|jx| x[jx] * m[(i, jx)]).sum();
+                assert!(
+                    (vx[i] - dvx).norm() <= 1e-12 * vmax * n as f64,
+                    "N={n} Vx[{i}]"
+                );
+                assert!(
+                    (mx[i] - dmx).norm() <= 1e-12 * mmax * n as f64,
+                    "N={n} Mx[{i}]"
+                );
+            }
+            let vf: f64 = (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| v[(i, j)].powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!((sp.v_frobenius() - vf).abs() <= 1e-12 * vf.max(1e-300));
+        }
+    }
+}
+
+#[test]
+fn counts_match_dense_eigenvalues_at_many_shifts() {
+    for n in [2usize, 3, 5, 8, 13, 40, 101] {
+        for (p, l, cost) in CASES {
+            let sp = StructuredPencil::new(n, l, pmodel(p), cost).unwrap();
+            let ev = dense_eigenvalues(
+                &v_matrix(n, l, pmodel(p)).unwrap(),
+                &cost_matrix(n, l, cost),
+            );
+            let top = ev[n - 1].abs().max(ev[0].abs());
+            let mut shifts: Vec<f64> = ev.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+            shifts.extend([1.5 * top, -1.5 * top, 0.37 * top, -0.61 * top]);
+            // shifts on a zero of the diagonal: σ = i v̂_k / m̂_k, a periodic mode eigenvalue
+            let (dv, dm) = sp.mode_eigenvalues();
+            shifts.extend((1..n).filter(|&k| dm[k] > 0.0).map(|k| dv[k] / dm[k]));
+            let mut checked = 0;
+            for s in shifts {
+                // skip shifts within rounding of an eigenvalue of the pencil
+                if ev.iter().any(|&e| (e - s).abs() <= 1e-9 * top) {
+                    continue;
+                }
+                let expected = ev.iter().filter(|&&e| e > s).count();
+                assert_eq!(
+                    sp.count_above(s).unwrap(),
+                    expected,
+                    "N={n} p={p} {cost:?} σ={s}"
+                );
+                checked += 1;
+            }
+            assert!(checked >= n.saturating_sub(1), "N={n}: {checked} shifts");
+        }
+    }
+}
+
+#[test]
+fn top_eigenpairs_match_the_dense_solver() {
+    for n in [3usize, 10, 57, 200, 1000] {
+        for (p, l, cost) in CASES {
+            let sp = StructuredPencil::new(n, l, pmodel(p), cost).unwrap();
+            let s = sp.largest_eigenpair().unwrap();
+            let v = v_matrix(n, l, pmodel(p)).unwrap();
+            let m = cost_matrix(n, l, cost);
+            let d = largest_eigenpair(&v, &m, "M").unwrap();
+            let rel = (s.lambda - d.lambda).abs() / d.lambda;
+            assert!(
+                rel <= 1e-12,
+                "N={n} p={p} {cost:?}: λ {} vs {} ({rel:.1e})",
+                s.lambda,
+                d.lambda
+            );
+            // λ₂ from the full dense spectrum (the SᵀS route of the dense solver loses half the
+            // digits of a zero eigenvalue)
+            if n <= 200 {
+                let ev = dense_eigenvalues(&v, &m);
+                assert!(
+                    (s.second - ev[n - 2]).abs() <= 1e-11 * d.lambda,
+                    "N={n}: λ₂ {} vs {}",
+                    s.second,
+                    ev[n - 2]
+                );
+            } else {
+                assert!(
+                    (s.second - d.second).abs() <= 1e-10 * d.lambda,
+                    "N={n}: λ₂ {} vs {}",
+                    s.second,
+                    d.second
+                );
+            }
+            assert!(
+                s.residual <= 1e-10,
+                "N={n} p={p} {cost:?}: residual {:.1e}",
+                s.residual
+            );
+            // both eigenvectors are M-normalised; they agree up to a phase within the bound the
+            // gap allows: 1 − |e_s^H M e_d| ≤ (‖r‖/(gap·λ))² with r the M⁻¹-norm residual
+            let md: Vec<c64> = (0..n)
+                .map(|i| (0..n).map(|j| d.vector[j] * m[(i, j)]).sum())
+                .collect();
+            let overlap: c64 = s.vector.iter().zip(&md).map(|(a, b)| a.conj() * b).sum();
+            let gap = d.lambda - d.second;
+            assert!(
+                (1.0 - overlap.norm()).abs()
+                    <= 1e-6_f64.max(1e3 * (s.residual * sp.v_frobenius() / gap).powi(2)),
+                "N={n} p={p} {cost:?}: |overlap| = {} (gap {gap:.2e})",
+                overlap.norm()
+            );
+        }
+    }
+}
+
+/// The optimal gait of every (A, B) combination is the same with either solver: eigenvalue,
+/// harmonic, moduli and phases, predicted displacement.
+#[test]
+fn structured_gaits_match_dense_gaits_for_every_cost() {
+    use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
+    let kinds = [
+        CostMatrix::Zero,
+        CostMatrix::Identity,
+        CostMatrix::Dissipation,
+    ];
+    for n in [4usize, 15, 64] {
+        for a in kinds {
+            for b in kinds {
+                if a == CostMatrix::Zero && b == CostMatrix::Zero {
+                    continue;
+                }
+                let problem = GaitProblem {
+                    segments: n,
+                    length: 0.9,
+                    friction: pmodel(100.0),
+                    w: 1.0,
+                    period: 0.8,
+                    cost: 0.01,
+                    a,
+                    b,
+                };
+                let d = problem.solve_with(Solver::Dense).unwrap();
+                let s = problem.solve_with(Solver::Structured).unwrap();
+                let tag = format!("N={n} a={a:?} b={b:?}");
+                assert_eq!(d.harmonic, s.harmonic, "{tag}");
+                assert!(
+                    (d.eigen.lambda - s.eigen.lambda).abs() <= 1e-12 * d.eigen.lambda,
+                    "{tag}: {} vs {}",
+                    d.eigen.lambda,
+                    s.eigen.lambda
+                );
+                assert!(
+                    (d.predicted_displacement - s.predicted_displacement).abs()
+                        <= 1e-12 * d.predicted_displacement,
+                    "{tag}"
+                );
+                for i in 0..n {
+                    assert!(
+                        (d.moduli[i] - s.moduli[i]).abs() <= 1e-8 * d.moduli[0],
+                        "{tag}: ρ_{i}"
+                    );
+                    let dphi = peristalsis_optim::wrap_angle(d.phases[i] - s.phases[i]);
+                    assert!(
+                        dphi.abs() <= 1e-8,
+                        "{tag}: ϑ_{i} {} vs {}",
+                        d.phases[i],
+                        s.phases[i]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The near-optimal band: the K best eigenvalues and the one after them agree between the
+/// solvers, each gait has cost c, and the best one is the optimal gait.
+#[test]
+fn the_band_of_near_optimal_gaits_agrees_between_solvers() {
+    use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
+    for (n, b) in [
+        (40usize, CostMatrix::Dissipation),
+        (31, CostMatrix::Identity),
+    ] {
+        let problem = GaitProblem {
+            segments: n,
+            length: 1.0,
+            friction: pmodel(100.0),
+            w: 1.0,
+            period: 1.0,
+            cost: 1.0,
+            a: CostMatrix::Zero,
+            b,
+        };
+        let k = 5;
+        let d = problem.band(k, Solver::Dense).unwrap();
+        let s = problem.band(k, Solver::Structured).unwrap();
+        let opt = problem.solve().unwrap();
+        assert_eq!(d.gaits.len(), k);
+        assert!((d.gaits[0].eigen.lambda - opt.eigen.lambda).abs() <= 1e-12 * opt.eigen.lambda);
+        for j in 0..k {
+            let (x, y) = (d.gaits[j].eigen.lambda, s.gaits[j].eigen.lambda);
+            assert!(
+                (x - y).abs() <= 1e-11 * opt.eigen.lambda,
+                "N={n} j={j}: {x} vs {y}"
+            );
+            assert!(s.gaits[j].eigen.residual <= 1e-10 && d.gaits[j].eigen.residual <= 1e-10);
+            if j > 0 {
+                assert!(x < d.gaits[j - 1].eigen.lambda);
+            }
+        }
+        assert!(
+            (d.next - s.next).abs() <= 1e-11 * opt.eigen.lambda,
+            "{} vs {}",
+            d.next,
+            s.next
+        );
+        assert!(d.next < d.gaits[k - 1].eigen.lambda);
+        // the moduli of the best band gait are those of the optimal gait
+        for i in 0..n {
+            assert!((s.gaits[0].moduli[i] - opt.moduli[i]).abs() <= 1e-8 * opt.moduli[0]);
+        }
+    }
+}
