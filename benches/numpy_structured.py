@@ -11,25 +11,39 @@ k = 0 included, moved into the low-rank part). As in the Rust code:
 - count_above(s): one vectorised pass over the modes, paired k <-> N - k;
 - bisection on the count for the top two eigenvalues (an upper bound doubled from the periodic
   estimate, brackets shared between the two bisections, stop at 2 eps relative);
-- eigenvector from the kernel of S(lambda) and one inverse FFT, e = J u, e^H G e = 1;
+- eigenvector from the kernel of S(lambda) and one inverse FFT, e = J u, e^H G e = 1 (one
+  addition: the kernel vector of LAPACK's eigh is refined by two steps of inverse iteration on
+  the small S, see StructuredPencil.eigenvector; --plain-kernel leaves it out);
 - Rayleigh quotient e^H iV e / e^H G e (O(N) products by V and G with prefix sums) as lambda,
   and the residual |iVe - lambda Ge| / (|V|_F |e|);
 - the gait of the eigenvector (moduli, phases, IPD fit), as GaitProblem::solve_with does.
 
-Timed (best of several runs) at N = 1e3, 1e4, 1e5, 1e6; prints `numpy_structured_n{N} seconds
-lambda ...`. Then scipy.linalg.eigh(1j*V, G) at N = 1000 with the matrices of
-benches/scipy_gait.py (imported from it), best of 3.
+Timed (best of several runs, one core) at N = 1e3, 1e4, 1e5, 1e6; prints
+`numpy_structured_n{N} seconds lambda ...` with the Rayleigh quotient (lambda, what the Rust
+solver returns), the bisected eigenvalue, the second one, and the Rayleigh quotient of the same
+vector evaluated in extended precision (rq_longdouble, not timed). Then
+scipy.linalg.eigh(1j*V, G) at N = 1000 with the matrices of benches/scipy_gait.py (imported
+from it), best of 3, in a child process with OpenBLAS on both cores.
 
-Usage: python3 benches/numpy_structured.py [--rust FILE] [--sizes N,N,...]
+Usage: python3 benches/numpy_structured.py [--rust FILE] [--sizes N,N,...] [--no-scipy]
 With --rust FILE (the stderr of `cargo bench --bench structured`, lines
-`structured: N=... lambda=...`) the Rust eigenvalues are compared with NumPy's."""
+`structured: N=... lambda=... bisected=...`) the Rust eigenvalues are compared with NumPy's."""
 import argparse
 import os
 import re
+import subprocess
 import sys
 import time
 
-import numpy as np
+# The structured solver runs on one core, like the Rust bench: OpenBLAS' threaded dot products
+# are no faster on vectors of 1e6 and 10x slower when another process holds a core. The dense
+# SciPy baseline runs in a child process with OpenBLAS' default threads (both cores), as in
+# benches/README.md.
+if os.environ.get("NUMPY_STRUCTURED_SCIPY") != "1":
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+import numpy as np  # noqa: E402
 
 EPS = np.finfo(float).eps
 TINY = np.finfo(float).tiny
@@ -39,10 +53,11 @@ DEGENERACY_TOLERANCE = 1e-13
 class StructuredPencil:
     """The pencil (iV, G) in Fourier/low-rank form (crates/optim/src/structured.rs)."""
 
-    def __init__(self, n, length=1.0, p=100.0, w=1.0):
+    def __init__(self, n, length=1.0, p=100.0, w=1.0, refine_kernel=True):
         if n < 2:
             raise ValueError("N >= 2")
         self.n, self.length, self.w = n, length, w
+        self.refine_kernel = refine_kernel
         nf, l = float(n), length
         l2 = l * l
         k = np.arange(n)
@@ -206,6 +221,16 @@ class StructuredPencil:
         self._border(s, z, lambda k: x[k], lam, delta)
         vals, vecs = np.linalg.eigh(s)
         y = vecs[:, int(np.argmin(np.abs(vals)))]
+        if self.refine_kernel:
+            # S has a second small eigenvalue (-5e-5 against |S| = 5e3 at N = 1000): LAPACK's
+            # null vector is then off by eps |S| / 5e-5 ~ 1e-8, and e with it (residual 7e-11
+            # at N = 1e5). Two steps of inverse iteration on S restore it to rounding.
+            for _ in range(2):
+                try:
+                    y = np.linalg.solve(s, y)
+                except np.linalg.LinAlgError:
+                    break  # exactly singular: y is already the kernel
+                y /= np.linalg.norm(y)
         wy = x * y[0] + self.e_hat * y[1]
         wy[z] += y[2:]
         zk = -wy * inv
@@ -217,32 +242,40 @@ class StructuredPencil:
             raise ArithmeticError("the structured eigenvector vanished")
         return e / np.sqrt(norm)
 
-    def apply_v(self, x):
-        """V x in O(N): V_ij = s (N + i - j) for i < j, skew-symmetric."""
+    def apply_v(self, x, real=np.float64):
+        """V x in O(N): V_ij = s (N + i - j) for i < j, skew-symmetric (in `real` precision)."""
         n = self.n
-        j = np.arange(n, dtype=float)
+        j = np.arange(n, dtype=real)
         c0 = np.cumsum(x)
         c1 = np.cumsum(x * j)
         pre0, pre1 = c0 - x, c1 - x * j
         suf0, suf1 = c0[-1] - c0, c1[-1] - c1
-        return ((suf0 * (n + j) - suf1) - (pre0 * (n - j) + pre1)) * self.v_scale
+        return ((suf0 * (n + j) - suf1) - (pre0 * (n - j) + pre1)) * real(self.v_scale)
 
-    def apply_cost(self, x):
+    def apply_cost(self, x, real=np.float64):
         """G x in O(N): G_ij = c f(min) h(max) off the diagonal plus the diagonal."""
-        n, l = self.n, self.length
-        i = np.arange(n, dtype=float)
+        n, l = self.n, real(self.length)
+        i = np.arange(n, dtype=real)
         f = 2.0 * i + 1.0
         h = 2.0 * n - 2.0 * i - 1.0
-        c = l**3 / (4.0 * n)
+        c = l**3 / (4 * n)
         xf, xh = np.cumsum(x * f), np.cumsum(x * h)
         pre = xf - x * f
         suf = xh[-1] - xh
         i1 = i + 1.0
-        gdiag = l**3 / (12.0 * n) * (4.0 * n * (3.0 * i1 - 2.0) - 3.0 * (2.0 * i1 - 1.0) ** 2) + self.w
+        gdiag = l**3 / (12 * n) * (4 * n * (3 * i1 - 2) - 3 * (2 * i1 - 1) ** 2) + real(self.w)
         return (pre * h + suf * f) * c + x * gdiag
 
     def rayleigh_quotient(self, e):
         return np.vdot(e, 1j * self.apply_v(e)).real / np.vdot(e, self.apply_cost(e)).real
+
+    def rayleigh_quotient_longdouble(self, e):
+        """The same quotient with the products by V and G in x87 extended precision (64-bit
+        mantissa): the rounding error of the float64 quotient, which grows like N^2 (the
+        prefix sums of V e cancel to a result 1/N^2 of their size)."""
+        x = e.astype(np.clongdouble)
+        num = np.vdot(x, 1j * self.apply_v(x, np.longdouble)).real
+        return float(num / np.vdot(x, self.apply_cost(x, np.longdouble)).real)
 
     def residual(self, lam, e):
         r = np.linalg.norm(1j * self.apply_v(e) - lam * self.apply_cost(e))
@@ -253,6 +286,7 @@ class StructuredPencil:
     def largest_eigenpair(self):
         k = min(max(self.count_above(0.0), 1), 2)
         top = self.largest_eigenvalues(k)
+        self.bisected = top
         lam = top[0]
         second = top[1] if len(top) > 1 else 0.0
         if not lam > 0.0:
@@ -272,9 +306,10 @@ def wrap(x):
     return np.where(y > np.pi, y - 2.0 * np.pi, y)
 
 
-def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0):
+def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0, refine_kernel=True):
     """The optimal gait for A = 0, B = G (GaitProblem::solve_with, structured)."""
-    lam, e, second, gap, residual = StructuredPencil(n, l, p, w).largest_eigenpair()
+    pencil = StructuredPencil(n, l, p, w, refine_kernel)
+    lam, e, second, gap, residual = pencil.largest_eigenpair()
     alpha = np.sqrt(2.0 * cost / period) * period / (2.0 * np.pi)
     amp = np.conj(e) * alpha
     moduli = np.abs(amp)
@@ -292,11 +327,14 @@ def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0):
     rel = np.abs(moduli * np.exp(1j * theta) - fit) / np.maximum(moduli, TINY)
     return {
         "lambda": lam,
+        "bisected": pencil.bisected[0],
         "second": second,
         "gap": gap,
         "residual": residual,
         "step": step,
         "max_relative_error": rel.max(),
+        "pencil": pencil,
+        "vector": e,
     }
 
 
@@ -314,33 +352,51 @@ def main():
     ap.add_argument("--rust", help="stderr of `cargo bench --bench structured` to compare lambda")
     ap.add_argument("--sizes", default="1000,10000,100000,1000000")
     ap.add_argument("--no-scipy", action="store_true")
+    ap.add_argument("--scipy-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--plain-kernel", action="store_true",
+                    help="the capacitance kernel from LAPACK's eigh alone, as the Rust code does")
     args = ap.parse_args()
-    sizes = [int(s) for s in args.sizes.split(",")]
-    lams = {}
-    for n in sizes:
-        runs = 3 if n >= 1_000_000 else 5 if n >= 100_000 else 10
-        t, g = best_of(lambda: gait(n), runs)
-        lams[n] = g["lambda"]
-        print(
-            f"numpy_structured_n{n} {t:.6f} lambda {g['lambda']:.17e} second {g['second']:.17e} "
-            f"residual {g['residual']:.3e} ipd_step {g['step']:.12f}",
-            flush=True,
-        )
-    if not args.no_scipy:
+    if args.scipy_only:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         import scipy_gait  # V and G of the dense baseline, from benches/scipy_gait.py
 
         t, (lam, _) = best_of(lambda: scipy_gait.gait(1000), 3)
         print(f"scipy_eigh_n1000 {t:.6f} lambda {lam:.17e}", flush=True)
+        return 0
+    sizes = [int(s) for s in args.sizes.split(",")]
+    lams, bis = {}, {}
+    for n in sizes:
+        runs = 3 if n >= 1_000_000 else 5 if n >= 100_000 else 10
+        t, g = best_of(lambda: gait(n, refine_kernel=not args.plain_kernel), runs)
+        lams[n], bis[n] = g["lambda"], g["bisected"]
+        rq80 = g["pencil"].rayleigh_quotient_longdouble(g["vector"])
+        print(
+            f"numpy_structured_n{n} {t:.6f} lambda {g['lambda']:.17e} bisected {g['bisected']:.17e} "
+            f"second {g['second']:.17e} rq_longdouble {rq80:.17e} residual {g['residual']:.3e} "
+            f"ipd_step {g['step']:.12f}",
+            flush=True,
+        )
+    if not args.no_scipy:
+        env = dict(os.environ, NUMPY_STRUCTURED_SCIPY="1")
+        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            env.pop(var, None)
+        out = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), "--scipy-only"],
+            env=env, check=True, capture_output=True, text=True,
+        ).stdout
+        print(out, end="", flush=True)
+        lam = float(out.split()[3])
         if 1000 in lams:
             print(f"numpy_vs_scipy_n1000 rel_diff {abs(lams[1000] - lam) / lam:.3e}")
     if args.rust:
         txt = open(args.rust).read()
-        for m in re.finditer(r"structured: N=(\d+) lambda=(\S+)", txt):
-            n, lr = int(m.group(1)), float(m.group(2))
+        pat = r"structured: N=(\d+) lambda=(\S+) bisected=(\S+)"
+        for m in re.finditer(pat, txt):
+            n, lr, br = int(m.group(1)), float(m.group(2)), float(m.group(3))
             if n in lams:
-                print(f"rust_vs_numpy_n{n} rust {lr:.17e} numpy {lams[n]:.17e} "
-                      f"rel_diff {abs(lr - lams[n]) / abs(lr):.3e}")
+                print(f"rust_vs_numpy_n{n} lambda rust {lr:.17e} numpy {lams[n]:.17e} "
+                      f"rel_diff {abs(lr - lams[n]) / abs(lr):.3e}; bisected rust {br:.17e} "
+                      f"numpy {bis[n]:.17e} rel_diff {abs(br - bis[n]) / abs(br):.3e}")
     return 0
 
 

@@ -8,13 +8,15 @@
 //!   overtakes the dense one (`Solver::Auto` switches at `AUTO_THRESHOLD`).
 //!
 //! Before timing, λ of both solvers are checked against each other at the crossover sizes, and
-//! λ of every large case is printed to stderr (`structured: N=… lambda=…`) for comparison with
-//! `python3 benches/numpy_structured.py`. Baselines: `benches/numpy_structured.py` (the same
+//! λ of every large case (the Rayleigh quotient the solver returns, and the bisected value
+//! before it) is printed to stderr (`structured: N=… lambda=… bisected=…`) for comparison with
+//! `python3 benches/numpy_structured.py --rust FILE`. Baselines: `benches/numpy_structured.py` (the same
 //! algorithm in NumPy) and `benches/scipy_gait.py` (dense `scipy.linalg.eigh`); figures in
 //! `benches/STRUCTURED.md`.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
-use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
+use peristalsis_friction::PModel;
+use peristalsis_optim::{Cost, CostMatrix, GaitProblem, Solver, StructuredPencil};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -25,7 +27,7 @@ fn problem(n: usize, w: f64) -> GaitProblem {
     GaitProblem {
         segments: n,
         length: 1.0,
-        friction: peristalsis_friction::PModel::new(100.0).unwrap(),
+        friction: PModel::new(100.0).unwrap(),
         w,
         period: 1.0,
         cost: 1.0,
@@ -50,9 +52,19 @@ fn check() {
     }
     for n in LARGE {
         let g = problem(n, 1.0).solve_with(Solver::Structured).unwrap();
+        // the bisected top eigenvalues, before the Rayleigh-quotient refinement
+        let bisected = StructuredPencil::new(
+            n,
+            1.0,
+            PModel::new(100.0).unwrap(),
+            Cost::Dissipation { w: 1.0 },
+        )
+        .unwrap()
+        .largest_eigenvalues(2)
+        .unwrap();
         eprintln!(
-            "structured: N={n} lambda={:.17e} second={:.17e} residual={:.3e}",
-            g.eigen.lambda, g.eigen.second, g.eigen.residual
+            "structured: N={n} lambda={:.17e} bisected={:.17e} second={:.17e} residual={:.3e}",
+            g.eigen.lambda, bisected[0], g.eigen.second, g.eigen.residual
         );
     }
 }

@@ -5,7 +5,10 @@
 //! dissipation `D(ε)` and `G = D(0) + w I` ([`matrices`]) — the generalized Hermitian
 //! eigenproblem `iV e = λ B e` solved with faer through a Cholesky reduction ([`eigen`]), and
 //! the optimal gaits built from its top eigenvector, with their predicted displacement and the
-//! identical-phase-difference fit of Figure 6 ([`gait`]). It uses the dynamics crate for `v(ε)`
+//! identical-phase-difference fit of Figure 6 ([`gait`]), the periodic crawler by Fourier modes
+//! ([`periodic`]) and the O(N log N) structured solver of the finite crawler — circulant part
+//! plus rank-2 edge correction, eigenvalues counted by inertia ([`structured`]). It uses the
+//! dynamics crate for `v(ε)`
 //! and the weights, and knows nothing of files or the terminal.
 
 pub mod eigen;
