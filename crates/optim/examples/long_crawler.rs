@@ -27,7 +27,6 @@ fn main() {
         "{:>8} {:>20} {:>10} {:>16} {:>11} {:>6} {:>6} {:>8} {:>10}",
         "N", "lambda*N", "limit-λN", "interior step", "step - θ*", "left", "right", "edge/N", "gap"
     );
-    let mut prev: Option<(f64, f64)> = None;
     let mut fit: Vec<(f64, f64)> = Vec::new();
     for e in 6..=20 {
         let n = 1usize << e;
@@ -43,8 +42,10 @@ fn main() {
         };
         let g = problem.solve_with(Solver::Structured).expect("solvable");
         let ln = g.eigen.lambda * n as f64;
-        let _ = &mut prev;
-        let mut steps: Vec<f64> = g.phase_steps[n / 4..3 * n / 4].iter().map(|x| x.abs()).collect();
+        let mut steps: Vec<f64> = g.phase_steps[n / 4..3 * n / 4]
+            .iter()
+            .map(|x| x.abs())
+            .collect();
         steps.sort_by(f64::total_cmp);
         let interior = steps[steps.len() / 2];
         // edge layer: segments from each end whose modulus is below 90% of the largest

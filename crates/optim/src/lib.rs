@@ -8,8 +8,7 @@
 //! identical-phase-difference fit of Figure 6 ([`gait`]), the periodic crawler by Fourier modes
 //! ([`periodic`]) and the O(N log N) structured solver of the finite crawler — circulant part
 //! plus rank-2 edge correction, eigenvalues counted by inertia ([`structured`]). It uses the
-//! dynamics crate for `v(ε)`
-//! and the weights, and knows nothing of files or the terminal.
+//! dynamics crate for `v(ε)` and the weights, and knows nothing of files or the terminal.
 
 pub mod eigen;
 pub mod gait;
