@@ -2,6 +2,7 @@
 
 mod closed_forms;
 mod discrete;
+mod fang;
 mod optim;
 mod periodic;
 mod structured;

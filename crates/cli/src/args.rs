@@ -377,3 +377,48 @@ fn dissipation_cost() -> CostArg {
 fn default_field_samples() -> usize {
     50
 }
+
+/// `peristalsis fang`: the harmonic gaits of Fang et al. (2015) against the eigen gait (§4.1).
+#[derive(Debug, Clone, Args, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct FangArgs {
+    #[arg(skip)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub command: Option<String>,
+    /// Number of segments N ≥ 2
+    #[arg(long)]
+    pub segments: usize,
+    /// Reference length L of one segment
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Friction exponent p ≥ 0, p ≠ 1, finite
+    #[arg(long, allow_negative_numbers = true)]
+    pub p: PValue,
+    /// Strain amplitude a of ε_n = a sin(2πt/T + η_n), 0 < a < 1
+    #[arg(long, allow_negative_numbers = true)]
+    pub amplitude: f64,
+    /// Period T
+    #[arg(long, allow_negative_numbers = true)]
+    pub period: f64,
+    /// Random starts of the phase optimiser (run in parallel)
+    #[arg(long, default_value_t = 8)]
+    #[serde(default = "default_starts")]
+    pub starts: usize,
+    /// Seed of the starts
+    #[arg(long, default_value_t = 0)]
+    #[serde(default)]
+    pub seed: u64,
+    /// Output format on stdout
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[serde(default)]
+    pub format: Format,
+    /// Directory for phases.csv and summary.json
+    #[arg(long)]
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+fn default_starts() -> usize {
+    8
+}

@@ -5,6 +5,7 @@
 //! (CSV in, JSON/CSV/table out, atomic files). No physics lives here.
 
 mod args;
+mod fang;
 mod gait;
 mod gait_csv;
 mod output;
@@ -34,6 +35,9 @@ enum Command {
     Simulate(args::SimulateArgs),
     /// Optimal gait in the small-deformation regime (paper sections 2.2 and 3.2, eqs. 20-25)
     Gait(args::GaitArgs),
+    /// Fang et al. (2015) harmonic gaits: optimal phases (multi-start) against the eigen gait
+    /// at the same cost (paper section 4.1, eqs. 43-49, Figure 11)
+    Fang(args::FangArgs),
     /// Run a TOML scenario file (`command = "wave"`, `"simulate"` or `"gait"`; other keys =
     /// option names)
     Run(args::RunArgs),
@@ -52,6 +56,7 @@ fn main() -> ExitCode {
         Command::Wave(a) => wave::run(a, None),
         Command::Simulate(a) => simulate::run(a, None),
         Command::Gait(a) => gait::run(a, None),
+        Command::Fang(a) => fang::run(a, None),
         Command::Run(r) => scenario::run(r),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),

@@ -1,7 +1,7 @@
 //! TOML scenarios: `command = "<subcommand>"` plus the subcommand's option names as keys.
 //! Errors point at the file, line and column, and list the keys allowed.
 
-use crate::args::{Format, GaitArgs, RunArgs, SimulateArgs, WaveArgs};
+use crate::args::{FangArgs, Format, GaitArgs, RunArgs, SimulateArgs, WaveArgs};
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
@@ -81,7 +81,7 @@ macro_rules! overrides {
         }
     )*};
 }
-overrides!(WaveArgs, SimulateArgs, GaitArgs);
+overrides!(WaveArgs, SimulateArgs, GaitArgs, FangArgs);
 
 /// Parses the scenario as the options of one subcommand, applies the command-line overrides
 /// and runs it.
@@ -139,8 +139,9 @@ pub fn run(r: RunArgs) -> Result<()> {
         "wave" => dispatch(&src, r, crate::wave::run),
         "simulate" => dispatch(&src, r, crate::simulate::run),
         "gait" => dispatch(&src, r, crate::gait::run),
+        "fang" => dispatch(&src, r, crate::fang::run),
         other => bail!(
-            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\"",
+            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\", \"fang\"",
             src.key_position("command")
                 .unwrap_or_else(|| src.path.display().to_string())
         ),

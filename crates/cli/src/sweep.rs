@@ -35,7 +35,7 @@
 //! takes the points with index ≡ K (mod M); `merge` joins the checkpoints of the M shard
 //! directories and writes exactly the CSV of a single run.
 
-use crate::args::{GaitArgs, SimulateArgs, WaveArgs};
+use crate::args::{FangArgs, GaitArgs, SimulateArgs, WaveArgs};
 use crate::output::{fmt_num, write_atomic};
 use crate::scenario::Source;
 use anyhow::{Context, Result, anyhow, bail};
@@ -108,6 +108,7 @@ enum Command {
     Gait,
     Simulate,
     Wave,
+    Fang,
 }
 
 impl Command {
@@ -116,6 +117,7 @@ impl Command {
             "gait" => Some(Self::Gait),
             "simulate" => Some(Self::Simulate),
             "wave" => Some(Self::Wave),
+            "fang" => Some(Self::Fang),
             _ => None,
         }
     }
@@ -124,6 +126,7 @@ impl Command {
             Self::Gait => "gait",
             Self::Simulate => "simulate",
             Self::Wave => "wave",
+            Self::Fang => "fang",
         }
     }
     /// Numeric options that may be grid axes.
@@ -154,10 +157,19 @@ impl Command {
                 "force",
                 "t-end",
             ],
+            Self::Fang => &[
+                "segments",
+                "length",
+                "p",
+                "amplitude",
+                "period",
+                "starts",
+                "seed",
+            ],
         }
     }
     fn integer(self, key: &str) -> bool {
-        matches!(key, "segments" | "periods")
+        matches!(key, "segments" | "periods" | "starts" | "seed")
     }
     /// The column a 2D heatmap shows unless `[sweep] heatmap` says otherwise.
     fn default_heatmap(self, fixed: &toml::Table) -> &'static str {
@@ -168,6 +180,7 @@ impl Command {
             Self::Gait => "eigenvalue",
             Self::Simulate => "displacement_per_period",
             Self::Wave => "mean_velocity",
+            Self::Fang => "gain",
         }
     }
     /// Runs the computation at one point: its scalar outputs as text.
@@ -185,6 +198,10 @@ impl Command {
             Self::Wave => {
                 let a: WaveArgs = value.try_into()?;
                 crate::wave::compute(&a, Some(src), false)?.summary
+            }
+            Self::Fang => {
+                let a: FangArgs = value.try_into()?;
+                crate::fang::compute(&a, Some(src), false)?.summary
             }
         };
         let summary = Value::Object(summary);
@@ -215,6 +232,7 @@ impl Command {
             Self::Gait => parse::<GaitArgs>(t),
             Self::Simulate => parse::<SimulateArgs>(t),
             Self::Wave => parse::<WaveArgs>(t),
+            Self::Fang => parse::<FangArgs>(t),
         }
     }
 }
@@ -572,7 +590,7 @@ fn load(path: &Path) -> Result<Sweep> {
     let command = match table.remove("command") {
         Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
             anyhow!(
-                "{}: unknown command `{s}`; a sweep runs \"gait\", \"simulate\" or \"wave\"",
+                "{}: unknown command `{s}`; a sweep runs \"gait\", \"simulate\", \"wave\" or \"fang\"",
                 key_in(&src, "", "command")
             )
         })?,
@@ -1250,6 +1268,10 @@ mod tests {
             (
                 Command::Wave,
                 "shape = \"smooth\"\nspeed = 1.0\nlength = 1.0\np = 3\nt-end = 1.0\n",
+            ),
+            (
+                Command::Fang,
+                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\n",
             ),
         ] {
             for key in cmd.numeric() {

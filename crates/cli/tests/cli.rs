@@ -636,3 +636,72 @@ fn gait_solvers_band_and_summary() {
     );
     fails_with(&[&base[..], &["--solver", "fast"]].concat(), &["fast"]);
 }
+
+#[test]
+fn fang_compares_the_harmonic_optimum_with_the_eigen_gait() {
+    let base = [
+        "fang",
+        "--segments",
+        "25",
+        "--length",
+        "1",
+        "--amplitude",
+        "0.0009765625",
+        "--period",
+        "6.283185307179586",
+        "--starts",
+        "4",
+        "--format",
+        "json",
+        "--p",
+    ];
+    for (p, dir) in [("0", "prograde"), ("100", "retrograde")] {
+        let v = json(&[&base[..], &[p]].concat());
+        let (f, e) = (num(&v, "fang_speed"), num(&v, "eigen_speed"));
+        assert!(f > 0.0 && e > f, "p = {p}: fang {f}, eigen {e}");
+        assert_eq!(v["fang_direction"], dir);
+        assert_eq!(v["eigen_direction"], dir);
+        assert_eq!(v["phase_differences"].as_array().unwrap().len(), 24);
+        assert_eq!(v["starts_at_best"], 4);
+        assert!(num(&v, "symmetry_error") < 1e-9);
+        // the cost c* = (2N/T)(aπ)² is shared by both gaits
+        let c = 2.0 * 25.0 / std::f64::consts::TAU * (0.0009765625 * std::f64::consts::PI).powi(2);
+        assert!((num(&v, "cost") - c).abs() <= 1e-15 * c);
+        let s2: f64 = v["eigen_moduli"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().powi(2))
+            .sum();
+        assert!((s2 - 25.0 * 0.0009765625f64.powi(2)).abs() <= 1e-12 * s2);
+    }
+    let args = |a: &str, s: &str| {
+        vec![
+            "fang",
+            "--segments",
+            "5",
+            "--length",
+            "1",
+            "--p",
+            "3",
+            "--period",
+            "1",
+            "--amplitude",
+            a,
+            "--starts",
+            s,
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>()
+    };
+    fn refs(v: &[String]) -> Vec<&str> {
+        v.iter().map(|s| s.as_str()).collect()
+    }
+    fails_with(&refs(&args("1.2", "2")), &["--amplitude", "1 + ε > 0"]);
+    fails_with(&refs(&args("0.1", "0")), &["--starts", "at least 1"]);
+    let owned = args("0.1", "2");
+    let mut bad = refs(&owned);
+    bad.extend(["--out", "/proc/version/x"]);
+    fails_with(&bad, &["output directory"]);
+}

@@ -11,12 +11,14 @@
 //! dynamics crate for `v(ε)` and the weights, and knows nothing of files or the terminal.
 
 pub mod eigen;
+pub mod fang;
 pub mod gait;
 pub mod matrices;
 pub mod periodic;
 pub mod structured;
 
 pub use eigen::{Eigenpair, largest_eigenpair};
+pub use fang::{FangComparison, FangProblem, FangStart};
 pub use gait::{
     AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit, wrap_angle,
 };
