@@ -42,8 +42,9 @@ pub enum Solver {
 }
 
 /// The segment count from which `Solver::Auto` uses the structured solver: measured with
-/// `cargo bench --bench gait` (`benches/README.md`), the two cost the same near N ≈ 20.
-pub const AUTO_THRESHOLD: usize = 24;
+/// `cargo bench --bench structured` (`crossover/*`, `benches/README.md`), the two cost the
+/// same near N ≈ 44 on the reference machine.
+pub const AUTO_THRESHOLD: usize = 44;
 
 impl Solver {
     /// `Dense` or `Structured` for `n` segments.

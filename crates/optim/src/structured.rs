@@ -394,6 +394,12 @@ impl StructuredPencil {
 
     /// The eigenvector for the eigenvalue `lambda` (ε-coordinates, `e^H M e = 1`).
     pub fn eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
+        let z = self.fourier_eigenvector(lambda)?;
+        self.to_strains(z)
+    }
+
+    /// The eigenvector in Fourier coordinates of `u` (`u = F z`): `z = −D̃⁻¹ W y`, `S(λ) y = 0`.
+    pub fn fourier_eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
         let (s, d, z, x, _) = self.capacitance(lambda);
         let evd = s.self_adjoint_eigen(Side::Lower).map_err(|_| {
             OptimError::EigenSolver("the capacitance eigensolver did not converge".into())
@@ -407,7 +413,7 @@ impl StructuredPencil {
         }
         let y: Vec<c64> = (0..s.nrows()).map(|i| evd.U()[(i, best)]).collect();
         let n = self.n;
-        let mut buf: Vec<Complex<f64>> = (0..n)
+        let buf: Vec<c64> = (0..n)
             .map(|k| {
                 let mut wy = x[k] * y[0] + self.e_hat[k] * y[1];
                 for (c, &kz) in z.iter().enumerate() {
@@ -415,10 +421,16 @@ impl StructuredPencil {
                         wy += y[2 + c];
                     }
                 }
-                let zk = -wy / d[k];
-                Complex::new(zk.re, zk.im)
+                -wy / d[k]
             })
             .collect();
+        Ok(buf)
+    }
+
+    /// `e = J F z`, normalised `e^H M e = 1`.
+    fn to_strains(&self, z: Vec<c64>) -> Result<Vec<c64>, OptimError> {
+        let n = self.n;
+        let mut buf: Vec<Complex<f64>> = z.into_iter().map(|v| Complex::new(v.re, v.im)).collect();
         // u = F z: the unnormalised inverse transform divided by √N
         fft(&mut buf, true);
         let sq = (n as f64).sqrt();
@@ -461,14 +473,35 @@ impl StructuredPencil {
         num / den
     }
 
+    /// The Rayleigh quotient in Fourier coordinates, `z^H (D_V + i(âê^H − êâ^H)) z /
+    /// z^H (D_M + ĝê^H + êĝ^H) z = (Σ iv̂_k|z_k|² − 2 Im(conj(â^H z) ê^H z)) / (Σ m̂_k|z_k|² +
+    /// 2 Re(conj(ĝ^H z) ê^H z))`: sums of like-signed terms, accurate to rounding at any N (the
+    /// ε-space quotient with O(N) prefix sums loses ~N² ε: 9e-12 at N = 10⁶).
+    pub fn fourier_rayleigh_quotient(&self, z: &[c64]) -> f64 {
+        let (mut nv, mut nm) = (0.0, 0.0);
+        let (mut pa, mut pe, mut pg) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+        for k in 0..self.n {
+            let w = z[k].norm_sqr();
+            nv += self.dv[k] * w;
+            nm += self.dm[k] * w;
+            pa += self.a_hat[k].conj() * z[k];
+            pe += self.e_hat[k].conj() * z[k];
+            pg += self.g_hat[k].conj() * z[k];
+        }
+        let num = nv - 2.0 * (pa.conj() * pe).im;
+        let den = nm + 2.0 * (pg.conj() * pe).re;
+        num / den
+    }
+
     /// The eigenvector at a bisected eigenvalue and the eigenvalue refined as its Rayleigh
-    /// quotient (error quadratic in the eigenvector's): the count's zero crossing can be off by
-    /// ~1e-12 relative when the capacitance sums cancel (identity cost at large N), the Rayleigh
-    /// quotient is not. A refinement that moves the eigenvalue by more than 1e-8 relative means
+    /// quotient (error quadratic in the eigenvector's, evaluated in Fourier coordinates): the
+    /// count's zero crossing can be off by ~1e-12 relative when the capacitance sums cancel
+    /// (identity cost at large N), the Rayleigh quotient is not. A refinement that moves the eigenvalue by more than 1e-8 relative means
     /// the two disagree, and is reported.
     pub fn refine(&self, lambda: f64) -> Result<(f64, Vec<c64>), OptimError> {
-        let e = self.eigenvector(lambda)?;
-        let rq = self.rayleigh_quotient(&e);
+        let z = self.fourier_eigenvector(lambda)?;
+        let rq = self.fourier_rayleigh_quotient(&z);
+        let e = self.to_strains(z)?;
         if !((rq - lambda).abs() <= 1e-8 * lambda.abs()) {
             return Err(OptimError::EigenSolver(format!(
                 "structured solver: bisection gives λ = {lambda}, the Rayleigh quotient of its eigenvector {rq}"
