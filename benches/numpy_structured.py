@@ -14,14 +14,15 @@ k = 0 included, moved into the low-rank part). As in the Rust code:
 - eigenvector from the kernel of S(lambda) and one inverse FFT, e = J u, e^H G e = 1 (one
   addition: the kernel vector of LAPACK's eigh is refined by two steps of inverse iteration on
   the small S, see StructuredPencil.eigenvector; --plain-kernel leaves it out);
-- Rayleigh quotient e^H iV e / e^H G e (O(N) products by V and G with prefix sums) as lambda,
-  and the residual |iVe - lambda Ge| / (|V|_F |e|);
+- the Rayleigh quotient of z in Fourier coordinates (diagonal plus the rank-2 edge terms) as
+  lambda, and the residual |iVe - lambda Ge| / (|V|_F |e|) with O(N) prefix-sum products;
 - the gait of the eigenvector (moduli, phases, IPD fit), as GaitProblem::solve_with does.
 
 Timed (best of several runs, one core) at N = 1e3, 1e4, 1e5, 1e6; prints
-`numpy_structured_n{N} seconds lambda ...` with the Rayleigh quotient (lambda, what the Rust
-solver returns), the bisected eigenvalue, the second one, and the Rayleigh quotient of the same
-vector evaluated in extended precision (rq_longdouble, not timed). Then
+`numpy_structured_n{N} seconds lambda ...` with the Fourier Rayleigh quotient (lambda, what
+the Rust solver returns), the bisected eigenvalue, the second one, and (not timed) the
+epsilon-space quotient e^H iVe / e^H Ge of the same vector in float64 (rq_eps_space) and in
+extended precision (rq_longdouble). Then
 scipy.linalg.eigh(1j*V, G) at N = 1000 with the matrices of benches/scipy_gait.py (imported
 from it), best of 3, in a child process with OpenBLAS on both cores.
 
@@ -203,7 +204,10 @@ class StructuredPencil:
 
     def eigenvector(self, lam):
         """The eigenvector at lam (epsilon-coordinates, e^H G e = 1)."""
-        n = self.n
+        return self.to_strains(self.fourier_eigenvector(lam))
+
+    def fourier_eigenvector(self, lam):
+        """The eigenvector in Fourier coordinates of u (u = F z): z = -D~^-1 W y, S(lam) y = 0."""
         delta, tol = self._delta_tol(lam)
         d = self.dv - lam * self.dm
         zmask = np.abs(d) <= tol
@@ -233,9 +237,12 @@ class StructuredPencil:
                 y /= np.linalg.norm(y)
         wy = x * y[0] + self.e_hat * y[1]
         wy[z] += y[2:]
-        zk = -wy * inv
+        return -wy * inv
+
+    def to_strains(self, zk):
+        """e = J F z, normalised e^H G e = 1."""
         # u = F z (unitary): NumPy's ifft divides by N
-        u = np.fft.ifft(zk) * np.sqrt(n)
+        u = np.fft.ifft(zk) * np.sqrt(self.n)
         e = np.diff(u, prepend=0.0) / self.length
         norm = np.vdot(e, self.apply_cost(e)).real
         if not norm > 0.0:
@@ -266,7 +273,18 @@ class StructuredPencil:
         gdiag = l**3 / (12 * n) * (4 * n * (3 * i1 - 2) - 3 * (2 * i1 - 1) ** 2) + real(self.w)
         return (pre * h + suf * f) * c + x * gdiag
 
+    def fourier_rayleigh_quotient(self, z):
+        """The quotient in Fourier coordinates (what the solver returns): (sum i v_k |z_k|^2
+        - 2 Im(conj(a^H z) e^H z)) / (sum m_k |z_k|^2 + 2 Re(conj(g^H z) e^H z))."""
+        w = z.real**2 + z.imag**2
+        pa, pe, pg = np.vdot(self.a_hat, z), np.vdot(self.e_hat, z), np.vdot(self.g_hat, z)
+        num = np.dot(self.dv, w) - 2.0 * (np.conj(pa) * pe).imag
+        den = np.dot(self.dm, w) + 2.0 * (np.conj(pg) * pe).real
+        return num / den
+
     def rayleigh_quotient(self, e):
+        """e^H iV e / e^H G e in epsilon-coordinates with the O(N) prefix-sum products (the
+        solver's quotient before 2026-12-14; its rounding error grows like N^2)."""
         return np.vdot(e, 1j * self.apply_v(e)).real / np.vdot(e, self.apply_cost(e)).real
 
     def rayleigh_quotient_longdouble(self, e):
@@ -294,8 +312,9 @@ class StructuredPencil:
         gap = (lam - second) / lam
         if gap <= DEGENERACY_TOLERANCE:
             raise ArithmeticError(f"degenerate top eigenspace: {lam} {second}")
-        e = self.eigenvector(lam)
-        rq = self.rayleigh_quotient(e)
+        z = self.fourier_eigenvector(lam)
+        rq = self.fourier_rayleigh_quotient(z)
+        e = self.to_strains(z)
         if not abs(rq - lam) <= 1e-8 * abs(lam):
             raise ArithmeticError(f"bisection {lam}, Rayleigh quotient {rq}")
         return rq, e, second, gap, self.residual(rq, e)
@@ -369,11 +388,12 @@ def main():
         runs = 3 if n >= 1_000_000 else 5 if n >= 100_000 else 10
         t, g = best_of(lambda: gait(n, refine_kernel=not args.plain_kernel), runs)
         lams[n], bis[n] = g["lambda"], g["bisected"]
+        rq64 = g["pencil"].rayleigh_quotient(g["vector"])
         rq80 = g["pencil"].rayleigh_quotient_longdouble(g["vector"])
         print(
             f"numpy_structured_n{n} {t:.6f} lambda {g['lambda']:.17e} bisected {g['bisected']:.17e} "
-            f"second {g['second']:.17e} rq_longdouble {rq80:.17e} residual {g['residual']:.3e} "
-            f"ipd_step {g['step']:.12f}",
+            f"second {g['second']:.17e} rq_eps_space {rq64:.17e} rq_longdouble {rq80:.17e} "
+            f"residual {g['residual']:.3e} ipd_step {g['step']:.12f}",
             flush=True,
         )
     if not args.no_scipy:

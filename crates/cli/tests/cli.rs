@@ -177,7 +177,20 @@ fn every_shipped_scenario_runs() {
                 "{}",
                 String::from_utf8_lossy(&out.stderr)
             );
-            assert!(dir.join("sweep.csv").exists() && dir.join("heatmap.png").exists());
+            assert!(dir.join("sweep.csv").exists());
+            // a heatmap for a 2D grid only
+            let grid = text.split("\n[grid]").nth(1).unwrap();
+            let grid = grid.split("\n[").next().unwrap();
+            let axes = grid
+                .lines()
+                .filter(|l| l.contains('=') && !l.trim_start().starts_with('#'))
+                .count();
+            assert_eq!(
+                dir.join("heatmap.png").exists(),
+                axes == 2,
+                "{}",
+                f.display()
+            );
             continue;
         }
         let v = json(&["run", f.to_str().unwrap(), "--format", "json"]);
