@@ -57,7 +57,8 @@ pub fn describe(src: Option<&Source>, key: &str) -> String {
     }
 }
 
-fn parse<T: serde::de::DeserializeOwned>(src: &Source) -> Result<T> {
+/// Parses the scenario text as `T`; a TOML error names `FILE:LINE:COL`.
+pub fn parse<T: serde::de::DeserializeOwned>(src: &Source) -> Result<T> {
     toml::from_str::<T>(&src.text).map_err(|e| {
         let at = e
             .span()
@@ -108,13 +109,7 @@ pub fn run(r: RunArgs) -> Result<()> {
         path: r.file.clone(),
         text,
     };
-    let table: toml::Table = toml::from_str(&src.text).map_err(|e| {
-        let at = e
-            .span()
-            .map(|s| src.position(s.start))
-            .unwrap_or_else(|| src.path.display().to_string());
-        anyhow!("{at}: {}", e.message().trim())
-    })?;
+    let table: toml::Table = parse(&src)?;
     if table.contains_key("grid") {
         bail!(
             "{}: this file has a [grid]: it is a sweep; run it with `peristalsis sweep {}`",

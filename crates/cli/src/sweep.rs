@@ -580,13 +580,7 @@ fn load(path: &Path) -> Result<Sweep> {
         path: path.to_path_buf(),
         text,
     };
-    let mut table: toml::Table = toml::from_str(&src.text).map_err(|e| {
-        let at = e
-            .span()
-            .map(|s| src.position(s.start))
-            .unwrap_or_else(|| src.path.display().to_string());
-        anyhow!("{at}: {}", e.message().trim())
-    })?;
+    let mut table: toml::Table = crate::scenario::parse(&src)?;
     let command = match table.remove("command") {
         Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
             anyhow!(

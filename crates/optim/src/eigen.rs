@@ -32,13 +32,13 @@ pub struct Eigenpair {
 /// Relative gap below which the top eigenspace is reported as degenerate.
 pub const DEGENERACY_TOLERANCE: f64 = 1e-10;
 
-/// Solves `iV e = λ B e` for the largest `λ`; `b_name` names `B` in errors.
-pub fn largest_eigenpair(
+/// The Cholesky factor `L` of `B` and `Z = (L⁻¹ (L⁻¹ V)ᵀ)` with `S = L⁻¹ V L⁻ᵀ = Zᵀ`;
+/// `b_name` names `B` when it is not positive definite.
+fn reduce(
     v: &Mat<f64>,
     b: &Mat<f64>,
     b_name: &'static str,
-) -> Result<Eigenpair, OptimError> {
-    let n = v.nrows();
+) -> Result<(faer::linalg::solvers::Llt<f64>, Mat<f64>), OptimError> {
     let llt = b.llt(Side::Lower).map_err(|e| match e {
         faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
             OptimError::NotPositiveDefinite {
@@ -48,11 +48,22 @@ pub fn largest_eigenpair(
         }
     })?;
     let l = llt.L();
-    // S = L⁻¹ V L⁻ᵀ = (L⁻¹ (L⁻¹ V)ᵀ)ᵀ
     let mut y = v.clone();
     solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
     let mut z = y.transpose().to_owned();
     solve_lower_triangular_in_place(l, z.as_mut(), Par::Seq);
+    Ok((llt, z))
+}
+
+/// Solves `iV e = λ B e` for the largest `λ`; `b_name` names `B` in errors.
+pub fn largest_eigenpair(
+    v: &Mat<f64>,
+    b: &Mat<f64>,
+    b_name: &'static str,
+) -> Result<Eigenpair, OptimError> {
+    let n = v.nrows();
+    let (llt, z) = reduce(v, b, b_name)?;
+    let l = llt.L();
     // S_ij = z_ji, kept exactly skew
     let sk = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (z[(j, i)] - z[(i, j)]));
     // The eigenvalues of iS are ±σ_i, σ_i the singular values of S; the top eigenspace of the
@@ -130,19 +141,8 @@ pub fn top_eigenpairs(
     b_name: &'static str,
 ) -> Result<(Vec<(f64, Vec<c64>, f64)>, f64), OptimError> {
     let n = v.nrows();
-    let llt = b.llt(Side::Lower).map_err(|e| match e {
-        faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => {
-            OptimError::NotPositiveDefinite {
-                matrix: b_name,
-                pivot: index + 1,
-            }
-        }
-    })?;
+    let (llt, z) = reduce(v, b, b_name)?;
     let l = llt.L();
-    let mut y = v.clone();
-    solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
-    let mut z = y.transpose().to_owned();
-    solve_lower_triangular_in_place(l, z.as_mut(), Par::Seq);
     let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, 0.5 * (z[(j, i)] - z[(i, j)])));
     let evd = h.self_adjoint_eigen(Side::Lower).map_err(|_| {
         OptimError::EigenSolver("the Hermitian eigensolver did not converge".into())

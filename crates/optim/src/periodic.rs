@@ -178,6 +178,21 @@ pub struct PeriodicOptimum {
     pub mode_eigenvalues: Vec<f64>,
 }
 
+/// `p ≠ 1` and `N ≥ 3`, the conditions of a moving periodic crawler.
+fn check_periodic(n: usize, friction: PModel) -> Result<(), OptimError> {
+    if friction.is_neutral() {
+        return Err(OptimError::NoMotion);
+    }
+    if n < 3 {
+        return Err(OptimError::InvalidParameter {
+            name: "segments",
+            value: n as f64,
+            allowed: "N ≥ 3 for the periodic crawler (with N = 2, Σε = 0 leaves the single mode k = 1 = N/2, which does not move the body)",
+        });
+    }
+    Ok(())
+}
+
 /// The paper's `κ = N/(2π) arccos(½ (6w − L³)/(3w + L³))`.
 pub fn wavenumber_formula(n: usize, length: f64, w: f64) -> f64 {
     let l3 = length.powi(3);
@@ -203,16 +218,7 @@ pub fn periodic_optimum_with(
     w: f64,
     identity_cost: bool,
 ) -> Result<PeriodicOptimum, OptimError> {
-    if friction.is_neutral() {
-        return Err(OptimError::NoMotion);
-    }
-    if n < 3 {
-        return Err(OptimError::InvalidParameter {
-            name: "segments",
-            value: n as f64,
-            allowed: "N ≥ 3 for the periodic crawler (with N = 2, Σε = 0 leaves the single mode k = 1 = N/2, which does not move the body)",
-        });
-    }
+    check_periodic(n, friction)?;
     let (cv, cg) = circulant_rows(n, length, friction, w)?;
     let cm = if identity_cost {
         identity_row(n, length)
@@ -282,16 +288,7 @@ pub fn optimal_wavenumber(
     w: f64,
     identity_cost: bool,
 ) -> Result<(usize, f64), OptimError> {
-    if friction.is_neutral() {
-        return Err(OptimError::NoMotion);
-    }
-    if n < 3 {
-        return Err(OptimError::InvalidParameter {
-            name: "segments",
-            value: n as f64,
-            allowed: "N ≥ 3 for the periodic crawler (with N = 2, Σε = 0 leaves the single mode k = 1 = N/2, which does not move the body)",
-        });
-    }
+    check_periodic(n, friction)?;
     crate::matrices::check(n, length)?;
     crate::matrices::check_w(w)?;
     let p = crate::matrices::finite_p(friction)?;
