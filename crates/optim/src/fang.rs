@@ -281,12 +281,7 @@ impl FangProblem {
     /// (at most 4000 steps of at most 40 halvings; no step moves a phase by more than 1 rad),
     /// until the relative gradient is below 1e-7; Newton steps finish the job.
     fn ascent(&self, mut x: Vec<f64>, objective: Objective) -> Result<(Vec<f64>, u64), OptimError> {
-        let value = |x: &[f64]| -> Result<f64, OptimError> {
-            Ok(match objective {
-                Objective::Linear => self.linear_speed(x),
-                Objective::Nonlinear => self.speed_and_gradient(x)?.0,
-            })
-        };
+        let value = |x: &[f64]| self.value_of(x, objective);
         let mut f = value(&x)?;
         let mut g = self.grad_of(&x, objective)?;
         let norm2 = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
@@ -327,6 +322,13 @@ impl FangProblem {
         Ok((x, iters))
     }
 
+    fn value_of(&self, x: &[f64], objective: Objective) -> Result<f64, OptimError> {
+        Ok(match objective {
+            Objective::Linear => self.linear_speed(x),
+            Objective::Nonlinear => self.speed_and_gradient(x)?.0,
+        })
+    }
+
     fn grad_of(&self, x: &[f64], objective: Objective) -> Result<Vec<f64>, OptimError> {
         Ok(match objective {
             Objective::Linear => self.linear_gradient(x),
@@ -341,12 +343,7 @@ impl FangProblem {
     /// relative gradient is below 1e-13 or stops decreasing.
     fn newton(&self, mut x: Vec<f64>, objective: Objective) -> Result<(Vec<f64>, u64), OptimError> {
         let n = self.segments;
-        let value = |x: &[f64]| -> Result<f64, OptimError> {
-            Ok(match objective {
-                Objective::Linear => self.linear_speed(x),
-                Objective::Nonlinear => self.speed_and_gradient(x)?.0,
-            })
-        };
+        let value = |x: &[f64]| self.value_of(x, objective);
         if n < 2 {
             return Ok((x, 0));
         }

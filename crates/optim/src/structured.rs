@@ -460,19 +460,6 @@ impl StructuredPencil {
         Ok(e)
     }
 
-    /// `e^H iV e / e^H M e` in O(N).
-    pub fn rayleigh_quotient(&self, e: &[c64]) -> f64 {
-        let ve = self.apply_v(e);
-        let me = self.apply_cost(e);
-        let num: f64 = e
-            .iter()
-            .zip(&ve)
-            .map(|(a, b)| (a.conj() * c64::new(0.0, 1.0) * b).re)
-            .sum();
-        let den: f64 = e.iter().zip(&me).map(|(a, b)| (a.conj() * b).re).sum();
-        num / den
-    }
-
     /// The Rayleigh quotient in Fourier coordinates, `z^H (D_V + i(âê^H − êâ^H)) z /
     /// z^H (D_M + ĝê^H + êĝ^H) z = (Σ iv̂_k|z_k|² − 2 Im(conj(â^H z) ê^H z)) / (Σ m̂_k|z_k|² +
     /// 2 Re(conj(ĝ^H z) ê^H z))`: sums of like-signed terms, accurate to rounding at any N (the
