@@ -190,3 +190,42 @@ fn closed_form_wavenumber_matches_the_fft_path_on_the_figure_10_grid() {
     assert!(ties <= 10, "{ties} ties");
     eprintln!("closed form vs FFT: worst relative difference {worst:.1e}, {ties} ties");
 }
+
+/// `continuum_limit` against the FFT path: at N segments the periodic optimum's `μ·N` is a
+/// sample of `|p − 1| sin θ/(L ĝ(θ))` on the grid `θ = 2πk/N`, so it lies below the supremum Λ,
+/// by `O((Δθ)²)` = `O(N⁻²)` since the grid point nearest `θ*` is within `π/N`; and a brute scan
+/// of the mode eigenvalues at many N never exceeds Λ.
+#[test]
+fn continuum_limit_bounds_and_is_approached_by_the_fft_optimum() {
+    for &(l, p, w) in &[
+        (1.0, 100.0, 1.0),
+        (0.5, 0.0, 0.0),
+        (2.0, 5.0, 10.0),
+        (1.0, 100.0, 0.0),
+    ] {
+        let (theta, limit) = peristalsis_optim::continuum_limit(l, pmodel(p), w).unwrap();
+        let n = 2000;
+        let opt = periodic_optimum(n, l, pmodel(p), w).unwrap();
+        let mu_n = opt.eigenvalue * n as f64;
+        let rel = (limit - mu_n) / limit;
+        assert!(
+            rel >= -1e-12,
+            "(L, p, w) = ({l}, {p}, {w}): μN = {mu_n} above Λ = {limit}"
+        );
+        // the second-order gap, with room: |d²/dθ² log(sin θ/ĝ)| ≲ 3 near θ* here
+        let bound = 3.0 * (std::f64::consts::PI / n as f64).powi(2);
+        assert!(
+            rel <= bound,
+            "(L, p, w) = ({l}, {p}, {w}): μN = {mu_n}, Λ = {limit}, rel {rel:e} > {bound:e}"
+        );
+        // θ* is the optimal mode's angle to within the grid spacing
+        let th_k = std::f64::consts::TAU * opt.wavenumber as f64 / n as f64;
+        assert!((th_k - theta).abs() <= std::f64::consts::TAU / n as f64);
+        for m in [7, 16, 33, 250] {
+            let o = periodic_optimum(m, l, pmodel(p), w).unwrap();
+            assert!(o.eigenvalue * m as f64 <= limit * (1.0 + 1e-12));
+        }
+    }
+    assert!(peristalsis_optim::continuum_limit(1.0, pmodel(1.0), 1.0).is_err());
+    assert!(peristalsis_optim::continuum_limit(1.0, pmodel(2.0), -1.0).is_err());
+}

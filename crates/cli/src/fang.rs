@@ -18,7 +18,7 @@ fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
 
 /// `prograde` if the body (moving right) moves with the wave, `retrograde` against it: the
 /// crests of `sin(ωt + η_n)` move toward lower n when the phase steps are positive.
-fn direction(steps: &[f64]) -> &'static str {
+pub fn direction(steps: &[f64]) -> &'static str {
     let s: f64 = steps.iter().map(|x| x.sin()).sum();
     if s > 0.0 { "retrograde" } else { "prograde" }
 }

@@ -4,12 +4,15 @@
 //! the mapping of library errors to messages that name the option or TOML key, and all IO
 //! (CSV in, JSON/CSV/table out, atomic files). No physics lives here.
 
+mod animate;
 mod args;
+mod chart;
 mod fang;
 mod gait;
 mod gait_csv;
 mod output;
 mod plot;
+mod reproduce;
 mod scenario;
 mod simulate;
 mod sweep;
@@ -46,6 +49,12 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Join the shard directories of one sweep into the CSV a single run writes
     Merge(sweep::MergeArgs),
+    /// Animate a crawler (segments coloured by strain, the body moving) for a gait, fang or
+    /// simulate scenario: animated SVG or GIF
+    Animate(animate::AnimateArgs),
+    /// Regenerate every figure of the paper (CSV, SVG, PNG), two animations and report.html
+    /// with each claim of the paper checked, from the embedded configs/ scenarios
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +69,8 @@ fn main() -> ExitCode {
         Command::Run(r) => scenario::run(r),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),
+        Command::Animate(a) => animate::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -92,8 +92,12 @@ pub fn emit(
     let json = serde_json::to_string_pretty(&summary)? + "\n";
     let csv = tables.first().map(|t| t.1.to_csv()).unwrap_or_default();
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| {
+            format!(
+                "option --out: cannot create output directory {}",
+                dir.display()
+            )
+        })?;
         for (name, t) in tables {
             write_atomic(dir, name, &t.to_csv())?;
         }

@@ -38,6 +38,21 @@ pub struct Heatmap {
     pub values: Vec<Option<f64>>,
     pub nx: usize,
     pub ny: usize,
+    /// A diverging blue–white–red map symmetric about 0 (signed data such as a strain) instead
+    /// of viridis over the data range.
+    pub diverging: bool,
+}
+
+/// Blue (−1) through white (0) to red (+1); `t` is clamped to [−1, 1].
+pub fn diverging(t: f64) -> RGBColor {
+    let t = t.clamp(-1.0, 1.0);
+    let (end, a) = if t < 0.0 {
+        ((33.0, 102.0, 172.0), -t)
+    } else {
+        ((178.0, 24.0, 43.0), t)
+    };
+    let mix = |e: f64| (255.0 + (e - 255.0) * a).round() as u8;
+    RGBColor(mix(end.0), mix(end.1), mix(end.2))
 }
 
 /// A tick label: integers as they are, other numbers with three significant digits.
@@ -169,6 +184,19 @@ where
     } else {
         (0.0, 1.0)
     };
+    let (lo, hi) = if m.diverging {
+        let r = lo.abs().max(hi.abs());
+        (-r, r)
+    } else {
+        (lo, hi)
+    };
+    let paint = |v: f64| -> RGBColor {
+        if m.diverging {
+            diverging(v / hi)
+        } else {
+            ViridisRGB.get_color_normalized(v, lo, hi)
+        }
+    };
     let mut chart = ChartBuilder::on(&left)
         .margin(12)
         .x_label_area_size(64)
@@ -198,7 +226,7 @@ where
     chart
         .draw_series(runs.into_iter().map(|(i0, i1, j, v)| {
             let colour = match v {
-                Some(v) => ViridisRGB.get_color_normalized(v, lo, hi),
+                Some(v) => paint(v),
                 None => grey,
             };
             Rectangle::new(
@@ -283,12 +311,7 @@ where
     bar.draw_series((0..steps).map(|s| {
         let a = lo + (hi - lo) * s as f64 / steps as f64;
         let b = lo + (hi - lo) * (s + 1) as f64 / steps as f64;
-        Rectangle::new(
-            [(0.0, a), (1.0, b)],
-            ViridisRGB
-                .get_color_normalized(0.5 * (a + b), lo, hi)
-                .filled(),
-        )
+        Rectangle::new([(0.0, a), (1.0, b)], paint(0.5 * (a + b)).filled())
     }))
     .map_err(err)?;
     root.present().map_err(err)?;
@@ -299,20 +322,39 @@ const SIZE: (u32, u32) = (1000, 720);
 
 /// Writes `dir/stem.svg` and `dir/stem.png` (each through a temporary file and a rename).
 pub fn write_heatmap(m: &Heatmap, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+    write_both(dir, stem, SIZE, |root| draw(root, m), |root| draw(root, m))
+}
+
+/// Draws the same picture into `dir/stem.svg` and `dir/stem.png` (`svg` and `png` are the one
+/// drawing function instantiated for the two backends), each written atomically.
+pub fn write_both<S, P>(
+    dir: &Path,
+    stem: &str,
+    size: (u32, u32),
+    svg: S,
+    png: P,
+) -> Result<Vec<PathBuf>>
+where
+    S: FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>,
+    P: FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+{
     fonts();
-    let mut svg = String::new();
+    let mut text = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-        draw(root, m)?;
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        svg(root)?;
     }
     let svg_name = format!("{stem}.svg");
-    crate::output::write_atomic(dir, &svg_name, &svg)?;
+    crate::output::write_atomic(dir, &svg_name, &text)?;
     let png_name = format!("{stem}.png");
     // the encoder picks the format from the extension: keep `.png` at the end of the temporary
     let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));
     {
-        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
-        draw(root, m)?;
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        if let Err(e) = png(root) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
     }
     std::fs::rename(&tmp, dir.join(&png_name))
         .map_err(|e| anyhow!("cannot create {}: {e}", dir.join(&png_name).display()))?;

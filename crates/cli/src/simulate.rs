@@ -18,9 +18,10 @@ pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
     emit(a.format, c.summary, &c.tables, a.out.as_deref())
 }
 
-/// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
-pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+/// The strain history of a simulate scenario: IPD peristalsis from `amplitude` and
+/// `phase-step`, or the strain log of `gait-csv` (resolved against the scenario's directory),
+/// interpolated periodically with `period`. Errors name the option or key.
+pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
     if !(a.period.is_finite() && a.period > 0.0) {
         return Err(anyhow!(
             "{}: period = {} is not allowed: a finite number > 0",
@@ -100,6 +101,13 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
             )
         }
     };
+    Ok(history)
+}
+
+/// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
+pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let history = history(a, src)?;
     let n = history.segments();
     let crawler = Crawler::new(n, a.length, friction, a.mu).map_err(|e| explain(e, src))?;
     let opts = SimulationOptions {

@@ -576,10 +576,13 @@ fn toml_to_json(v: &toml::Value) -> Value {
 fn load(path: &Path) -> Result<Sweep> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| anyhow!("cannot read sweep file {}: {e}", path.display()))?;
-    let src = Source {
+    from_source(Source {
         path: path.to_path_buf(),
         text,
-    };
+    })
+}
+
+fn from_source(src: Source) -> Result<Sweep> {
     let mut table: toml::Table = crate::scenario::parse(&src)?;
     let command = match table.remove("command") {
         Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
@@ -891,10 +894,66 @@ fn assemble(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Result<String> {
     Ok(String::from_utf8(bytes)?)
 }
 
+/// A sweep run in memory (no checkpoint, no files), for `reproduce`.
+pub struct Evaluated {
+    /// `sweep.csv` as a file run would write it.
+    pub csv: String,
+    /// Per point, in grid order: the axis values and then the outputs, by column name.
+    pub rows: Vec<BTreeMap<String, String>>,
+    /// The heatmap of a 2D grid.
+    pub heatmap: Option<crate::plot::Heatmap>,
+}
+
+/// Runs the sweep text `src` in the current rayon pool. A failed point is an error here: the
+/// embedded sweeps of `reproduce` must succeed everywhere.
+pub fn evaluate(src: Source) -> Result<Evaluated> {
+    let sweep = from_source(src)?;
+    let results: Vec<(usize, Outcome)> = (0..sweep.points())
+        .into_par_iter()
+        .map(|i| {
+            let o = sweep
+                .command
+                .evaluate(&sweep.table_at(i), &sweep.src)
+                .map_err(|e| format!("{e:#}"));
+            (i, o)
+        })
+        .collect();
+    let mut rows = Vec::with_capacity(results.len());
+    for (i, o) in &results {
+        match o {
+            Ok(cells) => {
+                let mut row = cells.clone();
+                for (axis, v) in sweep.axes.iter().zip(sweep.coordinates(*i)) {
+                    row.insert(axis.name.clone(), text_of(v));
+                }
+                rows.push(row);
+            }
+            Err(e) => bail!(
+                "{}: {}: {e}",
+                sweep.src.path.display(),
+                sweep.describe_point(*i)
+            ),
+        }
+    }
+    let done: BTreeMap<usize, Outcome> = results.into_iter().collect();
+    Ok(Evaluated {
+        csv: assemble(&sweep, &done)?,
+        rows,
+        heatmap: heatmap_of(&sweep, &done),
+    })
+}
+
 /// The heatmap of a complete 2D sweep (SVG and PNG), if the grid is 2D.
 fn heatmap(sweep: &Sweep, done: &BTreeMap<usize, Outcome>, dir: &Path) -> Result<Vec<PathBuf>> {
+    match heatmap_of(sweep, done) {
+        Some(map) => crate::plot::write_heatmap(&map, dir, "heatmap"),
+        None => Ok(vec![]),
+    }
+}
+
+fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<crate::plot::Heatmap> {
     if sweep.axes.len() != 2 {
-        return Ok(vec![]);
+        return None;
     }
     let column = &sweep.heatmap;
     let (ny, nx) = (sweep.axes[0].values.len(), sweep.axes[1].values.len());
@@ -912,7 +971,7 @@ fn heatmap(sweep: &Sweep, done: &BTreeMap<usize, Outcome>, dir: &Path) -> Result
         eprintln!(
             "warning: no point has a numeric column `{column}`; no heatmap (set [sweep] heatmap to one of the CSV's columns)"
         );
-        return Ok(vec![]);
+        return None;
     }
     let nums = |a: &Axis| a.values.iter().map(|v| number(v).unwrap_or(0.0)).collect();
     let fixed: Vec<String> = sweep
@@ -938,8 +997,9 @@ fn heatmap(sweep: &Sweep, done: &BTreeMap<usize, Outcome>, dir: &Path) -> Result
         values: cells,
         nx,
         ny,
+        diverging: false,
     };
-    crate::plot::write_heatmap(&map, dir, "heatmap")
+    Some(map)
 }
 
 fn default_out(file: &Path) -> PathBuf {
@@ -967,8 +1027,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
         shard: a.shard,
         complete: false,
     };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    std::fs::create_dir_all(&dir).with_context(|| {
+        format!(
+            "option --out: cannot create output directory {}",
+            dir.display()
+        )
+    })?;
     let existing = Manifest::read(&dir)?;
     match (&existing, a.resume) {
         (Some(m), true) => {

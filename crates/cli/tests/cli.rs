@@ -194,11 +194,13 @@ fn every_shipped_scenario_runs() {
             continue;
         }
         let v = json(&["run", f.to_str().unwrap(), "--format", "json"]);
-        assert!(
-            v.get("displacement_per_period").is_some(),
-            "{}",
-            f.display()
-        );
+        // every computation reports how far the body goes: per period, or as Fang's u_s
+        let key = if v["command"] == "fang" {
+            "fang_speed"
+        } else {
+            "displacement_per_period"
+        };
+        assert!(v.get(key).is_some(), "{}", f.display());
     }
 }
 

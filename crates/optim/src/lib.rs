@@ -24,8 +24,8 @@ pub use gait::{
 };
 pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
 pub use periodic::{
-    PeriodicOptimum, optimal_wavenumber, periodic_optimum, periodic_optimum_with, u_matrices,
-    wavenumber_formula,
+    PeriodicOptimum, continuum_limit, optimal_wavenumber, periodic_optimum, periodic_optimum_with,
+    u_matrices, wavenumber_formula,
 };
 pub use structured::{Cost, StructuredPencil};
 

@@ -274,6 +274,37 @@ pub fn mode_closed_forms(
     (v, m)
 }
 
+/// The long-crawler limit of the optimal gait (issue 7): `(θ*, Λ)` with
+/// `θ* = arccos(½ (6w − L³)/(3w + L³))` the optimal phase step per segment and
+/// `Λ = sup_θ |μ(θ)|·N = |p − 1| sin θ* / (L ĝ(θ*))`, the value `λ_max · N` approaches as `N` grows
+/// at fixed segment length (cost `G`, `w ≥ 0`).
+///
+/// From [`mode_closed_forms`], `|μ(θ)|·N = |p − 1| sin θ / (L ĝ(θ))` depends on `N` only through
+/// `θ = 2πk/N`, whose grid fills `(0, π)`; setting the derivative of `sin θ/ĝ(θ)` to zero
+/// (with `ĝ = a + b cos θ`, `a = L(⅔) + 2w/L² `, `b = L/3 − 2w/L²`: `a cos θ + b = 0`) gives `θ*`.
+/// The tests check `Λ` against a fine scan of `θ` and against [`optimal_wavenumber`] at large `N`.
+pub fn continuum_limit(length: f64, friction: PModel, w: f64) -> Result<(f64, f64), OptimError> {
+    crate::matrices::check(2, length)?;
+    if !(w.is_finite() && w >= 0.0) {
+        return Err(OptimError::InvalidParameter {
+            name: "w",
+            value: w,
+            allowed: "a finite w ≥ 0 for the long-crawler limit",
+        });
+    }
+    let p = crate::matrices::finite_p(friction)?;
+    if p == 1.0 {
+        return Err(OptimError::NoMotion);
+    }
+    let l3 = length.powi(3);
+    let theta = (0.5 * (6.0 * w - l3) / (3.0 * w + l3))
+        .clamp(-1.0, 1.0)
+        .acos();
+    let s2 = (0.5 * theta).sin().powi(2);
+    let g = length * (1.0 - 2.0 / 3.0 * s2) + 4.0 * w * s2 / (length * length);
+    Ok((theta, (p - 1.0).abs() * theta.sin() / (length * g)))
+}
+
 /// The optimal periodic wavenumber and its eigenvalue in O(1), without forming the circulants:
 /// the mode eigenvalues have the closed forms of [`mode_closed_forms`], and `μ` is unimodal on
 /// `(0, π)` with its maximum at `θ*`, so only `⌊κ⌋` and `⌈κ⌉` (clamped to `1..=⌊N/2⌋`) need
