@@ -1156,14 +1156,17 @@ fn html_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// A number for people: nine decimals at most for moderate magnitudes, else scientific (the
+/// full precision is in report.json).
 fn show(v: &Value) -> String {
     match v {
         Value::Number(n) => match n.as_f64() {
             Some(x) if n.is_f64() => {
-                if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
-                    format!("{}", (x * 1e9).round() / 1e9)
-                        .trim_end_matches('0')
-                        .to_string()
+                if x == 0.0 {
+                    "0".into()
+                } else if (1e-3..1e6).contains(&x.abs()) {
+                    let s = format!("{x:.9}");
+                    s.trim_end_matches('0').trim_end_matches('.').to_string()
                 } else {
                     format!("{x:.6e}")
                 }
@@ -1266,7 +1269,11 @@ fn report_html(sections: &[Section]) -> String {
             .iter()
             .map(|f| format!("<code>{}</code>", html_escape(f)))
             .collect();
-        h.push_str(&sc.join(", "));
+        if sc.is_empty() {
+            h.push_str("none (computed from the library directly)");
+        } else {
+            h.push_str(&sc.join(", "));
+        }
         h.push_str("</p>\n");
     }
     h.push_str("</body>\n</html>\n");
@@ -1454,4 +1461,26 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{reflection_error, show};
+    use serde_json::json;
+
+    #[test]
+    fn numbers_for_people() {
+        assert_eq!(show(&json!(0.0)), "0");
+        assert_eq!(show(&json!(0.27)), "0.27");
+        assert_eq!(show(&json!(-0.8587169064777731)), "-0.858716906");
+        assert_eq!(show(&json!(1.5e-15)), "1.500000e-15");
+        assert_eq!(show(&json!(49600)), "49600");
+        assert_eq!(show(&json!("retrograde")), "retrograde");
+    }
+
+    #[test]
+    fn reflection() {
+        assert_eq!(reflection_error(&[1.0, 2.0, 1.0]), 0.0);
+        assert_eq!(reflection_error(&[1.0, 2.0, 1.5]), 0.5);
+    }
 }
