@@ -3,6 +3,8 @@
 mod closed_forms;
 mod discrete;
 mod fang;
+mod loads;
+mod nonlinear;
 mod optim;
 mod periodic;
 mod structured;

@@ -422,3 +422,153 @@ pub struct FangArgs {
 fn default_starts() -> usize {
     8
 }
+
+/// `peristalsis optimize`: the optimal gait at large deformations (problem 29), with K
+/// harmonics per segment, optionally under a constant load.
+#[derive(Debug, Clone, Args, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct OptimizeArgs {
+    #[arg(skip)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub command: Option<String>,
+    /// Number of segments N ≥ 2
+    #[arg(long)]
+    pub segments: usize,
+    /// Reference length L of one segment
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Friction exponent p ≥ 0, p ≠ 1, finite
+    #[arg(long, allow_negative_numbers = true)]
+    pub p: PValue,
+    /// Weight w ≥ 0 of the control cost in G(ε) = D(ε) + w I
+    #[arg(long, allow_negative_numbers = true)]
+    pub w: f64,
+    /// Exact nonlinear cost c = ∫ ε̇·(D(ε) + wI) ε̇ dt per period (eq. 28)
+    #[arg(long, allow_negative_numbers = true)]
+    pub cost: f64,
+    /// Harmonics K ≥ 1 per segment: ε_n = Σ_k a_nk cos(2πkt/T) + b_nk sin(2πkt/T)
+    #[arg(long)]
+    pub harmonics: usize,
+    /// Period T of the gait
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub period: f64,
+    /// Constant external force F_e (negative: a load dragged behind a crawler moving right)
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub force: f64,
+    /// Friction coefficient μ > 0 (matters only with a force)
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub mu: f64,
+    /// Admissibility margin m, 0 < m < 1: the gait keeps 1 + ε ≥ m
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    #[serde(default = "default_margin")]
+    pub margin: f64,
+    /// Relative projected gradient at which the optimizer has converged
+    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Newton iterations per continuation stage
+    #[arg(long, default_value_t = 100)]
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: usize,
+    /// Output format on stdout
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[serde(default)]
+    pub format: Format,
+    /// Directory for coefficients.csv and summary.json
+    #[arg(long)]
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+fn default_margin() -> f64 {
+    0.1
+}
+fn default_tolerance() -> f64 {
+    1e-10
+}
+fn default_max_iterations() -> usize {
+    100
+}
+
+/// `peristalsis load-curve`: displacement per period against a constant external force, and
+/// the stall force, for any gait.
+#[derive(Debug, Clone, Args, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct LoadCurveArgs {
+    #[arg(skip)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub command: Option<String>,
+    /// Number of segments N [inferred from --gait-csv or --coefficients-json if given there]
+    #[arg(long)]
+    #[serde(default)]
+    pub segments: Option<usize>,
+    /// Reference length L of one segment
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Friction exponent p ≥ 0, or `inf`
+    #[arg(long, allow_negative_numbers = true)]
+    pub p: PValue,
+    /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// Phase step Δφ (radians) between consecutive segments
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub phase_step: Option<f64>,
+    /// Period T of the gait [default with --coefficients-json: the file's `period`]
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub period: Option<f64>,
+    /// Strain log (CSV: columns t, eps_1..eps_N), interpolated periodically with --period
+    #[arg(long, conflicts_with_all = ["amplitude", "phase_step", "coefficients_json"])]
+    #[serde(default)]
+    pub gait_csv: Option<PathBuf>,
+    /// Interpolation of the strain log
+    #[arg(long, value_enum, default_value_t = InterpolationArg::Cubic)]
+    #[serde(default = "default_interp")]
+    pub interpolation: InterpolationArg,
+    /// A gait as Fourier coefficients: the summary.json of `peristalsis optimize` (or any JSON
+    /// with "coefficients": {"cos": [[a_nk]], "sin": [[b_nk]]}; key "eigen_gait_coefficients"
+    /// with --eigen-gait)
+    #[arg(long, conflicts_with_all = ["amplitude", "phase_step"])]
+    #[serde(default)]
+    pub coefficients_json: Option<PathBuf>,
+    /// With --coefficients-json: use the file's rescaled eigen gait instead of the optimum
+    #[arg(long)]
+    #[serde(default)]
+    pub eigen_gait: bool,
+    /// Friction coefficient μ > 0
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[serde(default = "one")]
+    pub mu: f64,
+    /// Smallest force of the curve [default: the range covering 0 and 1.25 × the stall force]
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub force_min: Option<f64>,
+    /// Largest force of the curve [default: see --force-min]
+    #[arg(long, allow_negative_numbers = true)]
+    #[serde(default)]
+    pub force_max: Option<f64>,
+    /// Forces on the curve (equispaced, ≥ 2)
+    #[arg(long, default_value_t = 21)]
+    #[serde(default = "default_points")]
+    pub points: usize,
+    /// Output format on stdout
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[serde(default)]
+    pub format: Format,
+    /// Directory for load_curve.csv and summary.json
+    #[arg(long)]
+    #[serde(default)]
+    pub out: Option<PathBuf>,
+}
+
+fn default_points() -> usize {
+    21
+}

@@ -10,6 +10,8 @@ mod chart;
 mod fang;
 mod gait;
 mod gait_csv;
+mod load_curve;
+mod optimize;
 mod output;
 mod plot;
 mod reproduce;
@@ -41,6 +43,12 @@ enum Command {
     /// Fang et al. (2015) harmonic gaits: optimal phases (multi-start) against the eigen gait
     /// at the same cost (paper section 4.1, eqs. 43-49, Figure 11)
     Fang(args::FangArgs),
+    /// Optimal gait at large deformations (problem 29): K harmonics per segment, exact cost
+    /// (28), admissibility margin, optional load; against the eigen gait at the same cost
+    Optimize(args::OptimizeArgs),
+    /// Displacement per period against a constant external force, and the stall force, of a
+    /// gait (IPD peristalsis, a strain log, or Fourier coefficients from `optimize`)
+    LoadCurve(args::LoadCurveArgs),
     /// Run a TOML scenario file (`command = "wave"`, `"simulate"` or `"gait"`; other keys =
     /// option names)
     Run(args::RunArgs),
@@ -66,6 +74,8 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a, None),
         Command::Gait(a) => gait::run(a, None),
         Command::Fang(a) => fang::run(a, None),
+        Command::Optimize(a) => optimize::run(a, None),
+        Command::LoadCurve(a) => load_curve::run(a, None),
         Command::Run(r) => scenario::run(r),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),

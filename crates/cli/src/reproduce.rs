@@ -32,7 +32,7 @@ pub struct ReproduceArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Only these figures (comma-separated ids: fig2, fig4, fig5, fig6, fig7, fig9, fig10,
-    /// fig11, long, animations); the report then covers just them
+    /// fig11, long, optimize, animations); the report then covers just them
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
 }
@@ -82,7 +82,7 @@ pub struct Claim {
     pub detail: String,
 }
 
-fn claim(text: impl Into<String>, passed: bool, detail: impl Into<String>) -> Claim {
+pub(crate) fn claim(text: impl Into<String>, passed: bool, detail: impl Into<String>) -> Claim {
     Claim {
         text: text.into(),
         passed,
@@ -104,7 +104,7 @@ pub struct Section {
 }
 
 impl Section {
-    fn new(id: &'static str, title: &str, paper: &'static str) -> Self {
+    pub(crate) fn new(id: &'static str, title: &str, paper: &'static str) -> Self {
         Self {
             id,
             title: title.to_string(),
@@ -115,10 +115,10 @@ impl Section {
             claims: vec![],
         }
     }
-    fn number(&mut self, name: impl Into<String>, v: impl Into<Value>) {
+    pub(crate) fn number(&mut self, name: impl Into<String>, v: impl Into<Value>) {
         self.numbers.push((name.into(), v.into()));
     }
-    fn wrote(&mut self, dir: &Path, paths: Vec<PathBuf>) {
+    pub(crate) fn wrote(&mut self, dir: &Path, paths: Vec<PathBuf>) {
         for p in paths {
             let name = p
                 .strip_prefix(dir)
@@ -130,7 +130,7 @@ impl Section {
 }
 
 /// A CSV with named columns (shortest round-trip numbers).
-fn csv(header: &[String], rows: &[Vec<f64>]) -> String {
+pub(crate) fn csv(header: &[String], rows: &[Vec<f64>]) -> String {
     let mut s = header.join(",");
     s.push('\n');
     for r in rows {
@@ -141,7 +141,7 @@ fn csv(header: &[String], rows: &[Vec<f64>]) -> String {
     s
 }
 
-fn write_csv(dir: &Path, sec: &mut Section, name: &str, text: &str) -> Result<()> {
+pub(crate) fn write_csv(dir: &Path, sec: &mut Section, name: &str, text: &str) -> Result<()> {
     write_atomic(dir, name, text)?;
     sec.files.push(name.to_string());
     Ok(())
@@ -1336,7 +1336,7 @@ fn fig5(dir: &Path) -> Result<Section> {
 }
 
 /// `(id, progress text, step)`, in report order.
-const STEPS: [(&str, &str, Step); 10] = [
+const STEPS: [(&str, &str, Step); 11] = [
     ("fig2", "Figure 2 (friction law)", fig2),
     ("fig4", "Figure 4 (smooth wave)", fig4),
     ("fig5", "Figure 5 (square wave)", fig5),
@@ -1346,6 +1346,11 @@ const STEPS: [(&str, &str, Step); 10] = [
     ("fig10", "Figure 10 (wavenumber map)", fig10),
     ("fig11", "Figure 11 (Fang et al.)", fig11),
     ("long", "long crawlers (N up to 2^20)", long_crawler),
+    (
+        "optimize",
+        "large deformations and loads",
+        crate::optimize::section,
+    ),
     ("animations", "animations", animations),
 ];
 

@@ -1,7 +1,9 @@
 //! TOML scenarios: `command = "<subcommand>"` plus the subcommand's option names as keys.
 //! Errors point at the file, line and column, and list the keys allowed.
 
-use crate::args::{FangArgs, Format, GaitArgs, RunArgs, SimulateArgs, WaveArgs};
+use crate::args::{
+    FangArgs, Format, GaitArgs, LoadCurveArgs, OptimizeArgs, RunArgs, SimulateArgs, WaveArgs,
+};
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
@@ -82,7 +84,14 @@ macro_rules! overrides {
         }
     )*};
 }
-overrides!(WaveArgs, SimulateArgs, GaitArgs, FangArgs);
+overrides!(
+    WaveArgs,
+    SimulateArgs,
+    GaitArgs,
+    FangArgs,
+    OptimizeArgs,
+    LoadCurveArgs
+);
 
 /// Parses the scenario as the options of one subcommand, applies the command-line overrides
 /// and runs it.
@@ -135,8 +144,10 @@ pub fn run(r: RunArgs) -> Result<()> {
         "simulate" => dispatch(&src, r, crate::simulate::run),
         "gait" => dispatch(&src, r, crate::gait::run),
         "fang" => dispatch(&src, r, crate::fang::run),
+        "optimize" => dispatch(&src, r, crate::optimize::run),
+        "load-curve" => dispatch(&src, r, crate::load_curve::run),
         other => bail!(
-            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\", \"fang\"",
+            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\", \"fang\", \"optimize\", \"load-curve\"",
             src.key_position("command")
                 .unwrap_or_else(|| src.path.display().to_string())
         ),

@@ -35,7 +35,7 @@
 //! takes the points with index ≡ K (mod M); `merge` joins the checkpoints of the M shard
 //! directories and writes exactly the CSV of a single run.
 
-use crate::args::{FangArgs, GaitArgs, SimulateArgs, WaveArgs};
+use crate::args::{FangArgs, GaitArgs, LoadCurveArgs, OptimizeArgs, SimulateArgs, WaveArgs};
 use crate::output::{fmt_num, write_atomic};
 use crate::scenario::Source;
 use anyhow::{Context, Result, anyhow, bail};
@@ -109,6 +109,8 @@ enum Command {
     Simulate,
     Wave,
     Fang,
+    Optimize,
+    LoadCurve,
 }
 
 impl Command {
@@ -118,6 +120,8 @@ impl Command {
             "simulate" => Some(Self::Simulate),
             "wave" => Some(Self::Wave),
             "fang" => Some(Self::Fang),
+            "optimize" => Some(Self::Optimize),
+            "load-curve" => Some(Self::LoadCurve),
             _ => None,
         }
     }
@@ -127,6 +131,8 @@ impl Command {
             Self::Simulate => "simulate",
             Self::Wave => "wave",
             Self::Fang => "fang",
+            Self::Optimize => "optimize",
+            Self::LoadCurve => "load-curve",
         }
     }
     /// Numeric options that may be grid axes.
@@ -166,10 +172,39 @@ impl Command {
                 "starts",
                 "seed",
             ],
+            Self::Optimize => &[
+                "segments",
+                "length",
+                "p",
+                "w",
+                "cost",
+                "harmonics",
+                "period",
+                "force",
+                "mu",
+                "margin",
+                "tolerance",
+                "max-iterations",
+            ],
+            Self::LoadCurve => &[
+                "segments",
+                "length",
+                "p",
+                "amplitude",
+                "phase-step",
+                "period",
+                "mu",
+                "force-min",
+                "force-max",
+                "points",
+            ],
         }
     }
     fn integer(self, key: &str) -> bool {
-        matches!(key, "segments" | "periods" | "starts" | "seed")
+        matches!(
+            key,
+            "segments" | "periods" | "starts" | "seed" | "harmonics" | "max-iterations" | "points"
+        )
     }
     /// The column a 2D heatmap shows unless `[sweep] heatmap` says otherwise.
     fn default_heatmap(self, fixed: &toml::Table) -> &'static str {
@@ -181,6 +216,8 @@ impl Command {
             Self::Simulate => "displacement_per_period",
             Self::Wave => "mean_velocity",
             Self::Fang => "gain",
+            Self::Optimize => "gain",
+            Self::LoadCurve => "stall_force",
         }
     }
     /// Runs the computation at one point: its scalar outputs as text.
@@ -202,6 +239,14 @@ impl Command {
             Self::Fang => {
                 let a: FangArgs = value.try_into()?;
                 crate::fang::compute(&a, Some(src), false)?.summary
+            }
+            Self::Optimize => {
+                let a: OptimizeArgs = value.try_into()?;
+                crate::optimize::compute(&a, Some(src), false)?.summary
+            }
+            Self::LoadCurve => {
+                let a: LoadCurveArgs = value.try_into()?;
+                crate::load_curve::compute(&a, Some(src), false)?.summary
             }
         };
         let summary = Value::Object(summary);
@@ -233,6 +278,8 @@ impl Command {
             Self::Simulate => parse::<SimulateArgs>(t),
             Self::Wave => parse::<WaveArgs>(t),
             Self::Fang => parse::<FangArgs>(t),
+            Self::Optimize => parse::<OptimizeArgs>(t),
+            Self::LoadCurve => parse::<LoadCurveArgs>(t),
         }
     }
 }
@@ -587,7 +634,7 @@ fn from_source(src: Source) -> Result<Sweep> {
     let command = match table.remove("command") {
         Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
             anyhow!(
-                "{}: unknown command `{s}`; a sweep runs \"gait\", \"simulate\", \"wave\" or \"fang\"",
+                "{}: unknown command `{s}`; a sweep runs \"gait\", \"simulate\", \"wave\", \"fang\", \"optimize\" or \"load-curve\"",
                 key_in(&src, "", "command")
             )
         })?,
@@ -1330,6 +1377,14 @@ mod tests {
             (
                 Command::Fang,
                 "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\n",
+            ),
+            (
+                Command::Optimize,
+                "segments = 4\nlength = 1.0\np = 3\nw = 1.0\ncost = 0.1\nharmonics = 2\n",
+            ),
+            (
+                Command::LoadCurve,
+                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nphase-step = 0.5\nperiod = 1.0\n",
             ),
         ] {
             for key in cmd.numeric() {

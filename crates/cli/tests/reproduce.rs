@@ -21,7 +21,7 @@ fn root() -> PathBuf {
 }
 
 /// The figures: file stem and the CSV columns each must have.
-const FIGURES: [(&str, &[&str]); 9] = [
+const FIGURES: [(&str, &[&str]); 10] = [
     (
         "fig2_friction",
         &["strain", "g_p0", "g_p0.5", "g_p1", "g_p2", "g_p5", "g_p10"],
@@ -74,6 +74,16 @@ const FIGURES: [(&str, &[&str]); 9] = [
     (
         "long_crawler",
         &["segments", "eigenvalue", "relative_gap", "ipd.step"],
+    ),
+    (
+        "optimize_vs_cost",
+        &[
+            "harmonics",
+            "cost",
+            "displacement",
+            "eigen_gait_displacement",
+            "gain",
+        ],
     ),
 ];
 
@@ -186,6 +196,10 @@ fn reproduce_writes_every_figure_and_every_claim_passes() {
         check_svg(&dir.join(format!("{stem}.svg")));
         check_png(&dir.join(format!("{stem}.png")));
     }
+    read_csv(
+        &dir.join("optimize_load_curves.csv"),
+        &["force", "optimum", "eigen_gait", "optimum_under_load"],
+    );
     for stem in ANIMATIONS {
         check_svg(&dir.join(format!("{stem}.svg")));
         check_gif(&dir.join(format!("{stem}.gif")));

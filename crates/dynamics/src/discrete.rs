@@ -485,3 +485,84 @@ pub fn period_displacement(
     }
     Ok(v[0])
 }
+
+/// The load line of a gait: under a constant external force `F` the displacement per period
+/// of eq. (12) is `Δx0(F) = ∫_0^T v(ε)·ε̇ dt + F ∫_0^T q(ε) dt`, exactly affine in `F`
+/// (for a prescribed strain history the force enters eq. 11 only through the term `q F`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadLine {
+    /// `∫_0^T v(ε)·ε̇ dt`, the displacement per period without load.
+    pub free_displacement: f64,
+    /// `∫_0^T q(ε) dt > 0`, the displacement per period per unit force.
+    pub compliance: f64,
+}
+
+impl LoadLine {
+    /// `Δx0(F)` per period.
+    pub fn displacement(&self, force: f64) -> f64 {
+        self.free_displacement + self.compliance * force
+    }
+
+    /// The force at which the gait stops making progress, `Δx0(F_s) = 0`:
+    /// `F_s = −∫ v·ε̇ dt / ∫ q dt` (a push against the direction of motion, so it has the
+    /// opposite sign of the free displacement). `None` when `∫ q dt = 0` (`p = ∞` with a
+    /// contracted, perfectly gripping segment at all times: no finite force stops the body).
+    pub fn stall_force(&self) -> Option<f64> {
+        (self.compliance > 0.0).then(|| -self.free_displacement / self.compliance)
+    }
+}
+
+/// The two integrals of the [`LoadLine`] by adaptive Gauss–Legendre quadrature (the same rule
+/// and partition as [`period_displacement`]). Fails with [`DynamicsError::FreeSlip`] at
+/// `p = ∞` when at some time no segment is contracted (then `∫ q dt = ∞`).
+pub fn load_line(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    rel_tol: f64,
+) -> Result<LoadLine, DynamicsError> {
+    validate(crawler, history, &SimulationOptions::default())?;
+    let n = crawler.segments;
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut ws = Workspace::new(n);
+    let mut failure = None;
+    let mut f = |t: f64| {
+        history.eval(t, &mut e, &mut r);
+        let drift = crawler.body_velocity(&e, &r, 0.0, &mut ws);
+        // q(ε) = (v(ε; F = 1) − v(ε; F = 0)) would cancel digits: from the weights directly
+        let q = crawler
+            .friction
+            .normalised_weights(&e, &mut ws.w)
+            .map(|scale| {
+                let sum: f64 = ws.w.iter().sum();
+                (-scale.0).exp() / (crawler.mu * crawler.length * sum)
+            });
+        match (drift, q) {
+            (Ok(v), Ok(q)) if q.is_finite() => [v, q],
+            (Ok(_), Ok(_)) => {
+                failure.get_or_insert(DynamicsError::FreeSlip { force: 1.0 });
+                [0.0, 0.0]
+            }
+            (Err(err), _) => {
+                failure.get_or_insert(err);
+                [0.0, 0.0]
+            }
+            (_, Err(err)) => {
+                failure.get_or_insert(err.into());
+                [0.0, 0.0]
+            }
+        }
+    };
+    let period = history.period();
+    let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
+    pts.extend(kinks(crawler, history));
+    pts.sort_by(f64::total_cmp);
+    pts.dedup();
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
+    if let Some(err) = failure {
+        return Err(err);
+    }
+    Ok(LoadLine {
+        free_displacement: v[0],
+        compliance: v[1],
+    })
+}

@@ -15,7 +15,8 @@ pub mod quadrature;
 
 pub use continuous::{ContinuousCrawler, WaveTrajectory};
 pub use discrete::{
-    Crawler, SimulationOptions, Trajectory, Workspace, integrate, period_displacement, simulate,
+    Crawler, LoadLine, SimulationOptions, Trajectory, Workspace, integrate, load_line,
+    period_displacement, simulate,
 };
 
 use peristalsis_friction::FrictionError;

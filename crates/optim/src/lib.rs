@@ -7,13 +7,16 @@
 //! the optimal gaits built from its top eigenvector, with their predicted displacement and the
 //! identical-phase-difference fit of Figure 6 ([`gait`]), the periodic crawler by Fourier modes
 //! ([`periodic`]) and the O(N log N) structured solver of the finite crawler — circulant part
-//! plus rank-2 edge correction, eigenvalues counted by inertia ([`structured`]). It uses the
-//! dynamics crate for `v(ε)` and the weights, and knows nothing of files or the terminal.
+//! plus rank-2 edge correction, eigenvalues counted by inertia ([`structured`]), and the nonlinear
+//! problem (29) at large deformations and under load, over gaits of K harmonics per segment
+//! ([`nonlinear`]). It uses the dynamics crate for `v(ε)` and the weights, and knows nothing
+//! of files or the terminal.
 
 pub mod eigen;
 pub mod fang;
 pub mod gait;
 pub mod matrices;
+pub mod nonlinear;
 pub mod periodic;
 pub mod structured;
 
@@ -23,6 +26,9 @@ pub use gait::{
     AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit, wrap_angle,
 };
 pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
+pub use nonlinear::{
+    Evaluation, HarmonicGait, NonlinearOptimum, NonlinearProblem, SolveOptions, StartReport,
+};
 pub use periodic::{
     PeriodicOptimum, continuum_limit, optimal_wavenumber, periodic_optimum, periodic_optimum_with,
     u_matrices, wavenumber_formula,
@@ -62,6 +68,23 @@ pub enum OptimError {
     EigenSolver(String),
     #[error("{what} overflow")]
     Overflow { what: &'static str },
+    /// The nonlinear optimiser (module [`nonlinear`]) stopped before its tolerance.
+    #[error(
+        "the optimizer did not converge: {what}, {iterations} iterations, relative projected gradient {gradient:.3e}, constraint violation |D − c|/c = {constraint:.3e}"
+    )]
+    NotConverged {
+        what: String,
+        iterations: usize,
+        gradient: f64,
+        constraint: f64,
+    },
+    /// No admissible gait reached the requested cost.
+    #[error("cost c = {cost} is not reached by an admissible gait: {detail} is {reached:.6e}")]
+    CostUnreachable {
+        cost: f64,
+        reached: f64,
+        detail: &'static str,
+    },
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
     #[error(transparent)]

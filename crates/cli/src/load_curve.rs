@@ -1,0 +1,251 @@
+//! `peristalsis load-curve`: the displacement per period of a gait against a constant
+//! external force, and its stall force. For a prescribed gait eq. (12) is affine in the force,
+//! `Δx0(F) = ∫ v·ε̇ dt + F ∫ q dt`, so the curve is a line computed from two integrals
+//! (`dynamics::load_line`); the JSON also holds `linearity_check`, the largest difference
+//! between that line and an independent quadrature of eq. (12) at the ends of the range.
+
+use crate::args::{Format, LoadCurveArgs, SimulateArgs};
+use crate::output::{Computed, Table, emit};
+use crate::scenario::{Source, describe};
+use anyhow::{Result, anyhow};
+use peristalsis_dynamics::{Crawler, DynamicsError, load_line, period_displacement};
+use peristalsis_friction::PModel;
+use peristalsis_kinematics::{Fourier, StrainHistory};
+use serde_json::{Map, Value, json};
+use std::path::PathBuf;
+
+pub fn run(a: LoadCurveArgs, src: Option<&Source>) -> Result<()> {
+    let c = compute(&a, src, true)?;
+    emit(a.format, c.summary, &c.tables, a.out.as_deref())
+}
+
+/// A gait of Fourier coefficients from the JSON summary of `peristalsis optimize` (keys
+/// `coefficients` or `eigen_gait_coefficients`, `period`).
+fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<Fourier> {
+    let path = match src {
+        Some(s) if path.is_relative() => s.base_dir().join(path),
+        _ => path.clone(),
+    };
+    let shown = path.display();
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        anyhow!(
+            "{}: cannot read {shown}: {e}",
+            describe(src, "coefficients-json")
+        )
+    })?;
+    let v: Value = serde_json::from_str(&text)
+        .map_err(|e| anyhow!("{shown}:{}:{}: not valid JSON: {e}", e.line(), e.column()))?;
+    let key = if a.eigen_gait {
+        "eigen_gait_coefficients"
+    } else {
+        "coefficients"
+    };
+    let c = v.get(key).ok_or_else(|| {
+        anyhow!("{shown}: no key `{key}` (expected {{\"{key}\": {{\"cos\": [[..]], \"sin\": [[..]]}}}}, as written by `peristalsis optimize`)")
+    })?;
+    let rows = |name: &str| -> Result<Vec<Vec<f64>>> {
+        let bad = || {
+            anyhow!(
+                "{shown}: `{key}.{name}` must be an array of N arrays of K numbers (one row per segment)"
+            )
+        };
+        c.get(name)
+            .and_then(Value::as_array)
+            .ok_or_else(bad)?
+            .iter()
+            .map(|r| {
+                r.as_array()
+                    .ok_or_else(bad)?
+                    .iter()
+                    .map(|x| x.as_f64().ok_or_else(bad))
+                    .collect()
+            })
+            .collect()
+    };
+    let (cos, sin) = (rows("cos")?, rows("sin")?);
+    let n = cos.len();
+    if let Some(seg) = a.segments {
+        if seg != n {
+            return Err(anyhow!(
+                "{}: segments = {seg}, but {shown} has {n} rows of coefficients",
+                describe(src, "segments")
+            ));
+        }
+    }
+    let period = match (a.period, v.get("period").and_then(Value::as_f64)) {
+        (Some(t), _) | (None, Some(t)) => t,
+        (None, None) => {
+            return Err(anyhow!(
+                "{}: the period is required ({shown} has no `period`)",
+                describe(src, "period")
+            ));
+        }
+    };
+    if !(period.is_finite() && period > 0.0) {
+        return Err(anyhow!(
+            "{}: period = {period} is not allowed: a finite number > 0",
+            describe(src, "period")
+        ));
+    }
+    Fourier::new(vec![0.0; n], cos, sin, period).map_err(|e| anyhow!("{shown}: `{key}`: {e}"))
+}
+
+/// The gait: Fourier coefficients from a JSON file, or what `simulate` accepts.
+fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
+    if let Some(path) = &a.coefficients_json {
+        if a.gait_csv.is_some() || a.amplitude.is_some() || a.phase_step.is_some() {
+            return Err(anyhow!(
+                "{}: coefficients-json replaces amplitude, phase-step and gait-csv; give one gait",
+                describe(src, "coefficients-json")
+            ));
+        }
+        return Ok(Box::new(from_json(a, src, path)?));
+    }
+    let period = a.period.ok_or_else(|| {
+        anyhow!(
+            "{}: the period of the gait is required",
+            describe(src, "period")
+        )
+    })?;
+    let sim = SimulateArgs {
+        command: None,
+        segments: a.segments,
+        length: a.length,
+        p: a.p,
+        amplitude: a.amplitude,
+        phase_step: a.phase_step,
+        period,
+        periods: 1,
+        force: 0.0,
+        mu: a.mu,
+        gait_csv: a.gait_csv.clone(),
+        interpolation: a.interpolation,
+        rtol: 1e-10,
+        samples_per_period: 1,
+        format: Format::Table,
+        out: None,
+    };
+    crate::simulate::history(&sim, src)
+}
+
+fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow::Error {
+    let gait = if a.coefficients_json.is_some() {
+        "coefficients-json"
+    } else if a.gait_csv.is_some() {
+        "gait-csv"
+    } else {
+        "amplitude"
+    };
+    match e {
+        DynamicsError::FreeSlip { .. } => anyhow!(
+            "{}: p = ∞ and at some time no segment is contracted: nothing resists a force then (free slip), so the load curve is not defined",
+            describe(src, "p")
+        ),
+        DynamicsError::Kinematics(k) => anyhow!("{}: {k}", describe(src, gait)),
+        other => crate::wave::explain(other, src),
+    }
+}
+
+/// The computation behind the subcommand: its JSON summary and the CSV of the curve.
+pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    if a.points < 2 {
+        return Err(anyhow!(
+            "{}: points = {} is not allowed: at least 2 forces",
+            describe(src, "points"),
+            a.points
+        ));
+    }
+    let history = history(a, src)?;
+    let n = history.segments();
+    let crawler =
+        Crawler::new(n, a.length, friction, a.mu).map_err(|e| crate::wave::explain(e, src))?;
+    let line = load_line(&crawler, history.as_ref(), 1e-12).map_err(|e| explain(e, a, src))?;
+    let stall = line.stall_force().ok_or_else(|| {
+        anyhow!(
+            "{}: p = ∞ with a contracted, perfectly gripping segment at all times: ∫ q dt = 0, no finite force stops this gait",
+            describe(src, "p")
+        )
+    })?;
+    let reach = 1.25 * stall;
+    let (lo, hi) = if reach != 0.0 {
+        (reach.min(0.0), reach.max(0.0))
+    } else {
+        (-1.0, 1.0)
+    };
+    let lo = a.force_min.unwrap_or(lo);
+    let hi = a.force_max.unwrap_or(hi);
+    for (key, v) in [("force-min", lo), ("force-max", hi)] {
+        if !v.is_finite() {
+            return Err(anyhow!(
+                "{}: {key} = {v} is not a finite number",
+                describe(src, key)
+            ));
+        }
+    }
+    if !(lo < hi) {
+        return Err(anyhow!(
+            "{}: force-min = {lo} must be below force-max = {hi}",
+            describe(src, "force-min")
+        ));
+    }
+    let forces: Vec<f64> = (0..a.points)
+        .map(|j| {
+            let s = j as f64 / (a.points - 1) as f64;
+            // both ends exact
+            if j + 1 == a.points {
+                hi
+            } else {
+                lo + (hi - lo) * s
+            }
+        })
+        .collect();
+    let displacements: Vec<f64> = forces.iter().map(|&f| line.displacement(f)).collect();
+    // an independent quadrature of eq. (12) at both ends: the curve is a line
+    let scale = displacements
+        .iter()
+        .fold(line.free_displacement.abs(), |m, d| m.max(d.abs()))
+        .max(f64::MIN_POSITIVE);
+    let mut linearity = 0.0f64;
+    for (&f, &d) in [
+        (&lo, &displacements[0]),
+        (&hi, &displacements[a.points - 1]),
+    ] {
+        let q = period_displacement(&crawler, history.as_ref(), f, 1e-12)
+            .map_err(|e| explain(e, a, src))?;
+        linearity = linearity.max((q - d).abs() / scale);
+    }
+    let mut s = Map::new();
+    s.insert("command".into(), json!("load-curve"));
+    s.insert("segments".into(), json!(n));
+    s.insert("length".into(), json!(a.length));
+    s.insert("p".into(), a.p.to_json());
+    s.insert("mu".into(), json!(a.mu));
+    s.insert("period".into(), json!(history.period()));
+    s.insert("free_displacement".into(), json!(line.free_displacement));
+    // the key every computation shares: here without load
+    s.insert(
+        "displacement_per_period".into(),
+        json!(line.free_displacement),
+    );
+    s.insert("compliance".into(), json!(line.compliance));
+    s.insert("stall_force".into(), json!(stall));
+    s.insert("force_min".into(), json!(lo));
+    s.insert("force_max".into(), json!(hi));
+    s.insert("points".into(), json!(a.points));
+    s.insert("linearity_check".into(), json!(linearity));
+    s.insert("forces".into(), json!(forces));
+    s.insert("displacements_per_period".into(), json!(displacements));
+    let table = Table {
+        header: vec!["force", "displacement_per_period"],
+        rows: forces
+            .iter()
+            .zip(&displacements)
+            .map(|(f, d)| vec![*f, *d])
+            .collect(),
+    };
+    Ok(Computed {
+        summary: s,
+        tables: vec![("load_curve.csv", table)],
+    })
+}
