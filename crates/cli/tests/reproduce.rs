@@ -228,6 +228,7 @@ fn reproduce_writes_every_figure_and_every_claim_passes() {
             "fig10",
             "fig11",
             "long",
+            "optimize",
             "animations"
         ]
     );
