@@ -19,10 +19,12 @@ k = 0 included, moved into the low-rank part). As in the Rust code:
 - the gait of the eigenvector (moduli, phases, IPD fit), as GaitProblem::solve_with does.
 
 Timed (best of several runs, one core) at N = 1e3, 1e4, 1e5, 1e6; prints
-`numpy_structured_n{N} seconds lambda ...` with the Fourier Rayleigh quotient (lambda, what
-the Rust solver returns), the bisected eigenvalue, the second one, and (not timed) the
-epsilon-space quotient e^H iVe / e^H Ge of the same vector in float64 (rq_eps_space) and in
-extended precision (rq_longdouble). Then
+`numpy_structured_n{N} seconds lambda ...` (the gait), then `numpy_pencil_n{N} seconds` (the
+eigenpair alone, as the Rust bench `pencil/N`) and `numpy_count_n{N} seconds` (one count_above
+at a shift just above lambda_1, as `count/N`); the first line has the Fourier Rayleigh
+quotient (lambda, what the Rust solver returns), the bisected eigenvalue, the second one, and
+(not timed) the epsilon-space quotient e^H iVe / e^H Ge of the same vector in float64
+(rq_eps_space) and in extended precision (rq_longdouble). Then
 scipy.linalg.eigh(1j*V, G) at N = 1000 with the matrices of benches/scipy_gait.py (imported
 from it), best of 3, in a child process with OpenBLAS on both cores.
 
@@ -85,6 +87,7 @@ class StructuredPencil:
         self.dv_max = np.abs(dv).max()
         self.dm_max = np.abs(dm).max()
         self.a_c, self.g_c0, self.g_c1 = s_v * sq / l2, (g0 - beta) / sq, glast - beta
+        self.g_k0 = beta * sq
         self.cv = -(p - 1.0) / (nf * l)
         # the modes of the count, paired as in count_above: k = 1..half, then N - k (conj ê,
         # -i v̂_k, the same m̂_k), then N/2 for even N
@@ -240,10 +243,10 @@ class StructuredPencil:
         return -wy * inv
 
     def to_strains(self, zk):
-        """e = J F z, normalised e^H G e = 1."""
-        # u = F z (unitary): NumPy's ifft divides by N
-        u = np.fft.ifft(zk) * np.sqrt(self.n)
-        e = np.diff(u, prepend=0.0) / self.length
+        """e = J F z, normalised e^H G e = 1 (the factors of F and J, sqrt(N)/N and 1/L, are
+        left out: the normalisation removes them)."""
+        u = np.fft.ifft(zk)
+        e = np.diff(u, prepend=0.0)
         norm = np.vdot(e, self.apply_cost(e)).real
         if not norm > 0.0:
             raise ArithmeticError("the structured eigenvector vanished")
@@ -275,9 +278,12 @@ class StructuredPencil:
 
     def fourier_rayleigh_quotient(self, z):
         """The quotient in Fourier coordinates (what the solver returns): (sum i v_k |z_k|^2
-        - 2 Im(conj(a^H z) e^H z)) / (sum m_k |z_k|^2 + 2 Re(conj(g^H z) e^H z))."""
+        - 2 Im(conj(a^H z) e^H z)) / (sum m_k |z_k|^2 + 2 Re(conj(g^H z) e^H z)), with
+        a^H z = a_c sum_{k>=1} z_k and g^H z = g0 sum z_k + g1 e^H z + beta sqrt(N) z_0."""
         w = z.real**2 + z.imag**2
-        pa, pe, pg = np.vdot(self.a_hat, z), np.vdot(self.e_hat, z), np.vdot(self.g_hat, z)
+        rest, pe = z[1:].sum(), np.vdot(self.e_hat, z)
+        pa = self.a_c * rest
+        pg = self.g_c0 * rest + self.g_c1 * pe + (self.g_c0 + self.g_k0) * z[0]
         num = np.dot(self.dv, w) - 2.0 * (np.conj(pa) * pe).imag
         den = np.dot(self.dm, w) + 2.0 * (np.conj(pg) * pe).real
         return num / den
@@ -396,6 +402,14 @@ def main():
             f"residual {g['residual']:.3e} ipd_step {g['step']:.12f}",
             flush=True,
         )
+        # the eigenpair alone, as benches/structured.rs `pencil/N` (gait() minus the gait)
+        tp, _ = best_of(lambda: StructuredPencil(n).largest_eigenpair(), runs)
+        print(f"numpy_pencil_n{n} {tp:.6f}", flush=True)
+        # one count at the shift of benches/structured.rs `count/N` (just above lambda_1)
+        pencil, sigma = g["pencil"], g["bisected"] * (1.0 + 1e-9)
+        assert pencil.count_above(sigma) == 0
+        tc, _ = best_of(lambda: pencil.count_above(sigma), 5 if n >= 1_000_000 else 20)
+        print(f"numpy_count_n{n} {tc:.6f}", flush=True)
     if not args.no_scipy:
         env = dict(os.environ, NUMPY_STRUCTURED_SCIPY="1")
         for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):

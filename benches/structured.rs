@@ -5,14 +5,19 @@
 //! Rayleigh quotient (`crates/optim/src/structured.rs`), then the gait and its IPD fit:
 //! - `structured/N`, N = 10³, 10⁴, 10⁵, 10⁶ (flat sampling, 10 samples for the large ones);
 //! - `crossover/dense/N` and `crossover/structured/N`, N = 8..64: where the structured solver
-//!   overtakes the dense one (`Solver::Auto` switches at `AUTO_THRESHOLD`).
+//!   overtakes the dense one (`Solver::Auto` switches at `AUTO_THRESHOLD`);
+//! - `pencil/N`, N = 10³..10⁶: the eigenpair alone (`StructuredPencil::new` and
+//!   `largest_eigenpair`); `structured/N` minus it is the gait built from the eigenvector
+//!   (moduli, phases, IPD fit in `crates/optim/src/gait.rs`);
+//! - `count/N`, N = 10³..10⁶: one eigenvalue count (`StructuredPencil::count_above`) at a shift
+//!   just above the top eigenvalue, the kernel a solve runs ~107 times.
 //!
 //! Before timing, λ of both solvers are checked against each other at the crossover sizes, and
 //! λ of every large case (the Rayleigh quotient the solver returns, and the bisected value
 //! before it) is printed to stderr (`structured: N=… lambda=… bisected=…`) for comparison with
 //! `python3 benches/numpy_structured.py --rust FILE`. Baselines: `benches/numpy_structured.py` (the same
 //! algorithm in NumPy) and `benches/scipy_gait.py` (dense `scipy.linalg.eigh`); figures in
-//! `benches/STRUCTURED.md`.
+//! `benches/README.md`.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
 use peristalsis_friction::PModel;
@@ -53,20 +58,22 @@ fn check() {
     for n in LARGE {
         let g = problem(n, 1.0).solve_with(Solver::Structured).unwrap();
         // the bisected top eigenvalues, before the Rayleigh-quotient refinement
-        let bisected = StructuredPencil::new(
-            n,
-            1.0,
-            PModel::new(100.0).unwrap(),
-            Cost::Dissipation { w: 1.0 },
-        )
-        .unwrap()
-        .largest_eigenvalues(2)
-        .unwrap();
+        let bisected = pencil(n).largest_eigenvalues(2).unwrap();
         eprintln!(
             "structured: N={n} lambda={:.17e} bisected={:.17e} second={:.17e} residual={:.3e}",
             g.eigen.lambda, bisected[0], g.eigen.second, g.eigen.residual
         );
     }
+}
+
+fn pencil(n: usize) -> StructuredPencil {
+    StructuredPencil::new(
+        n,
+        1.0,
+        PModel::new(100.0).unwrap(),
+        Cost::Dissipation { w: 1.0 },
+    )
+    .unwrap()
 }
 
 fn bench(c: &mut Criterion) {
@@ -88,6 +95,33 @@ fn bench(c: &mut Criterion) {
         }
         group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| {
             b.iter(|| lambda(black_box(p), Solver::Structured))
+        });
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("pencil");
+    group.sampling_mode(SamplingMode::Flat);
+    for n in LARGE {
+        let large = n >= 100_000;
+        group.sample_size(if large { 10 } else { 30 });
+        group.warm_up_time(Duration::from_secs(1));
+        group.measurement_time(Duration::from_secs(if large { 4 } else { 3 }));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
+            b.iter(|| pencil(black_box(n)).largest_eigenpair().unwrap().lambda)
+        });
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("count");
+    for n in LARGE {
+        let sp = pencil(n);
+        // a shift of the last bisection steps: just above λ₁ (count 0)
+        let sigma = sp.largest_eigenvalues(1).unwrap()[0] * (1.0 + 1e-9);
+        assert_eq!(sp.count_above(sigma).unwrap(), 0);
+        group.warm_up_time(Duration::from_secs(1));
+        group.measurement_time(Duration::from_secs(2));
+        group.bench_with_input(BenchmarkId::from_parameter(n), &sigma, |b, &s| {
+            b.iter(|| sp.count_above(black_box(s)).unwrap())
         });
     }
     group.finish();

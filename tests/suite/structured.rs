@@ -6,8 +6,10 @@
 use faer::{Mat, Side, c64};
 use peristalsis_optim::matrices::{g_matrix, v_matrix};
 use peristalsis_optim::periodic::{j_finite, j_periodic};
+use peristalsis_optim::structured::ldl_inertia;
 use peristalsis_optim::{Cost, StructuredPencil, largest_eigenpair};
 use peristalsis_suite::pmodel;
+use proptest::prelude::*;
 
 fn cost_matrix(n: usize, l: f64, cost: Cost) -> Mat<f64> {
     match cost {
@@ -347,6 +349,103 @@ fn the_band_of_near_optimal_gaits_agrees_between_solvers() {
         // the moduli of the best band gait are those of the optimal gait
         for i in 0..n {
             assert!((s.gaits[0].moduli[i] - opt.moduli[i]).abs() <= 1e-8 * opt.moduli[0]);
+        }
+    }
+}
+
+/// A unitary m×m matrix by modified Gram–Schmidt on the columns `re + i im` (`None` if they are
+/// nearly dependent).
+fn unitary(m: usize, re: &[f64], im: &[f64]) -> Option<Mat<c64>> {
+    let mut u = Mat::<c64>::from_fn(m, m, |i, j| c64::new(re[i * m + j], im[i * m + j]));
+    for j in 0..m {
+        for k in 0..j {
+            let d: c64 = (0..m).map(|i| u[(i, k)].conj() * u[(i, j)]).sum();
+            for i in 0..m {
+                let x = u[(i, k)] * d;
+                u[(i, j)] -= x;
+            }
+        }
+        let norm = (0..m).map(|i| u[(i, j)].norm_sqr()).sum::<f64>().sqrt();
+        if !(norm > 1e-3) {
+            return None;
+        }
+        for i in 0..m {
+            u[(i, j)] /= norm;
+        }
+    }
+    Some(u)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    /// The LDL^H inertia of the count's capacitance matrices (`ldl_inertia`) on random Hermitian
+    /// 3×3 and 4×4 matrices `U diag(μ) U^H`: well-conditioned, near-singular (smallest |μ| down
+    /// to 1e-18, or 0) and graded by powers of two over ±2²⁰ on both sides (a congruence: the
+    /// inertia is unchanged, as with the strongly graded capacitance matrices at large N). When
+    /// it answers it agrees with the construction and with the eigensolver; it must refuse a
+    /// matrix singular to working precision.
+    #[test]
+    fn ldl_inertia_agrees_with_the_eigensolver(
+        m in 3usize..=4,
+        re in prop::collection::vec(-1.0f64..1.0, 16),
+        im in prop::collection::vec(-1.0f64..1.0, 16),
+        positive in prop::collection::vec(any::<bool>(), 4),
+        log_mu in prop::collection::vec(-3.0f64..0.0, 4),
+        tiny in prop_oneof![
+            Just(None),
+            (-18.0f64..-6.0).prop_map(Some),
+            Just(Some(f64::NEG_INFINITY)),
+        ],
+        grade in prop::collection::vec(-20i32..=20, 4),
+        graded in any::<bool>(),
+    ) {
+        let u = unitary(m, &re, &im);
+        prop_assume!(u.is_some());
+        let u = u.unwrap();
+        let mut mu: Vec<f64> = (0..m)
+            .map(|i| if positive[i] { 1.0 } else { -1.0 } * 10f64.powf(log_mu[i]))
+            .collect();
+        if let Some(t) = tiny {
+            mu[0] = mu[0].signum() * 10f64.powf(t);
+        }
+        let h = Mat::<c64>::from_fn(m, m, |i, j| {
+            (0..m).map(|k| u[(i, k)] * mu[k] * u[(j, k)].conj()).sum()
+        });
+        let h = Mat::<c64>::from_fn(m, m, |i, j| if i == j { c64::new(h[(i, i)].re, 0.0) } else { h[(i, j)] });
+        let expected = (mu.iter().filter(|&&x| x > 0.0).count(), mu.iter().filter(|&&x| x < 0.0).count());
+        // the smallest |μ| relative to the largest
+        let smallest = mu.iter().fold(f64::INFINITY, |a, &x| a.min(x.abs()))
+            / mu.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+        // the ungraded matrix: against the eigensolver
+        let ev = h.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        let norm = ev.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+        match ldl_inertia(h.as_ref()) {
+            Some((p, q)) => {
+                prop_assert_eq!(p + q, m);
+                if ev.iter().all(|x| x.abs() > 1e-14 * norm) {
+                    prop_assert_eq!(p, ev.iter().filter(|&&x| x > 0.0).count());
+                }
+                if smallest >= 1e-12 {
+                    prop_assert_eq!((p, q), expected);
+                }
+                // it answers only where the signs are certain
+                prop_assert!(smallest > 1e-15, "answered for a singular matrix: μ = {mu:?}");
+            }
+            None => prop_assert!(smallest < 1e-9, "refused a matrix with μ = {mu:?}"),
+        }
+        // graded: D h D with D = diag(2^g) is exact, so its inertia is that of h
+        if graded {
+            let d: Vec<f64> = grade.iter().map(|&g| 2f64.powi(g)).collect();
+            let a = Mat::<c64>::from_fn(m, m, |i, j| h[(i, j)] * (d[i] * d[j]));
+            // (equilibration does not undo every grading: it may refuse where the ungraded
+            // matrix is fine, and the count then asks the eigensolver)
+            if let Some((p, q)) = ldl_inertia(a.as_ref()) {
+                prop_assert_eq!(p + q, m);
+                if smallest >= 1e-12 {
+                    prop_assert_eq!((p, q), expected);
+                }
+            }
         }
     }
 }

@@ -43,8 +43,9 @@ pub enum Solver {
 
 /// The segment count from which `Solver::Auto` uses the structured solver: measured with
 /// `cargo bench --bench structured` (`crossover/*`, `benches/README.md`), the two cost the
-/// same near N ≈ 44 on the reference machine.
-pub const AUTO_THRESHOLD: usize = 44;
+/// same near N ≈ 26–27 on the reference machine (three series, after the branch-free count
+/// kernel and the LDLᴴ inertia; it was 43–44 before).
+pub const AUTO_THRESHOLD: usize = 27;
 
 impl Solver {
     /// `Dense` or `Structured` for `n` segments.
@@ -124,6 +125,19 @@ pub fn wrap_angle(x: f64) -> f64 {
         y -= TAU;
     }
     y
+}
+
+/// [`wrap_angle`] for a difference of two angles in `(−π, π]`, i.e. `x ∈ (−2π, 2π)`: one
+/// comparison instead of a floating-point remainder.
+#[inline]
+fn wrap_difference(x: f64) -> f64 {
+    if x > PI {
+        x - TAU
+    } else if x <= -PI {
+        x + TAU
+    } else {
+        x
+    }
 }
 
 fn cost_matrix(kind: CostMatrix, g: &Mat<f64>) -> Option<Mat<f64>> {
@@ -341,13 +355,20 @@ impl GaitProblem {
         let alpha = (2.0 * c / t).sqrt() * norm;
         let amplitudes: Vec<c64> = eigen.vector.iter().map(|z| z.conj() * alpha).collect();
         let predicted = TAU * harmonic as f64 * lambda_m * c / t;
-        let moduli: Vec<f64> = amplitudes.iter().map(|z| z.norm()).collect();
+        // |z| without hypot's overflow guard: the amplitudes are O(√c), far from overflow
+        let moduli: Vec<f64> = amplitudes
+            .iter()
+            .map(|z| (z.re * z.re + z.im * z.im).sqrt())
+            .collect();
         let arg0 = amplitudes[0].arg();
         let phases: Vec<f64> = amplitudes
             .iter()
-            .map(|z| wrap_angle(z.arg() - arg0))
+            .map(|z| wrap_difference(z.arg() - arg0))
             .collect();
-        let phase_steps: Vec<f64> = phases.windows(2).map(|w| wrap_angle(w[1] - w[0])).collect();
+        let phase_steps: Vec<f64> = phases
+            .windows(2)
+            .map(|w| wrap_difference(w[1] - w[0]))
+            .collect();
         let ipd = ipd_fit(&moduli, &phase_steps);
         OptimalGait {
             eigen,
@@ -464,11 +485,12 @@ pub fn ipd_fit(moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
     let sxx: f64 = js.iter().map(|j| (j - jm) * (j - jm)).sum();
     let step = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     let theta0 = tm - step * jm;
+    // |ρ_n e^{iϑ_n} − ρ̄ e^{iφ_n}| = |ρ_n − ρ̄ e^{i(φ_n − ϑ_n)}|: one sin_cos per segment
     let relative_errors: Vec<f64> = (0..n)
         .map(|i| {
-            let e = c64::from_polar(moduli[i], theta[i]);
-            let f = c64::from_polar(rho, js[i] * step + theta0);
-            (e - f).norm() / moduli[i].max(f64::MIN_POSITIVE)
+            let (s, c) = (js[i] * step + theta0 - theta[i]).sin_cos();
+            let (re, im) = (moduli[i] - rho * c, rho * s);
+            (re * re + im * im).sqrt() / moduli[i].max(f64::MIN_POSITIVE)
         })
         .collect();
     let max_relative_error = relative_errors.iter().copied().fold(0.0, f64::max);

@@ -28,9 +28,35 @@
 //!
 //! **`#{λ > σ} = #{k ∉ Z : d_k(σ) > 0} + π(S(σ)) − 1`**, in O(N) per shift.
 //!
+//! **The count kernel.** A solve takes ~107 counts, and a count is a pass over the modes, so
+//! this loop is the solver's time ([`StructuredPencil::count_above`]). The modes `k` and
+//! `N − k` share `Re ê_k`, `m̂_k` and `Re x̂_k` (`ê_{N−k} = conj ê_k`, `i v̂_{N−k} = −i v̂_k`),
+//! so one step handles a pair, streaming `Re ê_k`, `Im ê_k`, `m̂_k` of the stored modes
+//! `k ≤ N/2` (struct of arrays: 12 bytes per mode, 12 MB per count at N = 10⁶). The loop has no
+//! branch (signs counted as integers; a zero of the diagonal is detected afterwards from the
+//! smallest `|d_k|`, and such a rare shift is recounted by a general pass that moves those
+//! modes into `Z`) and four independent lanes of accumulators, summed in a fixed order at the
+//! end, so the compiler keeps it in SIMD registers without reassociating anything. The terms
+//! are the scalar formulas, one IEEE division per mode (a reciprocal of a product would save
+//! one division per pair at the cost of two roundings, so it is not done). On x86-64 the loop
+//! is also compiled for AVX2 and chosen at run time: the same operations on the same lanes in
+//! the same order (Rust never fuses a multiply and an add), hence the same bits as the SSE2
+//! build (unit test). It runs at 0.8–1.0 ns per mode with AVX2 (the divider's throughput,
+//! ~2 cycles per division, is most of it), 1.5 ns with SSE2, against 3–6 ns for the earlier
+//! scalar loop (a branch per mode, the singular set's `Vec` in its closure; `benches/README.md`).
+//!
+//! **Inertia of the capacitance matrix.** `π(S)` comes from a Bunch–Kaufman LDL^H factorisation
+//! of `S` equilibrated by powers of two (exact; `S` is strongly graded, diagonal ~5 and ~5·10⁹
+//! at N = 10⁶) and Sylvester's law of inertia, certified by a backward-error bound
+//! ([`ldl_inertia`]); when the bound cannot certify the signs (a shift within ~1e-12 relative
+//! of an eigenvalue: the last ~10 steps of each bisection) the count asks faer's eigensolver,
+//! as it did for every count before. That removed most of the ~1.2 µs per count that the
+//! eigensolver cost (the solver's floor at small N).
+//!
 //! **Eigenpairs.** Bisection on the count gives the largest eigenvalues (the counts of earlier
 //! bisections bracket the later ones); the eigenvalue returned is the Rayleigh quotient of the
-//! eigenvector computed there ([`StructuredPencil::refine`]), accurate to rounding. At an eigenvalue `λ` the kernel of
+//! eigenvector computed there ([`StructuredPencil::refine`]), accurate to rounding (its sums
+//! are compensated). At an eigenvalue `λ` the kernel of
 //! `D̃ + WΓW^H` is `z = −D̃⁻¹ W y` with `S(λ) y = 0` (derivation: `z = −D̃⁻¹WΓW^H z`, so
 //! `y = ΓW^H z` satisfies `Γ⁻¹y = −W^H D̃⁻¹ W y`); `u = F z` by one inverse FFT and `e = J u`.
 //! The residual `‖iVe − λMe‖ / (‖V‖_F ‖e‖)` is evaluated with O(N) products by `V` (Toeplitz
@@ -42,11 +68,12 @@
 use crate::OptimError;
 use crate::eigen::Eigenpair;
 use crate::matrices::g_entries;
-use faer::{Mat, Side, c64};
+use faer::{Mat, MatRef, Side, c64};
 use peristalsis_friction::PModel;
-use rustfft::FftPlanner;
-use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
+use std::cell::RefCell;
 use std::f64::consts::TAU;
+use std::sync::Arc;
 
 /// Relative gap below which the structured solver reports a degenerate top eigenspace. Its
 /// eigenvalues agree with the dense solver's to about 1e-14 relative (tests), so it resolves
@@ -72,50 +99,476 @@ pub struct StructuredPencil {
     cost: Cost,
     /// `s` of `V_ij = s(N + i − j)` (i < j).
     v_scale: f64,
-    /// `i v̂_k` and `m̂_k`, the mode eigenvalues of `iV_u*` and `M_u*`.
+    /// The modes `k = 0..=⌊N/2⌋` as a struct of arrays (what each count streams): `Re ê_k`,
+    /// `Im ê_k`, `i v̂_k`, `m̂_k`. The other modes are their partners `N − k`:
+    /// `ê_{N−k} = conj ê_k`, `i v̂_{N−k} = −i v̂_k`, `m̂_{N−k} = m̂_k`.
+    er: Vec<f64>,
+    ei: Vec<f64>,
     dv: Vec<f64>,
     dm: Vec<f64>,
-    /// `F^H a`, `F^H g`, `F^H e_{N−1}`.
-    a_hat: Vec<c64>,
-    g_hat: Vec<c64>,
-    e_hat: Vec<c64>,
     dv_max: f64,
     dm_max: f64,
-    /// The edge vectors `a`, `g` themselves (for the tests and for users).
-    a: Vec<f64>,
-    g: Vec<f64>,
-    /// `â_k = a_c`, `ĝ_k = g_c0 + g_c1 ê_k` (`k ≥ 1`) and `i v̂_k = cv sin θ_k`.
+    /// The edge vectors `a = (s/L²)(N e₀ − 1)`, `g = β 1 + (g₀ − β) e₀ + (g_{N−1} − β) e_{N−1}`:
+    /// `−s/L²`, `Ns/L²`, `β`, `g₀`, `g_{N−1}`.
+    a_rest: f64,
+    a_first: f64,
+    beta: f64,
+    g_first: f64,
+    g_last: f64,
+    /// `â_k = a_c`, `ĝ_k = g_c0 + g_c1 ê_k` (`k ≥ 1`; `ĝ_0` adds `g_k0 = β√N`) and
+    /// `i v̂_k = cv sin θ_k`.
     a_c: f64,
     g_c0: f64,
     g_c1: f64,
+    g_k0: f64,
     cv: f64,
 }
 
-fn fft(x: &mut [Complex<f64>], inverse: bool) {
-    let mut planner = FftPlanner::<f64>::new();
-    let plan = if inverse {
-        planner.plan_fft_inverse(x.len())
-    } else {
-        planner.plan_fft_forward(x.len())
-    };
+thread_local! {
+    /// The last inverse FFT plan of this thread: planning a transform of length 10⁶ (its
+    /// twiddle factors) costs about as much as running it, and repeated solves of one size
+    /// (benches, sweeps over w) reuse it. A plan depends only on the length (and on the CPU,
+    /// which rustfft inspects when planning), so the results do not depend on which thread or
+    /// which earlier solve made it.
+    static INVERSE_PLAN: RefCell<Option<Arc<dyn Fft<f64>>>> = const { RefCell::new(None) };
+}
+
+/// The unnormalised inverse DFT, in place.
+fn inverse_fft(x: &mut [c64]) {
+    let plan = INVERSE_PLAN.with_borrow_mut(|cached| match cached {
+        Some(plan) if plan.len() == x.len() => plan.clone(),
+        _ => {
+            let plan = FftPlanner::<f64>::new().plan_fft_inverse(x.len());
+            *cached = Some(plan.clone());
+            plan
+        }
+    });
     plan.process(x);
 }
 
-fn to_c64(z: Complex<f64>) -> c64 {
-    c64::new(z.re, z.im)
+/// The largest size of capacitance matrix whose inertia [`ldl_inertia`] computes (larger ones,
+/// many shifts on diagonal zeros at once, go to the eigensolver).
+const LDL_MAX: usize = 8;
+
+/// `|re| + |im|`, the modulus LAPACK's Hermitian factorisations pivot on.
+fn cabs1(z: c64) -> f64 {
+    z.re.abs() + z.im.abs()
 }
 
-/// Number of positive eigenvalues of a small Hermitian matrix.
-fn positive(s: &Mat<c64>) -> Result<usize, OptimError> {
+/// `2^e` for `−1022 ≤ e ≤ 1023`, exactly.
+fn pow2(e: i32) -> f64 {
+    f64::from_bits(((e + 1023) as u64) << 52)
+}
+
+/// The inertia `(π, ν)` (numbers of positive and negative eigenvalues) of the Hermitian `m × m`
+/// matrix `a` (row-major, both triangles, `m ≤ LDL_MAX`; overwritten), or `None` when the
+/// factorisation cannot certify it.
+///
+/// Sylvester's law of inertia on a Bunch–Kaufman factorisation `P Â Pᵀ = L D L^H` (`D` with
+/// 1×1 and 2×2 blocks; a 2×2 pivot is chosen only when its off-diagonal entry dominates, so
+/// its determinant is negative and it contributes one eigenvalue of each sign), after an
+/// equilibration `Â = Δ a Δ` by powers of two (exact, and a congruence: the inertia is that of
+/// `a`; it matters because the capacitance matrices are strongly graded, diagonal entries 5 and
+/// 5·10⁹ at N = 10⁶). The computed factors are exact for `Â + E` with
+/// `‖E‖ ≤ c·m·ε (‖Â‖ + ‖L‖²‖D‖)` (Higham, *Accuracy and Stability*, Thm 11.3), and
+/// `|μ(L D L^H)| ≥ min|μ(D)| / ‖L⁻¹‖²` (Ostrowski), so the signs are those of `Â` when
+/// `min|μ(D)| / ‖L⁻¹‖_F² > 16 m² ε (‖Â‖_F + 2‖L‖_F² max|μ(D)|)`; otherwise (a pivot tiny
+/// relative to the matrix: a shift within ~1e-12 relative of an eigenvalue), and for a zero
+/// row, a zero column or a non-finite entry, `None`.
+fn inertia_in_place(a: &mut [c64], m: usize) -> Option<(usize, usize)> {
+    debug_assert!(m <= LDL_MAX && a.len() >= m * m);
+    if a[..m * m]
+        .iter()
+        .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+    {
+        return None;
+    }
+    // equilibration: twice Δ_ii = 2^(−⌊e_i/2⌋), e_i the binary exponent of the row's largest entry
+    for _ in 0..2 {
+        let mut f = [1.0f64; LDL_MAX];
+        for i in 0..m {
+            let rmax = (0..m).map(|j| cabs1(a[i * m + j])).fold(0.0, f64::max);
+            let e = ((rmax.to_bits() >> 52) & 0x7ff) as i32;
+            if e == 0 || e == 0x7ff {
+                return None; // a zero (or subnormal) row: singular
+            }
+            f[i] = pow2(-(e - 1023).div_euclid(2));
+        }
+        for i in 0..m {
+            for j in 0..m {
+                a[i * m + j] *= f[i] * f[j];
+            }
+        }
+    }
+    let norm = a[..m * m].iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    let zero = c64::new(0.0, 0.0);
+    let mut l = [zero; LDL_MAX * LDL_MAX];
+    for i in 0..m {
+        l[i * m + i] = c64::new(1.0, 0.0);
+    }
+    // symmetric interchange of rows/columns i and j ≥ k (and of the rows of L's first k columns)
+    let swap = |a: &mut [c64], l: &mut [c64], k: usize, i: usize, j: usize| {
+        if i == j {
+            return;
+        }
+        for c in 0..m {
+            a.swap(i * m + c, j * m + c);
+        }
+        for r in 0..m {
+            a.swap(r * m + i, r * m + j);
+        }
+        for c in 0..k {
+            l.swap(i * m + c, j * m + c);
+        }
+    };
+    let alpha = (1.0 + 17f64.sqrt()) / 8.0;
+    let (mut pos, mut neg) = (0usize, 0usize);
+    let (mut mu_min, mut mu_max) = (f64::INFINITY, 0.0f64);
+    let mut k = 0;
+    while k < m {
+        let akk = a[k * m + k].re.abs();
+        let (mut r, mut lam) = (k, 0.0f64);
+        for i in k + 1..m {
+            let v = cabs1(a[i * m + k]);
+            if v > lam {
+                lam = v;
+                r = i;
+            }
+        }
+        if !(akk.max(lam) > 0.0) {
+            return None; // a zero column: singular
+        }
+        let two = if akk >= alpha * lam {
+            false
+        } else {
+            let sig = (k..m)
+                .filter(|&j| j != r)
+                .map(|j| cabs1(a[j * m + r]))
+                .fold(0.0, f64::max);
+            if akk * sig >= alpha * lam * lam {
+                false
+            } else if a[r * m + r].re.abs() >= alpha * sig {
+                swap(a, &mut l, k, k, r);
+                false
+            } else {
+                swap(a, &mut l, k, k + 1, r);
+                true
+            }
+        };
+        if !two {
+            let d = a[k * m + k].re;
+            if d > 0.0 {
+                pos += 1;
+            } else if d < 0.0 {
+                neg += 1;
+            } else {
+                return None;
+            }
+            mu_min = mu_min.min(d.abs());
+            mu_max = mu_max.max(d.abs());
+            for i in k + 1..m {
+                l[i * m + k] = a[i * m + k] / d;
+            }
+            for i in k + 1..m {
+                for j in k + 1..m {
+                    let u = l[i * m + k] * a[j * m + k].conj();
+                    a[i * m + j] -= u;
+                }
+                a[i * m + i].im = 0.0;
+            }
+            k += 1;
+        } else {
+            // E = [[p, conj e], [e, q]], det E < 0 (|pq| < 2α²|e|² < |e|²)
+            let (p, q, e) = (
+                a[k * m + k].re,
+                a[(k + 1) * m + k + 1].re,
+                a[(k + 1) * m + k],
+            );
+            let det = p * q - e.norm_sqr();
+            if !(det < 0.0) {
+                return None;
+            }
+            pos += 1;
+            neg += 1;
+            let big = 0.5 * (p + q).abs() + (0.25 * (p - q) * (p - q) + e.norm_sqr()).sqrt();
+            mu_min = mu_min.min(-det / big);
+            mu_max = mu_max.max(big);
+            for i in k + 2..m {
+                let (w0, w1) = (a[i * m + k], a[i * m + k + 1]);
+                l[i * m + k] = (w0 * q - w1 * e) / det;
+                l[i * m + k + 1] = (w1 * p - w0 * e.conj()) / det;
+            }
+            for i in k + 2..m {
+                for j in k + 2..m {
+                    let u = l[i * m + k] * a[j * m + k].conj()
+                        + l[i * m + k + 1] * a[j * m + k + 1].conj();
+                    a[i * m + j] -= u;
+                }
+                a[i * m + i].im = 0.0;
+            }
+            k += 2;
+        }
+    }
+    // ‖L‖_F² and ‖L⁻¹‖_F² (forward substitution, column by column)
+    let l_norm2: f64 = l[..m * m].iter().map(|z| z.norm_sqr()).sum();
+    let mut linv_norm2 = 0.0;
+    for c in 0..m {
+        let mut x = [zero; LDL_MAX];
+        x[c] = c64::new(1.0, 0.0);
+        for i in c + 1..m {
+            let mut s = zero;
+            for j in c..i {
+                s += l[i * m + j] * x[j];
+            }
+            x[i] = -s;
+        }
+        linv_norm2 += x[..m].iter().map(|z| z.norm_sqr()).sum::<f64>();
+    }
+    let mf = m as f64;
+    let backward = 16.0 * mf * mf * f64::EPSILON * (norm + 2.0 * l_norm2 * mu_max);
+    if mu_min > backward * linv_norm2 {
+        Some((pos, neg))
+    } else {
+        None
+    }
+}
+
+/// The inertia `(π, ν)` of a small Hermitian matrix (lower triangle read) by a pivoted LDL^H
+/// factorisation, when the factorisation certifies it (see the module docs); `None` when a
+/// pivot is too small for that, the matrix is singular or larger than 8×8. What
+/// [`StructuredPencil::count_above`] uses before falling back to an eigensolver.
+pub fn ldl_inertia(s: MatRef<'_, c64>) -> Option<(usize, usize)> {
+    let m = s.nrows();
+    if m != s.ncols() || m == 0 || m > LDL_MAX {
+        return None;
+    }
+    let mut a = [c64::new(0.0, 0.0); LDL_MAX * LDL_MAX];
+    for i in 0..m {
+        for j in 0..=i {
+            a[i * m + j] = s[(i, j)];
+            a[j * m + i] = s[(i, j)].conj();
+        }
+        a[i * m + i].im = 0.0;
+    }
+    inertia_in_place(&mut a, m)
+}
+
+/// Number of positive eigenvalues of a small Hermitian matrix by its eigenvalues.
+fn positive_by_eigenvalues(s: &Mat<c64>) -> Result<usize, OptimError> {
     let ev = s.self_adjoint_eigenvalues(Side::Lower).map_err(|_| {
         OptimError::EigenSolver("the capacitance eigensolver did not converge".into())
     })?;
     Ok(ev.iter().filter(|&&x| x > 0.0).count())
 }
 
+/// Number of positive eigenvalues of the Hermitian `m × m` matrix `s` (row-major): by LDL^H
+/// ([`inertia_in_place`]) when it certifies the signs, otherwise by the eigensolver.
+fn positive(s: &[c64], m: usize) -> Result<usize, OptimError> {
+    if m <= LDL_MAX {
+        let mut a = [c64::new(0.0, 0.0); LDL_MAX * LDL_MAX];
+        a[..m * m].copy_from_slice(&s[..m * m]);
+        if let Some((p, _)) = inertia_in_place(&mut a, m) {
+            return Ok(p);
+        }
+    }
+    positive_by_eigenvalues(&Mat::from_fn(m, m, |i, j| s[i * m + j]))
+}
+
+/// A sum with a running compensation of its rounding errors (TwoSum; error ~ε|sum| + Nε²Σ|x|
+/// instead of ~Nε Σ|x|).
+#[derive(Clone, Copy, Default)]
+struct Compensated {
+    sum: f64,
+    error: f64,
+}
+
+impl Compensated {
+    fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        let z = t - self.sum;
+        self.error += (self.sum - (t - z)) + (x - z);
+        self.sum = t;
+    }
+
+    fn value(&self) -> f64 {
+        self.sum + self.error
+    }
+}
+
+/// `x̂_k = i â_k − σ ĝ_k` from `ê_k` (`â_k = a_c`, `ĝ_k = ĝ⁰ + ĝ¹ ê_k` for `k ≥ 1`; `â_0 = 0`,
+/// `ĝ_0` adds `β√N`), as [`StructuredPencil::x_hat`].
+#[inline(always)]
+fn x_hat_of(k: usize, e: c64, sigma: f64, a_c: f64, g0: f64, g1: f64, gk0: f64) -> c64 {
+    let a = c64::new(if k == 0 { 0.0 } else { a_c }, 0.0);
+    let mut g = e * g1 + c64::new(g0, 0.0);
+    if k == 0 {
+        g += c64::new(gk0, 0.0);
+    }
+    c64::new(0.0, 1.0) * a - g * sigma
+}
+
+/// `LANES` independent compensated sums (one chain of additions per lane).
+#[derive(Clone, Copy, Default)]
+struct CompensatedLanes {
+    sum: [f64; LANES],
+    error: [f64; LANES],
+}
+
+impl CompensatedLanes {
+    #[inline(always)]
+    fn add(&mut self, l: usize, x: f64) {
+        let s = self.sum[l];
+        let t = s + x;
+        let z = t - s;
+        self.error[l] += (s - (t - z)) + (x - z);
+        self.sum[l] = t;
+    }
+
+    fn value(&self) -> f64 {
+        let mut c = Compensated::default();
+        for l in 0..LANES {
+            c.add(self.sum[l]);
+        }
+        c.value() + self.error.iter().sum::<f64>()
+    }
+}
+
+/// The capacitance matrix of the count's pass (`Z ⊆ {0, N/2}`, row-major in `s`, size `m`) and
+/// the number of positive `d_k` outside `Z`.
+struct FastCapacitance {
+    s: [c64; 16],
+    m: usize,
+    z: [usize; 2],
+    zs: usize,
+    pos: usize,
+    delta: f64,
+}
+
+/// The constants of the count at one shift (see [`StructuredPencil::count_above`]).
+struct CountShift {
+    sigma: f64,
+    /// `cv √N`: `i v̂_k = cv √N Im ê_k`.
+    cvsq: f64,
+    a_c: f64,
+    g0r: f64,
+    g1r: f64,
+    /// `σ ĝ¹`.
+    sg1: f64,
+}
+
+/// The sums of one count over mode pairs (`q11 = Σ|x̂_k|²/d_k`, `q12 = Σ conj(x̂_k) ê_k/d_k`,
+/// `Σ 1/d_k`), the number of positive `d_k` and the smallest `|d_k|`.
+#[derive(Clone, Copy)]
+struct PairSums {
+    q11: f64,
+    q12r: f64,
+    q12i: f64,
+    inv: f64,
+    pos: u64,
+    min_abs: f64,
+}
+
+/// Independent accumulators of the count loop: four pairs per step, each lane its own sums
+/// (no dependency between lanes, so the compiler keeps them in SIMD registers).
+const LANES: usize = 4;
+
+impl CountShift {
+    /// The terms of the modes `k` and `N − k` (`Re ê`, `Im ê` and `m̂` of `k`), as in the
+    /// scalar formulas: `d = ±i v̂_k − σ m̂_k`, `x̂ = −σ(ĝ⁰ + ĝ¹ Re ê) + i(â − σ ĝ¹ (±Im ê))`.
+    #[inline(always)]
+    fn pair(&self, er: f64, ei: f64, dm: f64) -> PairSums {
+        let dv = self.cvsq * ei;
+        let sdm = self.sigma * dm;
+        let (d1, d2) = (dv - sdm, -dv - sdm);
+        let (inv1, inv2) = (1.0 / d1, 1.0 / d2);
+        let xr = -self.sigma * (self.g0r + self.g1r * er);
+        let sge = self.sg1 * ei;
+        let (xi1, xi2) = (self.a_c - sge, self.a_c + sge);
+        let (xr2, xre, xri) = (xr * xr, xr * er, xr * ei);
+        let (a1, a2) = (d1.abs(), d2.abs());
+        PairSums {
+            q11: (xr2 + xi1 * xi1) * inv1 + (xr2 + xi2 * xi2) * inv2,
+            q12r: (xre + xi1 * ei) * inv1 + (xre - xi2 * ei) * inv2,
+            q12i: (xri - xi1 * er) * inv1 + (-xri - xi2 * er) * inv2,
+            inv: inv1 + inv2,
+            pos: (d1 > 0.0) as u64 + (d2 > 0.0) as u64,
+            min_abs: if a1 < a2 { a1 } else { a2 },
+        }
+    }
+
+    /// The sums over all pairs: [`sums_lanes`](Self::sums_lanes) compiled for AVX2 when the
+    /// CPU has it (same operations on the same lanes in the same order, so the same bits: no
+    /// FMA contraction in Rust, IEEE division, compare-and-select minimum, integer counts),
+    /// else for the baseline target (SSE2 on x86-64).
+    fn sums(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> PairSums {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { self.sums_avx(er, ei, dm) };
+        }
+        self.sums_lanes(er, ei, dm)
+    }
+
+    /// [`sums_lanes`](Self::sums_lanes) with 256-bit vectors (one register per four lanes; AVX2
+    /// for the integer counts, no FMA).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2")]
+    fn sums_avx(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> PairSums {
+        self.sums_lanes(er, ei, dm)
+    }
+
+    /// The sums over all pairs, `LANES` independent accumulators (fixed order: the result does
+    /// not depend on the machine or on the instructions chosen).
+    #[inline(always)]
+    fn sums_lanes(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> PairSums {
+        let len = er.len();
+        assert!(ei.len() == len && dm.len() == len);
+        let (mut q11, mut q12r, mut q12i, mut inv) = (
+            [0.0f64; LANES],
+            [0.0f64; LANES],
+            [0.0f64; LANES],
+            [0.0f64; LANES],
+        );
+        let mut pos = [0u64; LANES];
+        let mut mn = [f64::INFINITY; LANES];
+        let mut add = |l: usize, t: PairSums| {
+            q11[l] += t.q11;
+            q12r[l] += t.q12r;
+            q12i[l] += t.q12i;
+            inv[l] += t.inv;
+            pos[l] += t.pos;
+            mn[l] = if t.min_abs < mn[l] { t.min_abs } else { mn[l] };
+        };
+        let main = len - len % LANES;
+        for ((r, i), m) in er[..main]
+            .chunks_exact(LANES)
+            .zip(ei[..main].chunks_exact(LANES))
+            .zip(dm[..main].chunks_exact(LANES))
+        {
+            for l in 0..LANES {
+                add(l, self.pair(r[l], i[l], m[l]));
+            }
+        }
+        for j in main..len {
+            add(j - main, self.pair(er[j], ei[j], dm[j]));
+        }
+        let total = |x: [f64; LANES]| (x[0] + x[1]) + (x[2] + x[3]);
+        PairSums {
+            q11: total(q11),
+            q12r: total(q12r),
+            q12i: total(q12i),
+            inv: total(inv),
+            pos: pos.iter().sum(),
+            min_abs: mn
+                .iter()
+                .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
+        }
+    }
+}
+
 impl StructuredPencil {
-    /// Builds the pencil in O(N log N): first rows of the circulants, the edge vectors `a`, `g`
-    /// and their Fourier transforms.
+    /// Builds the pencil in O(N): the mode eigenvalues and the Fourier transforms of the edge
+    /// vectors in closed form, for `k ≤ N/2` (the partners `N − k` follow by symmetry).
     pub fn new(
         n: usize,
         length: f64,
@@ -136,12 +589,23 @@ impl StructuredPencil {
         };
         let (l, nf) = (length, n as f64);
         let l2 = l * l;
-        // mode eigenvalues in closed form (crate::periodic::mode_closed_forms), accurate at small θ
-        let (mut dv, mut dm) = (vec![0.0; n], vec![0.0; n]);
-        for k in 1..n {
-            let (v, m) = crate::periodic::mode_closed_forms(n, l, p, w, identity, k);
-            dv[k] = v;
-            dm[k] = m;
+        let sq = nf.sqrt();
+        // mode eigenvalues in closed form (crate::periodic::mode_closed_forms), accurate at small
+        // θ, and ê_k = F^H e_{N−1} = e^{iθ_k}/√N, for k = 0..=N/2
+        let half = n / 2;
+        let (mut er, mut ei) = (Vec::with_capacity(half + 1), Vec::with_capacity(half + 1));
+        let (mut dv, mut dm) = (Vec::with_capacity(half + 1), Vec::with_capacity(half + 1));
+        for k in 0..=half {
+            let e = c64::from_polar(1.0 / sq, TAU * k as f64 / nf);
+            er.push(e.re);
+            ei.push(e.im);
+            let (v, m) = if k == 0 {
+                (0.0, 0.0)
+            } else {
+                crate::periodic::mode_closed_forms(n, l, p, w, identity, k)
+            };
+            dv.push(v);
+            dm.push(m);
         }
         // edge vectors (module docs), from the first columns of V and M:
         // a = (s/L²)(N e₀ − 1), s = L(p − 1)/(2N²);
@@ -149,8 +613,6 @@ impl StructuredPencil {
         //   β = L/(2N), g₀ = (L³(3 − N)/(6N) + w)/L², g_{N−1} = (L³(9 − 4N)/(24N) − w/2)/L²,
         // and for I: β = 0, g₀ = 1/L², g_{N−1} = −1/(2L²)
         let s_v = l * (p - 1.0) / (2.0 * nf * nf);
-        let mut a_real = vec![-s_v / l2; n];
-        a_real[0] += nf * s_v / l2;
         let (beta, g0, glast) = if identity {
             (0.0, 1.0 / l2, -0.5 / l2)
         } else {
@@ -161,26 +623,6 @@ impl StructuredPencil {
                 (l3 * (9.0 - 4.0 * nf) / (24.0 * nf) - 0.5 * w) / l2,
             )
         };
-        let mut g_real = vec![beta; n];
-        g_real[0] = g0;
-        g_real[n - 1] = glast;
-        // their unitary DFTs in closed form: F^H e₀ = 1/√N, F^H 1 = √N e₀, F^H e_{N−1} = ê
-        let sq = nf.sqrt();
-        let e_hat: Vec<c64> = (0..n)
-            .map(|k| c64::from_polar(1.0 / sq, TAU * k as f64 / n as f64))
-            .collect();
-        let a_hat: Vec<c64> = (0..n)
-            .map(|k| c64::new(if k == 0 { 0.0 } else { s_v * sq / l2 }, 0.0))
-            .collect();
-        let g_hat: Vec<c64> = (0..n)
-            .map(|k| {
-                let mut z = e_hat[k] * (glast - beta) + c64::new((g0 - beta) / sq, 0.0);
-                if k == 0 {
-                    z += c64::new(beta * sq, 0.0);
-                }
-                z
-            })
-            .collect();
         let dv_max = dv.iter().fold(0.0f64, |x, y| x.max(y.abs()));
         let dm_max = dm.iter().fold(0.0f64, |x, y| x.max(y.abs()));
         Ok(StructuredPencil {
@@ -188,18 +630,22 @@ impl StructuredPencil {
             length,
             cost,
             v_scale: s_v,
+            er,
+            ei,
             dv,
             dm,
-            a_hat,
-            g_hat,
-            e_hat,
             dv_max,
             dm_max,
-            a: a_real,
-            g: g_real,
+            a_rest: -s_v / l2,
+            a_first: nf * s_v / l2,
+            beta,
+            g_first: g0,
+            g_last: glast,
+            // their unitary DFTs in closed form: F^H e₀ = 1/√N, F^H 1 = √N e₀, F^H e_{N−1} = ê
             a_c: s_v * sq / l2,
             g_c0: (g0 - beta) / sq,
             g_c1: glast - beta,
+            g_k0: beta * sq,
             cv: -(p - 1.0) / (nf * l),
         })
     }
@@ -208,95 +654,256 @@ impl StructuredPencil {
         self.n
     }
 
+    /// The index of the stored mode of `k` and whether `k` is its partner `N − k`.
+    #[inline]
+    fn stored(&self, k: usize) -> (usize, bool) {
+        if k <= self.n / 2 {
+            (k, false)
+        } else {
+            (self.n - k, true)
+        }
+    }
+
+    /// `ê_k = e^{2πik/N}/√N`.
+    #[inline]
+    fn e_hat(&self, k: usize) -> c64 {
+        let (j, partner) = self.stored(k);
+        c64::new(self.er[j], if partner { -self.ei[j] } else { self.ei[j] })
+    }
+
+    /// `i v̂_k` and `m̂_k`.
+    #[inline]
+    fn modes(&self, k: usize) -> (f64, f64) {
+        let (j, partner) = self.stored(k);
+        (if partner { -self.dv[j] } else { self.dv[j] }, self.dm[j])
+    }
+
+    /// `x̂_k = i â_k − σ ĝ_k`.
+    #[inline]
+    fn x_hat(&self, k: usize, sigma: f64) -> c64 {
+        x_hat_of(
+            k,
+            self.e_hat(k),
+            sigma,
+            self.a_c,
+            self.g_c0,
+            self.g_c1,
+            self.g_k0,
+        )
+    }
+
     /// The mode eigenvalues `i v̂_k` of `iV_u*` and `m̂_k` of `M_u*`, `k = 0..N` (0 at `k = 0`).
-    pub fn mode_eigenvalues(&self) -> (&[f64], &[f64]) {
-        (&self.dv, &self.dm)
+    pub fn mode_eigenvalues(&self) -> (Vec<f64>, Vec<f64>) {
+        (0..self.n).map(|k| self.modes(k)).unzip()
     }
 
     /// The edge vectors `a` and `g` of `V_u − V_u* = a e_{N−1}ᵀ − e_{N−1}aᵀ` and
     /// `M_u − M_u* = g e_{N−1}ᵀ + e_{N−1}gᵀ`.
-    pub fn edge_vectors(&self) -> (&[f64], &[f64]) {
-        (&self.a, &self.g)
+    pub fn edge_vectors(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let mut a = vec![self.a_rest; n];
+        a[0] += self.a_first;
+        let mut g = vec![self.beta; n];
+        g[0] = self.g_first;
+        g[n - 1] = self.g_last;
+        (a, g)
     }
 
-    /// The diagonal `D̃`, the singular set `Z` and `δ` at the shift `σ`.
-    fn diagonal(&self, sigma: f64) -> (Vec<f64>, Vec<usize>, f64) {
-        // δ > 0 on the scale of the diagonal (1 if the diagonal vanishes, as for N = 2 at σ = 0)
+    /// `δ > 0` on the scale of the diagonal (1 if the diagonal vanishes, as for N = 2 at σ = 0)
+    /// and the tolerance below which a diagonal entry joins `Z`.
+    fn delta_tol(&self, sigma: f64) -> (f64, f64) {
         let scale = self.dv_max + sigma.abs() * self.dm_max;
         let delta = if scale > 0.0 { scale } else { 1.0 };
-        let tol = 1e-13 * scale;
-        let mut z = vec![0];
-        let mut d = Vec::with_capacity(self.n);
-        d.push(delta);
-        for k in 1..self.n {
-            let x = self.dv[k] - sigma * self.dm[k];
-            if x.abs() <= tol {
-                z.push(k);
-                d.push(delta);
-            } else {
-                d.push(x);
-            }
-        }
-        (d, z, delta)
+        (delta, 1e-13 * scale)
     }
 
-    /// The capacitance matrix `S(σ)` and the number of positive `D̃` entries outside `Z`.
-    fn capacitance(&self, sigma: f64) -> (Mat<c64>, Vec<f64>, Vec<usize>, Vec<c64>, usize) {
-        let (d, z, delta) = self.diagonal(sigma);
-        let x: Vec<c64> = (0..self.n)
-            .map(|k| c64::new(0.0, 1.0) * self.a_hat[k] - self.g_hat[k] * sigma)
-            .collect();
-        let (mut q11, mut q12, mut q22) = (0.0, c64::new(0.0, 0.0), 0.0);
-        let mut pos = 0;
-        for k in 0..self.n {
-            let inv = 1.0 / d[k];
-            q11 += x[k].norm_sqr() * inv;
-            q12 += x[k].conj() * self.e_hat[k] * inv;
-            q22 += self.e_hat[k].norm_sqr() * inv;
-            if k != 0 && d[k] > 0.0 && !z.contains(&k) {
-                pos += 1;
-            }
+    /// Calls `f(k, Re ê_k, Im ê_k, i v̂_k, m̂_k)` for `k = 0..N` in index order (the stored
+    /// modes, then the partners).
+    #[inline]
+    fn for_each_mode(&self, mut f: impl FnMut(usize, f64, f64, f64, f64)) {
+        let (n, half) = (self.n, self.n / 2);
+        for k in 0..=half {
+            f(k, self.er[k], self.ei[k], self.dv[k], self.dm[k]);
         }
+        for k in half + 1..n {
+            let j = n - k;
+            f(k, self.er[j], -self.ei[j], -self.dv[j], self.dm[j]);
+        }
+    }
+
+    /// The capacitance matrix `S(σ)` (row-major into `s`, size `2 + |Z|`) from the sums over
+    /// the modes outside `Z` (`q22 = Σ|ê_k|²/D̃_k`) and the sorted singular set `Z` (`0 ∈ Z`).
+    fn capacitance_matrix(
+        &self,
+        sigma: f64,
+        delta: f64,
+        (q11, q12, q22): (f64, c64, f64),
+        z: &[usize],
+        s: &mut [c64],
+    ) {
         let m = 2 + z.len();
-        let mut s = Mat::<c64>::zeros(m, m);
-        s[(0, 0)] = c64::new(-q11, 0.0);
-        s[(0, 1)] = c64::new(-1.0, 0.0) - q12;
-        s[(1, 0)] = s[(0, 1)].conj();
-        s[(1, 1)] = c64::new(-q22, 0.0);
+        s[..m * m].fill(c64::new(0.0, 0.0));
+        s[0] = c64::new(-q11, 0.0);
+        s[1] = c64::new(-1.0, 0.0) - q12;
+        s[m] = s[1].conj();
+        s[m + 1] = c64::new(-q22, 0.0);
         for (c, &k) in z.iter().enumerate() {
             // (W^H D̃⁻¹ W)_{1,z} = conj(x̂_k)/δ, (·)_{2,z} = conj(ê_k)/δ, (·)_{z,z} = 1/δ
-            s[(0, 2 + c)] = -x[k].conj() / delta;
-            s[(2 + c, 0)] = s[(0, 2 + c)].conj();
-            s[(1, 2 + c)] = -self.e_hat[k].conj() / delta;
-            s[(2 + c, 1)] = s[(1, 2 + c)].conj();
-            let dk = self.dv[k] - sigma * self.dm[k];
-            s[(2 + c, 2 + c)] = c64::new(1.0 / (delta - dk) - 1.0 / delta, 0.0);
+            let j = 2 + c;
+            s[j] = -self.x_hat(k, sigma).conj() / delta;
+            s[j * m] = s[j].conj();
+            s[m + j] = -self.e_hat(k).conj() / delta;
+            s[j * m + 1] = s[m + j].conj();
+            let (v, mk) = self.modes(k);
+            let dk = v - sigma * mk;
+            s[j * m + j] = c64::new(1.0 / (delta - dk) - 1.0 / delta, 0.0);
         }
-        (s, d, z, x, pos)
+    }
+
+    /// The capacitance matrix `S(σ)` of all `N` modes in index order (row-major), its size,
+    /// `Z` and `δ`: what the eigenvector needs.
+    fn capacitance(&self, sigma: f64) -> (Vec<c64>, usize, Vec<usize>, f64) {
+        let (delta, tol) = self.delta_tol(sigma);
+        let mut z = vec![0];
+        let (mut q11, mut q12, mut q22) = (0.0, c64::new(0.0, 0.0), 0.0);
+        let (g0, g1, gk0, a_c) = (self.g_c0, self.g_c1, self.g_k0, self.a_c);
+        self.for_each_mode(|k, er, ei, v, m| {
+            let d = if k == 0 {
+                delta
+            } else {
+                let x = v - sigma * m;
+                if x.abs() <= tol {
+                    z.push(k);
+                    delta
+                } else {
+                    x
+                }
+            };
+            let e = c64::new(er, ei);
+            let x = x_hat_of(k, e, sigma, a_c, g0, g1, gk0);
+            let inv = 1.0 / d;
+            q11 += x.norm_sqr() * inv;
+            q12 += x.conj() * e * inv;
+            q22 += e.norm_sqr() * inv;
+        });
+        let m = 2 + z.len();
+        let mut s = vec![c64::new(0.0, 0.0); m * m];
+        self.capacitance_matrix(sigma, delta, (q11, q12, q22), &z, &mut s);
+        (s, m, z, delta)
     }
 
     /// The number of eigenvalues of the pencil greater than `σ`, in O(N): one pass over the
     /// modes `k ≤ N/2`, each with its partner `N − k` (`ê_{N−k} = conj ê_k`,
-    /// `i v̂_{N−k} = −i v̂_k`, `m̂_{N−k} = m̂_k`, `â_k = â` and `ĝ_k = ĝ⁰ + ĝ¹ ê_k` for `k ≠ 0`).
+    /// `i v̂_{N−k} = −i v̂_k`, `m̂_{N−k} = m̂_k`, `â_k = â` and `ĝ_k = ĝ⁰ + ĝ¹ ê_k` for `k ≠ 0`),
+    /// branch-free with independent accumulators (module docs, "The count kernel"); a shift
+    /// with a diagonal entry in `Z` other than `k = 0` and the middle mode `N/2` is counted by
+    /// the general pass [`count_with_zeros`](Self::count_with_zeros).
     pub fn count_above(&self, sigma: f64) -> Result<usize, OptimError> {
+        match self.fast_capacitance(sigma) {
+            Some(c) => self.combine(sigma, c.pos, positive(&c.s, c.m)?),
+            None => self.count_with_zeros(sigma),
+        }
+    }
+
+    /// The count's pass: `S(σ)` with `Z ⊆ {0, N/2}` and the number of positive `d_k` outside
+    /// `Z`; `None` when another diagonal entry vanishes (or `σ` is not finite).
+    fn fast_capacitance(&self, sigma: f64) -> Option<FastCapacitance> {
         let n = self.n;
-        let scale = self.dv_max + sigma.abs() * self.dm_max;
-        let delta = if scale > 0.0 { scale } else { 1.0 };
-        let tol = 1e-13 * scale;
+        if !sigma.is_finite() {
+            return None;
+        }
+        let (delta, tol) = self.delta_tol(sigma);
+        let half = (n - 1) / 2;
+        let t = self
+            .shift(sigma)
+            .sums(&self.er[1..=half], &self.ei[1..=half], &self.dm[1..=half]);
+        if !(t.min_abs > tol) {
+            return None;
+        }
+        // k = 0 is in Z: D̃ = δ
+        let x0 = self.x_hat(0, sigma);
+        let inv0 = 1.0 / delta;
+        let c0 = x0.conj() * self.e_hat(0) * inv0;
+        let (mut q11, mut q12r, mut q12i, mut inv_sum) = (x0.norm_sqr() * inv0, c0.re, c0.im, inv0);
+        q11 += t.q11;
+        q12r += t.q12r;
+        q12i += t.q12i;
+        inv_sum += t.inv;
+        let mut pos = t.pos as usize;
+        let mut z = [0, 0];
+        let mut zs = 1;
+        if n % 2 == 0 {
+            // the middle mode k = N/2 of even N (a zero of the diagonal at σ = 0)
+            let k = n / 2;
+            let (v, m) = self.modes(k);
+            let d = v - sigma * m;
+            let dd = if d.abs() <= tol {
+                z[1] = k;
+                zs = 2;
+                delta
+            } else {
+                pos += (d > 0.0) as usize;
+                d
+            };
+            let (er, ei) = (self.er[k], self.ei[k]);
+            let inv = 1.0 / dd;
+            let xr = -sigma * (self.g_c0 + self.g_c1 * er);
+            let xi = self.a_c - sigma * self.g_c1 * ei;
+            q11 += (xr * xr + xi * xi) * inv;
+            q12r += (xr * er + xi * ei) * inv;
+            q12i += (xr * ei - xi * er) * inv;
+            inv_sum += inv;
+        }
+        let mut s = [c64::new(0.0, 0.0); 16];
+        let q = (q11, c64::new(q12r, q12i), inv_sum / n as f64);
+        self.capacitance_matrix(sigma, delta, q, &z[..zs], &mut s);
+        Some(FastCapacitance {
+            s,
+            m: 2 + zs,
+            z,
+            zs,
+            pos,
+            delta,
+        })
+    }
+
+    /// The constants of the count kernel at the shift `σ`.
+    fn shift(&self, sigma: f64) -> CountShift {
+        CountShift {
+            sigma,
+            cvsq: self.cv * (self.n as f64).sqrt(),
+            a_c: self.a_c,
+            g0r: self.g_c0,
+            g1r: self.g_c1,
+            sg1: sigma * self.g_c1,
+        }
+    }
+
+    /// `#{λ > σ} = pos + π(S) − 1`.
+    fn combine(&self, sigma: f64, pos: usize, p: usize) -> Result<usize, OptimError> {
+        (pos + p).checked_sub(1).ok_or_else(|| {
+            OptimError::EigenSolver(format!(
+                "inconsistent inertia at σ = {sigma} (capacitance matrix has no positive eigenvalue)"
+            ))
+        })
+    }
+
+    /// The count of [`count_above`](Self::count_above) for any shift, including shifts on
+    /// zeros of the diagonal (the modes `k ≠ 0` with `|d_k| ≤ 1e-13·scale` join `Z`): the same
+    /// pass over the pairs, one term at a time.
+    fn count_with_zeros(&self, sigma: f64) -> Result<usize, OptimError> {
+        let n = self.n;
+        let (delta, tol) = self.delta_tol(sigma);
         let sq = (n as f64).sqrt();
-        // â_k = a_c and ĝ_k = g0 + g1 ê_k for k ≥ 1; i v̂_k = cv sin θ_k = cv √N Im ê_k
         let (a_c, g0r, g1r, cv) = (self.a_c, self.g_c0, self.g_c1, self.cv);
-        let (mut q11, mut q12r, mut q12i, mut inv_sum) = (0.0, 0.0, 0.0, 0.0);
+        // k = 0 is in Z: D̃ = δ
+        let x0 = self.x_hat(0, sigma);
+        let inv0 = 1.0 / delta;
+        let c0 = x0.conj() * self.e_hat(0) * inv0;
+        let (mut q11, mut q12r, mut q12i, mut inv_sum) = (x0.norm_sqr() * inv0, c0.re, c0.im, inv0);
         let mut pos = 0usize;
         let mut z: Vec<usize> = vec![0];
-        let mut term = |k: usize,
-                        er: f64,
-                        ei: f64,
-                        d: f64,
-                        q11: &mut f64,
-                        q12r: &mut f64,
-                        q12i: &mut f64,
-                        inv_sum: &mut f64| {
+        let mut term = |k: usize, er: f64, ei: f64, d: f64| {
             let dd = if d.abs() <= tol {
                 z.push(k);
                 delta
@@ -310,86 +917,32 @@ impl StructuredPencil {
             // x = i â − σ ĝ
             let xr = -sigma * (g0r + g1r * er);
             let xi = a_c - sigma * g1r * ei;
-            *q11 += (xr * xr + xi * xi) * inv;
+            q11 += (xr * xr + xi * xi) * inv;
             // conj(x) ê
-            *q12r += (xr * er + xi * ei) * inv;
-            *q12i += (xr * ei - xi * er) * inv;
-            *inv_sum += inv;
-        };
-        // k = 0 is in Z: D̃ = δ
-        {
-            let x0 = c64::new(0.0, 1.0) * self.a_hat[0] - self.g_hat[0] * sigma;
-            let e0 = self.e_hat[0];
-            let inv = 1.0 / delta;
-            q11 += x0.norm_sqr() * inv;
-            let c = x0.conj() * e0 * inv;
-            q12r += c.re;
-            q12i += c.im;
+            q12r += (xr * er + xi * ei) * inv;
+            q12i += (xr * ei - xi * er) * inv;
             inv_sum += inv;
-        }
+        };
         let half = (n - 1) / 2;
         for k in 1..=half {
-            let e = self.e_hat[k];
-            let dv = cv * sq * e.im;
+            let (er, ei) = (self.er[k], self.ei[k]);
+            let dv = cv * sq * ei;
             let dm = self.dm[k];
-            term(
-                k,
-                e.re,
-                e.im,
-                dv - sigma * dm,
-                &mut q11,
-                &mut q12r,
-                &mut q12i,
-                &mut inv_sum,
-            );
-            term(
-                n - k,
-                e.re,
-                -e.im,
-                -dv - sigma * dm,
-                &mut q11,
-                &mut q12r,
-                &mut q12i,
-                &mut inv_sum,
-            );
+            term(k, er, ei, dv - sigma * dm);
+            term(n - k, er, -ei, -dv - sigma * dm);
         }
-        if n % 2 == 0 && n >= 2 {
+        if n % 2 == 0 {
             let k = n / 2;
-            let e = self.e_hat[k];
-            term(
-                k,
-                e.re,
-                e.im,
-                self.dv[k] - sigma * self.dm[k],
-                &mut q11,
-                &mut q12r,
-                &mut q12i,
-                &mut inv_sum,
-            );
+            let (v, m) = self.modes(k);
+            term(k, self.er[k], self.ei[k], v - sigma * m);
         }
         let q22 = inv_sum / n as f64;
         z.sort_unstable();
+        let q12 = c64::new(q12r, q12i);
         let m = 2 + z.len();
-        let mut s = Mat::<c64>::zeros(m, m);
-        s[(0, 0)] = c64::new(-q11, 0.0);
-        s[(0, 1)] = c64::new(-1.0 - q12r, -q12i);
-        s[(1, 0)] = s[(0, 1)].conj();
-        s[(1, 1)] = c64::new(-q22, 0.0);
-        for (c, &k) in z.iter().enumerate() {
-            let xk = c64::new(0.0, 1.0) * self.a_hat[k] - self.g_hat[k] * sigma;
-            s[(0, 2 + c)] = -xk.conj() / delta;
-            s[(2 + c, 0)] = s[(0, 2 + c)].conj();
-            s[(1, 2 + c)] = -self.e_hat[k].conj() / delta;
-            s[(2 + c, 1)] = s[(1, 2 + c)].conj();
-            let dk = self.dv[k] - sigma * self.dm[k];
-            s[(2 + c, 2 + c)] = c64::new(1.0 / (delta - dk) - 1.0 / delta, 0.0);
-        }
-        let p = positive(&s)?;
-        (pos + p).checked_sub(1).ok_or_else(|| {
-            OptimError::EigenSolver(format!(
-                "inconsistent inertia at σ = {sigma} (capacitance matrix has no positive eigenvalue)"
-            ))
-        })
+        let mut s = vec![c64::new(0.0, 0.0); m * m];
+        self.capacitance_matrix(sigma, delta, (q11, q12, q22), &z, &mut s);
+        self.combine(sigma, pos, positive(&s, m)?)
     }
 
     /// The eigenvector for the eigenvalue `lambda` (ε-coordinates, `e^H M e = 1`).
@@ -400,55 +953,112 @@ impl StructuredPencil {
 
     /// The eigenvector in Fourier coordinates of `u` (`u = F z`): `z = −D̃⁻¹ W y`, `S(λ) y = 0`.
     pub fn fourier_eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
-        let (s, d, z, x, _) = self.capacitance(lambda);
+        // S(λ) as the count formed it (its pass over the pairs), or with all modes if a
+        // diagonal entry other than k = 0, N/2 vanishes at λ
+        let fast = self.fast_capacitance(lambda);
+        let (s, m, z, delta) = match &fast {
+            Some(c) => (
+                c.s[..c.m * c.m].to_vec(),
+                c.m,
+                c.z[..c.zs].to_vec(),
+                c.delta,
+            ),
+            None => self.capacitance(lambda),
+        };
+        let s = Mat::from_fn(m, m, |i, j| s[i * m + j]);
         let evd = s.self_adjoint_eigen(Side::Lower).map_err(|_| {
             OptimError::EigenSolver("the capacitance eigensolver did not converge".into())
         })?;
         let vals = evd.S();
         let mut best = 0;
-        for i in 0..s.nrows() {
+        for i in 0..m {
             if vals[i].re.abs() < vals[best].re.abs() {
                 best = i;
             }
         }
-        let y: Vec<c64> = (0..s.nrows()).map(|i| evd.U()[(i, best)]).collect();
-        let n = self.n;
-        let buf: Vec<c64> = (0..n)
-            .map(|k| {
-                let mut wy = x[k] * y[0] + self.e_hat[k] * y[1];
-                for (c, &kz) in z.iter().enumerate() {
-                    if kz == k {
-                        wy += y[2 + c];
-                    }
-                }
-                -wy / d[k]
-            })
-            .collect();
+        let y: Vec<c64> = (0..m).map(|i| evd.U()[(i, best)]).collect();
+        if fast.is_some() {
+            return Ok(self.pair_eigenvector(lambda, &y, &z, delta));
+        }
+        let (g0, g1, gk0, a_c) = (self.g_c0, self.g_c1, self.g_k0, self.a_c);
+        let mut next_z = 0; // position in the sorted Z
+        let mut buf = Vec::with_capacity(self.n);
+        self.for_each_mode(|k, er, ei, v, mk| {
+            let e = c64::new(er, ei);
+            let mut wy = x_hat_of(k, e, lambda, a_c, g0, g1, gk0) * y[0] + e * y[1];
+            let d = if next_z < z.len() && z[next_z] == k {
+                wy += y[2 + next_z];
+                next_z += 1;
+                delta
+            } else {
+                v - lambda * mk
+            };
+            buf.push(-wy * (1.0 / d));
+        });
         Ok(buf)
     }
 
-    /// `e = J F z`, normalised `e^H M e = 1`.
-    fn to_strains(&self, z: Vec<c64>) -> Result<Vec<c64>, OptimError> {
+    /// `z = −D̃⁻¹ W y` for `Z ⊆ {0, N/2}`, one pass over the pairs `(k, N − k)` with the
+    /// count's `d_k` and `x̂_k` (the `D̃` and `W` of the `S` whose kernel `y` is).
+    fn pair_eigenvector(&self, lambda: f64, y: &[c64], z: &[usize], delta: f64) -> Vec<c64> {
         let n = self.n;
-        let mut buf: Vec<Complex<f64>> = z.into_iter().map(|v| Complex::new(v.re, v.im)).collect();
-        // u = F z: the unnormalised inverse transform divided by √N
-        fft(&mut buf, true);
-        let sq = (n as f64).sqrt();
-        let u: Vec<c64> = buf.into_iter().map(|w| to_c64(w / sq)).collect();
-        // e = J u
-        let mut e: Vec<c64> = (0..n)
-            .map(|i| {
-                let prev = if i == 0 { c64::new(0.0, 0.0) } else { u[i - 1] };
-                (u[i] - prev) / self.length
-            })
-            .collect();
-        let me = self.apply_cost(&e);
-        let norm: f64 = e
-            .iter()
-            .zip(&me)
-            .map(|(a, b)| (a.conj() * b).re)
-            .sum::<f64>();
-        if !(norm > 0.0) {
+        let t = self.shift(lambda);
+        let mut out = vec![c64::new(0.0, 0.0); n];
+        // k = 0 (in Z) and the middle mode
+        let mut special = |k: usize, d_plain: f64| {
+            let e = self.e_hat(k);
+            let mut wy = self.x_hat(k, lambda) * y[0] + e * y[1];
+            let d = match z.iter().position(|&kz| kz == k) {
+                Some(c) => {
+                    wy += y[2 + c];
+                    delta
+                }
+                None => d_plain,
+            };
+            out[k] = -wy * (1.0 / d);
+        };
+        special(0, delta);
+        if n % 2 == 0 {
+            let (v, m) = self.modes(n / 2);
+            special(n / 2, v - lambda * m);
+        }
+        let (y0, y1) = (y[0], y[1]);
+        let half = (n - 1) / 2;
+        let (head, tail) = out.split_at_mut(n - half);
+        for (j, (lo, hi)) in head[1..=half]
+            .iter_mut()
+            .zip(tail.iter_mut().rev())
+            .enumerate()
+        {
+            let k = j + 1;
+            let (er, ei, dm) = (self.er[k], self.ei[k], self.dm[k]);
+            let dv = t.cvsq * ei;
+            let sdm = t.sigma * dm;
+            let (d1, d2) = (dv - sdm, -dv - sdm);
+            let xr = -t.sigma * (t.g0r + t.g1r * er);
+            let sge = t.sg1 * ei;
+            let (x1, x2) = (c64::new(xr, t.a_c - sge), c64::new(xr, t.a_c + sge));
+            let (e1, e2) = (c64::new(er, ei), c64::new(er, -ei));
+            *lo = -(x1 * y0 + e1 * y1) * (1.0 / d1);
+            *hi = -(x2 * y0 + e2 * y1) * (1.0 / d2);
+        }
+        out
+    }
+
+    /// `e = J F z`, normalised `e^H M e = 1` (in place). The factors `1/√N` of `F` and `1/L`
+    /// of `J` are left out: the normalisation removes them.
+    fn to_strains(&self, mut e: Vec<c64>) -> Result<Vec<c64>, OptimError> {
+        // √N u = √N F z: the unnormalised inverse transform
+        inverse_fft(&mut e);
+        // L e = J (√N u) ... up to the factor, e_i ∝ u_i − u_{i−1}
+        let mut prev = c64::new(0.0, 0.0);
+        for v in e.iter_mut() {
+            let u = *v;
+            *v = u - prev;
+            prev = u;
+        }
+        let norm = self.cost_form(&e);
+        if !(norm > 0.0 && norm.is_finite()) {
             return Err(OptimError::EigenSolver(
                 "the structured eigenvector vanished".into(),
             ));
@@ -462,19 +1072,62 @@ impl StructuredPencil {
 
     /// The Rayleigh quotient in Fourier coordinates, `z^H (D_V + i(âê^H − êâ^H)) z /
     /// z^H (D_M + ĝê^H + êĝ^H) z = (Σ iv̂_k|z_k|² − 2 Im(conj(â^H z) ê^H z)) / (Σ m̂_k|z_k|² +
-    /// 2 Re(conj(ĝ^H z) ê^H z))`: sums of like-signed terms, accurate to rounding at any N (the
-    /// ε-space quotient with O(N) prefix sums loses ~N² ε: 9e-12 at N = 10⁶).
+    /// 2 Re(conj(ĝ^H z) ê^H z))`, with `â^H z = â Σ_{k≥1} z_k` and
+    /// `ĝ^H z = ĝ⁰ Σ z_k + ĝ¹ ê^H z + β√N z₀`: sums of like-signed terms, accurate to rounding
+    /// at any N (the ε-space quotient with O(N) prefix sums loses ~N² ε: 9e-12 at N = 10⁶).
+    /// The sums are compensated: with the identity cost the two parts of the denominator
+    /// cancel (223 against −222 at N = 1000), and plain sums left ~1e-12 relative there.
     pub fn fourier_rayleigh_quotient(&self, z: &[c64]) -> f64 {
-        let (mut nv, mut nm) = (0.0, 0.0);
-        let (mut pa, mut pe, mut pg) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0), c64::new(0.0, 0.0));
-        for k in 0..self.n {
-            let w = z[k].norm_sqr();
-            nv += self.dv[k] * w;
-            nm += self.dm[k] * w;
-            pa += self.a_hat[k].conj() * z[k];
-            pe += self.e_hat[k].conj() * z[k];
-            pg += self.g_hat[k].conj() * z[k];
+        let n = self.n;
+        // Σ iv̂|z|², Σ m̂|z|², Σ_{k≥1} z_k (re, im), ê^H z (re, im)
+        let mut acc = [CompensatedLanes::default(); 6];
+        let mut add = |l: usize, t: [f64; 6]| {
+            for (a, x) in acc.iter_mut().zip(t) {
+                a.add(l, x);
+            }
+        };
+        // one mode: k = 0 (not in the sum of z_k) and the middle mode of even N
+        let single = |k: usize| {
+            let (zk, e, (v, m)) = (z[k], self.e_hat(k), self.modes(k));
+            let w = zk.norm_sqr();
+            let s = if k == 0 { 0.0 } else { 1.0 };
+            // conj(ê) z = (ê_r z_r + ê_i z_i) + i (ê_r z_i − ê_i z_r)
+            [
+                v * w,
+                m * w,
+                s * zk.re,
+                s * zk.im,
+                e.re * zk.re + e.im * zk.im,
+                e.re * zk.im - e.im * zk.re,
+            ]
+        };
+        add(0, single(0));
+        if n % 2 == 0 {
+            add(1, single(n / 2));
         }
+        // the pairs (k, N − k): ê_{N−k} = conj ê_k, iv̂_{N−k} = −iv̂_k, m̂_{N−k} = m̂_k
+        let half = (n - 1) / 2;
+        for k in 1..=half {
+            let (z1, z2) = (z[k], z[n - k]);
+            let (er, ei) = (self.er[k], self.ei[k]);
+            let (w1, w2) = (z1.norm_sqr(), z2.norm_sqr());
+            add(
+                k % LANES,
+                [
+                    self.dv[k] * (w1 - w2),
+                    self.dm[k] * (w1 + w2),
+                    z1.re + z2.re,
+                    z1.im + z2.im,
+                    er * (z1.re + z2.re) + ei * (z1.im - z2.im),
+                    er * (z1.im + z2.im) + ei * (z2.re - z1.re),
+                ],
+            );
+        }
+        let [nv, nm, sr, si, pr, pi] = acc.map(|a| a.value());
+        let (sum, pe) = (c64::new(sr, si), c64::new(pr, pi));
+        // â^H z = â Σ_{k≥1} z_k; ĝ^H z = ĝ⁰ Σ_{k≥1} z_k + ĝ¹ ê^H z + (ĝ⁰ + β√N) z₀
+        let pa = sum * self.a_c;
+        let pg = sum * self.g_c0 + pe * self.g_c1 + z[0] * (self.g_c0 + self.g_k0);
         let num = nv - 2.0 * (pa.conj() * pe).im;
         let den = nm + 2.0 * (pg.conj() * pe).re;
         num / den
@@ -497,10 +1150,10 @@ impl StructuredPencil {
         Ok((rq, e))
     }
 
-    /// `V x` in O(N) (prefix sums of `x_j` and `j x_j`).
-    pub fn apply_v(&self, x: &[c64]) -> Vec<c64> {
-        let n = self.n;
-        let nf = n as f64;
+    /// `i ↦ (V x)_i`, to be called for `i = 0..N` in order: O(N) in all (prefix sums of `x_j`
+    /// and `j x_j`).
+    fn v_sweep<'a>(&self, x: &'a [c64]) -> impl FnMut(usize) -> c64 + 'a {
+        let nf = self.n as f64;
         let s = self.v_scale;
         let zero = c64::new(0.0, 0.0);
         // suffix sums over j > i of x_j and j x_j; prefix sums over j < i
@@ -510,43 +1163,75 @@ impl StructuredPencil {
             suf1 += xj * j as f64;
         }
         let (mut pre0, mut pre1) = (zero, zero);
-        let mut out = vec![zero; n];
-        for i in 0..n {
+        move |i| {
             suf0 -= x[i];
             suf1 -= x[i] * i as f64;
             let fi = i as f64;
             // Σ_{j>i} s(N + i − j) x_j − Σ_{j<i} s(N + j − i) x_j
-            out[i] = (suf0 * (nf + fi) - suf1) * s - (pre0 * (nf - fi) + pre1) * s;
+            let out = (suf0 * (nf + fi) - suf1) * s - (pre0 * (nf - fi) + pre1) * s;
             pre0 += x[i];
             pre1 += x[i] * fi;
+            out
         }
-        out
+    }
+
+    /// `i ↦ (M x)_i`, to be called for `i = 0..N` in order: `G` is `c f(min) h(max)` off the
+    /// diagonal, `f(i) = 2i + 1`, `h(j) = 2N − 2j − 1` (0-based), `c = L³/(4N)`, plus its own
+    /// diagonal (prefix and suffix sums).
+    fn cost_sweep<'a>(&self, x: &'a [c64]) -> impl FnMut(usize) -> c64 + 'a {
+        let n = self.n;
+        let (w, identity) = match self.cost {
+            Cost::Identity => (0.0, true),
+            Cost::Dissipation { w } => (w, false),
+        };
+        let g = g_entries(n, self.length, w).expect("validated in new");
+        let nf = n as f64;
+        let c = self.length.powi(3) / (4.0 * nf);
+        let f = |i: usize| 2.0 * i as f64 + 1.0;
+        let h = move |j: usize| 2.0 * nf - 2.0 * j as f64 - 1.0;
+        let zero = c64::new(0.0, 0.0);
+        let mut suf: c64 = if identity {
+            zero
+        } else {
+            x.iter().enumerate().map(|(j, xj)| xj * h(j)).sum()
+        };
+        let mut pre = zero;
+        move |i| {
+            if identity {
+                return x[i];
+            }
+            suf -= x[i] * h(i);
+            let out = (pre * h(i) + suf * f(i)) * c + x[i] * g(i, i);
+            pre += x[i] * f(i);
+            out
+        }
+    }
+
+    /// `out(i, (Vx)_i, (Mx)_i)` for `i = 0..N` in order, in O(N).
+    fn for_each_v_and_cost(&self, x: &[c64], mut out: impl FnMut(usize, c64, c64)) {
+        let (mut v, mut m) = (self.v_sweep(x), self.cost_sweep(x));
+        for i in 0..self.n {
+            out(i, v(i), m(i));
+        }
+    }
+
+    /// `V x` in O(N) (prefix sums of `x_j` and `j x_j`).
+    pub fn apply_v(&self, x: &[c64]) -> Vec<c64> {
+        let mut v = self.v_sweep(x);
+        (0..self.n).map(&mut v).collect()
     }
 
     /// `M x` in O(N): `G` is `c f(min) h(max)` off the diagonal, `f(i) = 2i + 1`,
     /// `h(j) = 2N − 2j − 1` (0-based), `c = L³/(4N)`, plus its own diagonal.
     pub fn apply_cost(&self, x: &[c64]) -> Vec<c64> {
-        let n = self.n;
-        match self.cost {
-            Cost::Identity => x.to_vec(),
-            Cost::Dissipation { w } => {
-                let g = g_entries(n, self.length, w).expect("validated in new");
-                let nf = n as f64;
-                let c = self.length.powi(3) / (4.0 * nf);
-                let f = |i: usize| 2.0 * i as f64 + 1.0;
-                let h = |j: usize| 2.0 * nf - 2.0 * j as f64 - 1.0;
-                let zero = c64::new(0.0, 0.0);
-                let mut suf: c64 = x.iter().enumerate().map(|(j, xj)| xj * h(j)).sum();
-                let mut pre = zero;
-                let mut out = vec![zero; n];
-                for i in 0..n {
-                    suf -= x[i] * h(i);
-                    out[i] = (pre * h(i) + suf * f(i)) * c + x[i] * g(i, i);
-                    pre += x[i] * f(i);
-                }
-                out
-            }
-        }
+        let mut m = self.cost_sweep(x);
+        (0..self.n).map(&mut m).collect()
+    }
+
+    /// `x^H M x` in O(N) without storing `M x`.
+    fn cost_form(&self, x: &[c64]) -> f64 {
+        let mut m = self.cost_sweep(x);
+        (0..self.n).map(|i| (x[i].conj() * m(i)).re).sum()
     }
 
     /// `‖V‖_F = s √2 · N(N − 1)/2` (closed form: `N − d` pairs at distance `d`, each `s(N − d)`).
@@ -555,16 +1240,13 @@ impl StructuredPencil {
         self.v_scale.abs() * std::f64::consts::SQRT_2 * nf * (nf - 1.0) / 2.0
     }
 
-    /// `‖iVe − λMe‖ / (‖V‖_F ‖e‖)` in O(N).
+    /// `‖iVe − λMe‖ / (‖V‖_F ‖e‖)` in O(N), without storing `Ve` or `Me`.
     pub fn residual(&self, lambda: f64, e: &[c64]) -> f64 {
-        let ve = self.apply_v(e);
-        let me = self.apply_cost(e);
-        let r: f64 = ve
-            .iter()
-            .zip(&me)
-            .map(|(v, m)| (c64::new(0.0, 1.0) * v - m * lambda).norm_sqr())
-            .sum::<f64>()
-            .sqrt();
+        let mut r2 = 0.0;
+        self.for_each_v_and_cost(e, |_, v, m| {
+            r2 += (c64::new(0.0, 1.0) * v - m * lambda).norm_sqr()
+        });
+        let r = r2.sqrt();
         let en: f64 = e.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
         r / (self.v_frobenius() * en).max(f64::MIN_POSITIVE)
     }
@@ -585,7 +1267,7 @@ impl StructuredPencil {
             });
         }
         // upper bound: double a periodic estimate until nothing lies above it
-        let mut hi = (1..self.n)
+        let mut hi = (1..self.dm.len())
             .filter(|&j| self.dm[j] > 0.0)
             .map(|j| (self.dv[j] / self.dm[j]).abs())
             .fold(0.0f64, f64::max)
@@ -662,5 +1344,49 @@ impl StructuredPencil {
             relative_gap,
             residual,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The count's sums are the same bits whichever instructions compute them: the AVX2 build
+    /// of the lane loop against the baseline (SSE2) build, on pseudo-random modes of every
+    /// length up to a few lanes past a multiple of four.
+    #[test]
+    fn simd_sums_are_bit_identical_to_the_baseline() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for len in (0..40).chain([1000, 4099]) {
+            let er: Vec<f64> = (0..len).map(|_| next()).collect();
+            let ei: Vec<f64> = (0..len).map(|_| next()).collect();
+            let dm: Vec<f64> = (0..len).map(|_| 1.0 + next()).collect();
+            let shift = CountShift {
+                sigma: 0.3 + next(),
+                cvsq: -2.0 + next(),
+                a_c: next(),
+                g0r: next(),
+                g1r: next(),
+                sg1: next(),
+            };
+            let base = shift.sums_lanes(&er, &ei, &dm);
+            let used = shift.sums(&er, &ei, &dm);
+            let bits = |t: PairSums| [t.q11, t.q12r, t.q12i, t.inv, t.min_abs].map(f64::to_bits);
+            assert_eq!(bits(base), bits(used), "len {len}");
+            assert_eq!(base.pos, used.pos, "len {len}");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked above).
+                let avx = unsafe { shift.sums_avx(&er, &ei, &dm) };
+                assert_eq!(bits(base), bits(avx), "len {len}");
+                assert_eq!(base.pos, avx.pos, "len {len}");
+            }
+        }
     }
 }
