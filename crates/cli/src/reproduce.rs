@@ -795,6 +795,13 @@ fn fig9(dir: &Path) -> Result<Section> {
     Ok(sec)
 }
 
+/// The number in column `k` of a sweep row (`what` names the sweep in the error).
+fn cell(r: &BTreeMap<String, String>, k: &str, what: &str) -> Result<f64> {
+    r.get(k)
+        .and_then(|v| v.parse::<f64>().ok())
+        .ok_or_else(|| anyhow!("internal: {what} row without a number `{k}`"))
+}
+
 // ---------------------------------------------------------------------------------------------
 // Figure 10: wavenumber map
 
@@ -817,11 +824,7 @@ fn fig10(dir: &Path) -> Result<Section> {
     map.y_label = "number of segments N".into();
     let files = crate::plot::write_heatmap(&map, dir, "fig10_wavenumber_map")?;
     sec.wrote(dir, files);
-    let get = |r: &BTreeMap<String, String>, k: &str| -> Result<f64> {
-        r.get(k)
-            .and_then(|v| v.parse::<f64>().ok())
-            .ok_or_else(|| anyhow!("internal: fig10 row without {k}"))
-    };
+    let get = |r: &BTreeMap<String, String>, k: &str| cell(r, k, "fig10");
     let mut w0_worst: f64 = 0.0;
     let mut closed_form_mismatch = 0;
     let mut monotone = true;
@@ -882,11 +885,7 @@ fn fig11(dir: &Path) -> Result<Section> {
     sec.scenarios.push(FIG11.0.into());
     let run = crate::sweep::evaluate(source(FIG11))?;
     write_csv(dir, &mut sec, "fig11_fang.csv", &run.csv)?;
-    let get = |r: &BTreeMap<String, String>, k: &str| -> Result<f64> {
-        r.get(k)
-            .and_then(|v| v.parse::<f64>().ok())
-            .ok_or_else(|| anyhow!("internal: fig11 row without {k}"))
-    };
+    let get = |r: &BTreeMap<String, String>, k: &str| cell(r, k, "fig11");
     let text = |r: &BTreeMap<String, String>, k: &str| r.get(k).cloned().unwrap_or_default();
     let mut panels = Vec::new();
     let (mut gains_ok, mut sym_ok, mut conv_ok, mut dir_ok) = (true, true, true, true);
@@ -996,11 +995,7 @@ fn long_crawler(dir: &Path) -> Result<Section> {
     sec.scenarios.push(LONG.0.into());
     let run = crate::sweep::evaluate(source(LONG))?;
     write_csv(dir, &mut sec, "long_crawler.csv", &run.csv)?;
-    let get = |r: &BTreeMap<String, String>, k: &str| -> Result<f64> {
-        r.get(k)
-            .and_then(|v| v.parse::<f64>().ok())
-            .ok_or_else(|| anyhow!("internal: long-crawler row without {k}"))
-    };
+    let get = |r: &BTreeMap<String, String>, k: &str| cell(r, k, "long-crawler");
     let (theta, limit) = peristalsis_optim::continuum_limit(1.0, PModel::new(100.0)?, 1.0)?;
     let mut ln = Vec::new();
     let mut err = Vec::new();
