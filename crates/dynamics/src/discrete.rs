@@ -451,6 +451,16 @@ pub fn simulate(
     })
 }
 
+/// The quadrature partition of one period: 16 equal pieces plus the kinks of `ẋ0`.
+fn partition(crawler: &Crawler, history: &dyn StrainHistory) -> Vec<f64> {
+    let period = history.period();
+    let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
+    pts.extend(kinks(crawler, history));
+    pts.sort_by(f64::total_cmp);
+    pts.dedup();
+    pts
+}
+
 /// `Δx0 = ∫_0^T v(ε)·ε̇ dt + ∫_0^T q(ε) F dt` (eq. 12) by adaptive Gauss–Legendre quadrature,
 /// independent of the ODE integrator.
 pub fn period_displacement(
@@ -474,12 +484,7 @@ pub fn period_displacement(
             }
         }
     };
-    let period = history.period();
-    let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
-    pts.extend(kinks(crawler, history));
-    pts.sort_by(f64::total_cmp);
-    pts.dedup();
-    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &partition(crawler, history), None)?;
     if let Some(err) = failure {
         return Err(err);
     }
@@ -552,12 +557,7 @@ pub fn load_line(
             }
         }
     };
-    let period = history.period();
-    let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
-    pts.extend(kinks(crawler, history));
-    pts.sort_by(f64::total_cmp);
-    pts.dedup();
-    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &partition(crawler, history), None)?;
     if let Some(err) = failure {
         return Err(err);
     }
