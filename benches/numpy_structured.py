@@ -56,11 +56,12 @@ DEGENERACY_TOLERANCE = 1e-13
 class StructuredPencil:
     """The pencil (iV, G) in Fourier/low-rank form (crates/optim/src/structured.rs)."""
 
-    def __init__(self, n, length=1.0, p=100.0, w=1.0, refine_kernel=True):
+    def __init__(self, n, length=1.0, p=100.0, w=1.0, refine_kernel=True, termwise=False):
         if n < 2:
             raise ValueError("N >= 2")
         self.n, self.length, self.w = n, length, w
         self.refine_kernel = refine_kernel
+        self.termwise = termwise
         nf, l = float(n), length
         l2 = l * l
         k = np.arange(n)
@@ -110,6 +111,11 @@ class StructuredPencil:
         # x = i â − σ ĝ = −σ c1 + i (a_c − σ c2) with c1 = ĝ⁰ + ĝ¹ Re ê, c2 = ĝ¹ Im ê
         self.c_c1 = self.g_c0 + self.g_c1 * self.c_er
         self.c_c2 = self.g_c1 * self.c_ei
+        # the pair kernel of count_above (the Rust count): the stored modes k = 1..half with
+        # v_k = C Im ê_k (C = cv sqrt(N)), and the sigma-free factors of its three sums
+        self.p_v, self.p_dm = cdv, dm[kk]
+        self.p_e2, self.p_rdm = ei * ei, dm[kk] * er
+        self.cvsq = self.cv * sq
 
     def _delta_tol(self, sigma):
         scale = self.dv_max + abs(sigma) * self.dm_max
@@ -130,7 +136,54 @@ class StructuredPencil:
         return 1j * self.a_hat[k] - self.g_hat[k] * sigma
 
     def count_above(self, sigma):
-        """Number of eigenvalues of the pencil greater than sigma, in O(N)."""
+        """Number of eigenvalues of the pencil greater than sigma, in O(N): the pair kernel of
+        the Rust count (StructuredPencil::count_above). Per pair (k, N - k) with
+        h1 = v - sigma m = d_k, h2 = v + sigma m = -d_{N-k}, t = 1/(h1 h2), the pair's terms of
+        S(sigma) are combinations of t m, t (Im e)^2 and t Re(e) m (structured.rs module docs),
+        so the pass is three dot products; shifts on a zero of the diagonal (or of an extreme
+        scale) take the term-by-term pass."""
+        if self.termwise:
+            return self.count_termwise(sigma)
+        n = self.n
+        delta, tol = self._delta_tol(sigma)
+        if not (1e-100 < delta < 1e100):
+            return self.count_termwise(sigma)
+        sm = sigma * self.p_dm
+        h1 = self.p_v - sm
+        h2 = self.p_v + sm
+        if n > 2 and min(np.abs(h1).min(), np.abs(h2).min()) <= tol:
+            return self.count_termwise(sigma)
+        pos = int(np.count_nonzero(h1 > 0.0)) + int(np.count_nonzero(h2 < 0.0))
+        t = 1.0 / (h1 * h2)
+        tdm, te2, trdm = np.dot(t, self.p_dm), np.dot(t, self.p_e2), np.dot(t, self.p_rdm)
+        c, a, g0, g1, nf = self.cvsq, self.a_c, self.g_c0, self.g_c1, float(n)
+        s2 = sigma * sigma
+        k1 = s2 * (g0 * g0 + g1 * g1 / nf) + a * a
+        q11 = 2.0 * sigma * (k1 * tdm + 2.0 * s2 * g0 * g1 * trdm - 2.0 * a * g1 * c * te2)
+        q12r = 2.0 * (a * c * te2 - s2 * (g0 * trdm + g1 / nf * tdm))
+        q12i = -2.0 * sigma * (c * g0 * te2 + a * trdm)
+        inv_sum = 2.0 * sigma * tdm
+        z = [0]
+        if n % 2 == 0:
+            h = n // 2
+            d = self.dv[h] - sigma * self.dm[h]
+            if abs(d) <= tol:
+                z.append(h)
+                d = delta
+            else:
+                pos += int(d > 0.0)
+            x = self._x(h, sigma)
+            e = self.e_hat[h]
+            q11 += abs(x) ** 2 / d
+            ce = np.conj(x) * e / d
+            q12r += ce.real
+            q12i += ce.imag
+            inv_sum += 1.0 / d
+        return self._finish_count(sigma, delta, pos, z, q11, q12r, q12i, inv_sum)
+
+    def count_termwise(self, sigma):
+        """count_above term by term over all modes (the count before the pair kernel; what
+        --termwise-count times)."""
         n = self.n
         delta, tol = self._delta_tol(sigma)
         d = self.c_dv - sigma * self.c_dm
@@ -150,7 +203,11 @@ class StructuredPencil:
         q12r = np.dot(xr * er + xi * ei, inv)
         q12i = np.dot(xr * ei - xi * er, inv)
         inv_sum = inv.sum()
-        # k = 0, in Z with D~ = delta
+        return self._finish_count(sigma, delta, pos, z, q11, q12r, q12i, inv_sum)
+
+    def _finish_count(self, sigma, delta, pos, z, q11, q12r, q12i, inv_sum):
+        """k = 0 (in Z with D~ = delta), S(sigma) and the count from the sums over k != 0."""
+        n = self.n
         x0 = self._x(0, sigma)
         c = np.conj(x0) * self.e_hat[0] / delta
         q11 += abs(x0) ** 2 / delta
@@ -331,9 +388,9 @@ def wrap(x):
     return np.where(y > np.pi, y - 2.0 * np.pi, y)
 
 
-def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0, refine_kernel=True):
+def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0, refine_kernel=True, termwise=False):
     """The optimal gait for A = 0, B = G (GaitProblem::solve_with, structured)."""
-    pencil = StructuredPencil(n, l, p, w, refine_kernel)
+    pencil = StructuredPencil(n, l, p, w, refine_kernel, termwise)
     lam, e, second, gap, residual = pencil.largest_eigenpair()
     alpha = np.sqrt(2.0 * cost / period) * period / (2.0 * np.pi)
     amp = np.conj(e) * alpha
@@ -380,6 +437,8 @@ def main():
     ap.add_argument("--scipy-only", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--plain-kernel", action="store_true",
                     help="the capacitance kernel from LAPACK's eigh alone, as the Rust code does")
+    ap.add_argument("--termwise-count", action="store_true",
+                    help="count term by term over all modes (the count before the pair kernel)")
     args = ap.parse_args()
     if args.scipy_only:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -392,7 +451,10 @@ def main():
     lams, bis = {}, {}
     for n in sizes:
         runs = 3 if n >= 1_000_000 else 5 if n >= 100_000 else 10
-        t, g = best_of(lambda: gait(n, refine_kernel=not args.plain_kernel), runs)
+        t, g = best_of(
+            lambda: gait(n, refine_kernel=not args.plain_kernel, termwise=args.termwise_count),
+            runs,
+        )
         lams[n], bis[n] = g["lambda"], g["bisected"]
         rq64 = g["pencil"].rayleigh_quotient(g["vector"])
         rq80 = g["pencil"].rayleigh_quotient_longdouble(g["vector"])
@@ -403,7 +465,9 @@ def main():
             flush=True,
         )
         # the eigenpair alone, as benches/structured.rs `pencil/N` (gait() minus the gait)
-        tp, _ = best_of(lambda: StructuredPencil(n).largest_eigenpair(), runs)
+        tp, _ = best_of(
+            lambda: StructuredPencil(n, termwise=args.termwise_count).largest_eigenpair(), runs
+        )
         print(f"numpy_pencil_n{n} {tp:.6f}", flush=True)
         # one count at the shift of benches/structured.rs `count/N` (just above lambda_1)
         pencil, sigma = g["pencil"], g["bisected"] * (1.0 + 1e-9)

@@ -29,21 +29,33 @@
 //! **`#{λ > σ} = #{k ∉ Z : d_k(σ) > 0} + π(S(σ)) − 1`**, in O(N) per shift.
 //!
 //! **The count kernel.** A solve takes ~107 counts, and a count is a pass over the modes, so
-//! this loop is the solver's time ([`StructuredPencil::count_above`]). The modes `k` and
-//! `N − k` share `Re ê_k`, `m̂_k` and `Re x̂_k` (`ê_{N−k} = conj ê_k`, `i v̂_{N−k} = −i v̂_k`),
-//! so one step handles a pair, streaming `Re ê_k`, `Im ê_k`, `m̂_k` of the stored modes
-//! `k ≤ N/2` (struct of arrays: 12 bytes per mode, 12 MB per count at N = 10⁶). The loop has no
-//! branch (signs counted as integers; a zero of the diagonal is detected afterwards from the
-//! smallest `|d_k|`, and such a rare shift is recounted by a general pass that moves those
-//! modes into `Z`) and four independent lanes of accumulators, summed in a fixed order at the
-//! end, so the compiler keeps it in SIMD registers without reassociating anything. The terms
-//! are the scalar formulas, one IEEE division per mode (a reciprocal of a product would save
-//! one division per pair at the cost of two roundings, so it is not done). On x86-64 the loop
-//! is also compiled for AVX2 and chosen at run time: the same operations on the same lanes in
-//! the same order (Rust never fuses a multiply and an add), hence the same bits as the SSE2
-//! build (unit test). It runs at 0.8–1.0 ns per mode with AVX2 (the divider's throughput,
-//! ~2 cycles per division, is most of it), 1.5 ns with SSE2, against 3–6 ns for the earlier
-//! scalar loop (a branch per mode, the singular set's `Vec` in its closure; `benches/README.md`).
+//! this loop is most of the solver's time ([`StructuredPencil::count_above`]). The modes `k`
+//! and `N − k` share `Re ê_k` and `m̂_k` (`ê_{N−k} = conj ê_k`, `i v̂_{N−k} = −i v̂_k`), so one
+//! step handles a pair, streaming `Re ê_k`, `Im ê_k`, `m̂_k` of the stored modes `k ≤ N/2`
+//! (struct of arrays: 24 bytes per pair). Write `v = i v̂_k = C Im ê_k` (`C = cv√N`),
+//! `h₁ = v − σm̂ = d_k`, `h₂ = v + σm̂ = −d_{N−k}` and `t = 1/(h₁h₂)`, so that
+//! `1/d_k + 1/d_{N−k} = 2σm̂ t` and `1/d_k − 1/d_{N−k} = 2v t`. With `x̂ = −σγ + i(a ∓ s)`
+//! for `k` and `N − k` (`γ = ĝ⁰ + ĝ¹ Re ê`, `s = σĝ¹ Im ê`, `a = â`) and `|ê|² = 1/N`, the pair's
+//! contributions to the three sums of `S(σ)` are
+//!
+//! `|x̂|²/d`: `2σ t [(σ²(ĝ⁰² + ĝ¹²/N) + a²) m̂ + 2σ²ĝ⁰ĝ¹ Re ê m̂ − 2aĝ¹C (Im ê)²]`,
+//! `Re conj(x̂)ê/d`: `2t [aC (Im ê)² − σ²(ĝ⁰ Re ê m̂ + (ĝ¹/N) m̂)]`,
+//! `Im conj(x̂)ê/d`: `−2σ t [Cĝ⁰ (Im ê)² + a Re ê m̂]`, `1/d`: `2σ t m̂`,
+//!
+//! so a count is three dot products of `t` with σ-free factors, `Σ t m̂`, `Σ t (Im ê)²`,
+//! `Σ t Re ê m̂` (`KernelSums`; `CountShift::assemble` applies the coefficients), one division
+//! per pair. Rounding: the first-order error of these sums is that of the term-by-term
+//! formulas (`x̂_k` is a difference of parts of size `X_k` either way; a unit test bounds both
+//! by `64ε Σ_k n_k(1 + D_k/|d_k|)/|d_k|` against a compensated term-by-term sum). `h₁h₂` is a
+//! normal number whenever the diagonal's scale `δ` lies within 1e±100 (other shifts take the
+//! general pass). The loop has no branch (signs counted as integers; a zero of the diagonal
+//! is detected afterwards from the smallest `|d_k|`, and such a rare shift is recounted by a
+//! general pass that moves those modes into `Z`) and four independent lanes of accumulators,
+//! summed in a fixed order at the end. On x86-64 it is also written with AVX2 intrinsics and
+//! chosen at run time (LLVM would keep the division scalar): the same IEEE operations on the
+//! same lanes in the same order (Rust never fuses a multiply and an add), hence the same bits
+//! as the baseline build (unit test). About 0.6–0.7 ns per pair with AVX2 (`benches/README.md`),
+//! where the term-by-term loop took 1.6–1.8 ns.
 //!
 //! **Inertia of the capacitance matrix.** `π(S)` comes from a Bunch–Kaufman LDL^H factorisation
 //! of `S` equilibrated by powers of two (exact; `S` is strongly graded, diagonal ~5 and ~5·10⁹
@@ -72,7 +84,6 @@ use faer::{Mat, MatRef, Side, c64};
 use peristalsis_friction::PModel;
 use rustfft::{Fft, FftPlanner};
 use std::cell::RefCell;
-use std::f64::consts::TAU;
 use std::sync::Arc;
 
 /// Relative gap below which the structured solver reports a degenerate top eigenspace. Its
@@ -456,7 +467,19 @@ struct CountShift {
     sg1: f64,
 }
 
-/// The sums of one count over mode pairs (`q11 = Σ|x̂_k|²/d_k`, `q12 = Σ conj(x̂_k) ê_k/d_k`,
+/// The three sums of the count kernel over the mode pairs `(k, N − k)`,
+/// `t_k = 1/((v_k − σm̂_k)(v_k + σm̂_k))` with `v_k = i v̂_k = C Im ê_k`:
+/// `Σ t m̂`, `Σ t (Im ê)²`, `Σ t Re ê m̂`; the number of positive `d` and the smallest `|d|`.
+#[derive(Clone, Copy)]
+struct KernelSums {
+    dm: f64,
+    e2: f64,
+    rdm: f64,
+    pos: u64,
+    min_abs: f64,
+}
+
+/// The sums over the pairs that enter `S(σ)` (`q11 = Σ|x̂_k|²/d_k`, `q12 = Σ conj(x̂_k) ê_k/d_k`,
 /// `Σ 1/d_k`), the number of positive `d_k` and the smallest `|d_k|`.
 #[derive(Clone, Copy)]
 struct PairSums {
@@ -471,36 +494,53 @@ struct PairSums {
 /// Independent accumulators of the count loop: four pairs per step, each lane its own sums
 /// (no dependency between lanes, so the compiler keeps them in SIMD registers).
 const LANES: usize = 4;
+const _: () = assert!(
+    LANES == 4,
+    "the AVX2 kernel holds four lanes in one 256-bit register"
+);
 
 impl CountShift {
-    /// The terms of the modes `k` and `N − k` (`Re ê`, `Im ê` and `m̂` of `k`), as in the
-    /// scalar formulas: `d = ±i v̂_k − σ m̂_k`, `x̂ = −σ(ĝ⁰ + ĝ¹ Re ê) + i(â − σ ĝ¹ (±Im ê))`.
+    /// The terms of the pair `k`, `N − k` from `Re ê`, `Im ê`, `m̂` of `k` (module docs, "The
+    /// count kernel"): `h₁ = v − σm̂ = d_k`, `h₂ = v + σm̂ = −d_{N−k}`, `t = 1/(h₁h₂)`.
     #[inline(always)]
-    fn pair(&self, er: f64, ei: f64, dm: f64) -> PairSums {
-        let dv = self.cvsq * ei;
+    fn pair(&self, er: f64, ei: f64, dm: f64) -> KernelSums {
+        let v = self.cvsq * ei;
         let sdm = self.sigma * dm;
-        let (d1, d2) = (dv - sdm, -dv - sdm);
-        let (inv1, inv2) = (1.0 / d1, 1.0 / d2);
-        let xr = -self.sigma * (self.g0r + self.g1r * er);
-        let sge = self.sg1 * ei;
-        let (xi1, xi2) = (self.a_c - sge, self.a_c + sge);
-        let (xr2, xre, xri) = (xr * xr, xr * er, xr * ei);
-        let (a1, a2) = (d1.abs(), d2.abs());
-        PairSums {
-            q11: (xr2 + xi1 * xi1) * inv1 + (xr2 + xi2 * xi2) * inv2,
-            q12r: (xre + xi1 * ei) * inv1 + (xre - xi2 * ei) * inv2,
-            q12i: (xri - xi1 * er) * inv1 + (-xri - xi2 * er) * inv2,
-            inv: inv1 + inv2,
-            pos: (d1 > 0.0) as u64 + (d2 > 0.0) as u64,
+        let (h1, h2) = (v - sdm, v + sdm);
+        let t = 1.0 / (h1 * h2);
+        let tdm = t * dm;
+        let (a1, a2) = (h1.abs(), h2.abs());
+        KernelSums {
+            dm: tdm,
+            e2: (t * ei) * ei,
+            rdm: tdm * er,
+            pos: (h1 > 0.0) as u64 + (h2 < 0.0) as u64,
             min_abs: if a1 < a2 { a1 } else { a2 },
         }
     }
 
-    /// The sums over all pairs: [`sums_lanes`](Self::sums_lanes) compiled for AVX2 when the
-    /// CPU has it (same operations on the same lanes in the same order, so the same bits: no
-    /// FMA contraction in Rust, IEEE division, compare-and-select minimum, integer counts),
-    /// else for the baseline target (SSE2 on x86-64).
-    fn sums(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> PairSums {
+    /// The pair sums of `S(σ)` from the kernel's three sums over `npairs` pairs (`N` modes in
+    /// all), by the identities of the module docs ("The count kernel").
+    fn assemble(&self, k: KernelSums, n: usize) -> PairSums {
+        let (sigma, c, a, g0, g1) = (self.sigma, self.cvsq, self.a_c, self.g0r, self.g1r);
+        let nf = n as f64;
+        let s2 = sigma * sigma;
+        let k1 = s2 * (g0 * g0 + g1 * g1 / nf) + a * a;
+        PairSums {
+            q11: 2.0 * sigma * (k1 * k.dm + 2.0 * s2 * g0 * g1 * k.rdm - 2.0 * a * g1 * c * k.e2),
+            q12r: 2.0 * (a * c * k.e2 - s2 * (g0 * k.rdm + g1 / nf * k.dm)),
+            q12i: -2.0 * sigma * (c * g0 * k.e2 + a * k.rdm),
+            inv: 2.0 * sigma * k.dm,
+            pos: k.pos,
+            min_abs: k.min_abs,
+        }
+    }
+
+    /// The kernel's sums over all pairs: [`sums_lanes`](Self::sums_lanes) compiled for AVX2
+    /// when the CPU has it (same operations on the same lanes in the same order, so the same
+    /// bits: no FMA contraction in Rust, IEEE division, compare-and-select minimum, integer
+    /// counts), else for the baseline target (SSE2 on x86-64).
+    fn sums(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> KernelSums {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
@@ -509,60 +549,134 @@ impl CountShift {
         self.sums_lanes(er, ei, dm)
     }
 
-    /// [`sums_lanes`](Self::sums_lanes) with 256-bit vectors (one register per four lanes; AVX2
-    /// for the integer counts, no FMA).
+    /// [`sums_lanes`](Self::sums_lanes) written with AVX2 intrinsics: lane `l` of each vector is
+    /// lane `l` of the baseline, every operation the same IEEE operation in the same order
+    /// (multiply, add, subtract, divide, compare, the sign bit cleared, `a < b ? a : b`), so the
+    /// bits are the baseline's. (Left to the auto-vectoriser, LLVM keeps the division scalar.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
-    fn sums_avx(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> PairSums {
-        self.sums_lanes(er, ei, dm)
-    }
-
-    /// The sums over all pairs, `LANES` independent accumulators (fixed order: the result does
-    /// not depend on the machine or on the instructions chosen).
-    #[inline(always)]
-    fn sums_lanes(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> PairSums {
+    fn sums_avx(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> KernelSums {
+        use std::arch::x86_64::*;
         let len = er.len();
         assert!(ei.len() == len && dm.len() == len);
-        let (mut q11, mut q12r, mut q12i, mut inv) = (
-            [0.0f64; LANES],
-            [0.0f64; LANES],
-            [0.0f64; LANES],
-            [0.0f64; LANES],
-        );
-        let mut pos = [0u64; LANES];
-        let mut mn = [f64::INFINITY; LANES];
-        let mut add = |l: usize, t: PairSums| {
-            q11[l] += t.q11;
-            q12r[l] += t.q12r;
-            q12i[l] += t.q12i;
-            inv[l] += t.inv;
-            pos[l] += t.pos;
-            mn[l] = if t.min_abs < mn[l] { t.min_abs } else { mn[l] };
-        };
         let main = len - len % LANES;
-        for ((r, i), m) in er[..main]
-            .chunks_exact(LANES)
-            .zip(ei[..main].chunks_exact(LANES))
-            .zip(dm[..main].chunks_exact(LANES))
-        {
+        let (c, sg) = (_mm256_set1_pd(self.cvsq), _mm256_set1_pd(self.sigma));
+        let (one, zero) = (_mm256_set1_pd(1.0), _mm256_setzero_pd());
+        let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+        let (mut sdm, mut se2, mut srdm) = (zero, zero, zero);
+        let mut pos = _mm256_setzero_si256();
+        let mut mn = _mm256_set1_pd(f64::INFINITY);
+        for j in (0..main).step_by(LANES) {
+            // SAFETY: j + LANES ≤ main ≤ len, the length of all three slices.
+            let (r, i, m) = unsafe {
+                (
+                    _mm256_loadu_pd(er.as_ptr().add(j)),
+                    _mm256_loadu_pd(ei.as_ptr().add(j)),
+                    _mm256_loadu_pd(dm.as_ptr().add(j)),
+                )
+            };
+            let v = _mm256_mul_pd(c, i);
+            let sm = _mm256_mul_pd(sg, m);
+            let (h1, h2) = (_mm256_sub_pd(v, sm), _mm256_add_pd(v, sm));
+            let t = _mm256_div_pd(one, _mm256_mul_pd(h1, h2));
+            let tdm = _mm256_mul_pd(t, m);
+            sdm = _mm256_add_pd(sdm, tdm);
+            se2 = _mm256_add_pd(se2, _mm256_mul_pd(_mm256_mul_pd(t, i), i));
+            srdm = _mm256_add_pd(srdm, _mm256_mul_pd(tdm, r));
+            // a true comparison is the integer −1
+            let up = _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_GT_OQ>(h1, zero));
+            let down = _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LT_OQ>(h2, zero));
+            pos = _mm256_sub_epi64(pos, _mm256_add_epi64(up, down));
+            let a = _mm256_min_pd(_mm256_and_pd(h1, magnitude), _mm256_and_pd(h2, magnitude));
+            mn = _mm256_min_pd(a, mn);
+        }
+        let mut lanes = Lanes::default();
+        // SAFETY: each store writes LANES values into an array of LANES.
+        unsafe {
+            _mm256_storeu_pd(lanes.dm.as_mut_ptr(), sdm);
+            _mm256_storeu_pd(lanes.e2.as_mut_ptr(), se2);
+            _mm256_storeu_pd(lanes.rdm.as_mut_ptr(), srdm);
+            _mm256_storeu_si256(lanes.pos.as_mut_ptr().cast(), pos);
+            _mm256_storeu_pd(lanes.min_abs.as_mut_ptr(), mn);
+        }
+        self.finish(lanes, er, ei, dm, main)
+    }
+
+    /// The kernel's sums over all pairs, `LANES` independent accumulators (fixed order: the
+    /// result does not depend on the machine or on the instructions chosen).
+    fn sums_lanes(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> KernelSums {
+        let len = er.len();
+        assert!(ei.len() == len && dm.len() == len);
+        let main = len - len % LANES;
+        let mut lanes = Lanes::default();
+        for j in (0..main).step_by(LANES) {
             for l in 0..LANES {
-                add(l, self.pair(r[l], i[l], m[l]));
+                lanes.add(l, self.pair(er[j + l], ei[j + l], dm[j + l]));
             }
         }
-        for j in main..len {
-            add(j - main, self.pair(er[j], ei[j], dm[j]));
+        self.finish(lanes, er, ei, dm, main)
+    }
+
+    /// The pairs after the last full step (`main..`) into lanes `0..`, then the lanes summed in
+    /// a fixed order.
+    fn finish(
+        &self,
+        mut lanes: Lanes,
+        er: &[f64],
+        ei: &[f64],
+        dm: &[f64],
+        main: usize,
+    ) -> KernelSums {
+        for j in main..er.len() {
+            lanes.add(j - main, self.pair(er[j], ei[j], dm[j]));
         }
         let total = |x: [f64; LANES]| (x[0] + x[1]) + (x[2] + x[3]);
-        PairSums {
-            q11: total(q11),
-            q12r: total(q12r),
-            q12i: total(q12i),
-            inv: total(inv),
-            pos: pos.iter().sum(),
-            min_abs: mn
+        KernelSums {
+            dm: total(lanes.dm),
+            e2: total(lanes.e2),
+            rdm: total(lanes.rdm),
+            pos: lanes.pos.iter().sum(),
+            min_abs: lanes
+                .min_abs
                 .iter()
                 .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
         }
+    }
+}
+
+/// The accumulators of the count kernel, one per lane.
+struct Lanes {
+    dm: [f64; LANES],
+    e2: [f64; LANES],
+    rdm: [f64; LANES],
+    pos: [u64; LANES],
+    min_abs: [f64; LANES],
+}
+
+impl Default for Lanes {
+    fn default() -> Lanes {
+        Lanes {
+            dm: [0.0; LANES],
+            e2: [0.0; LANES],
+            rdm: [0.0; LANES],
+            pos: [0; LANES],
+            min_abs: [f64::INFINITY; LANES],
+        }
+    }
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn add(&mut self, l: usize, t: KernelSums) {
+        self.dm[l] += t.dm;
+        self.e2[l] += t.e2;
+        self.rdm[l] += t.rdm;
+        self.pos[l] += t.pos;
+        self.min_abs[l] = if t.min_abs < self.min_abs[l] {
+            t.min_abs
+        } else {
+            self.min_abs[l]
+        };
     }
 }
 
@@ -590,22 +704,40 @@ impl StructuredPencil {
         let (l, nf) = (length, n as f64);
         let l2 = l * l;
         let sq = nf.sqrt();
-        // mode eigenvalues in closed form (crate::periodic::mode_closed_forms), accurate at small
-        // θ, and ê_k = F^H e_{N−1} = e^{iθ_k}/√N, for k = 0..=N/2
+        // mode eigenvalues in closed form (crate::periodic::mode_closed_forms, from the half
+        // angle: accurate at small θ) and ê_k = F^H e_{N−1} = e^{iθ_k}/√N, for k = 0..=N/2, all
+        // from one sin_cos of θ_k/2 = πk/N: sin θ = 2 sin(θ/2) cos(θ/2),
+        // cos θ = (cos(θ/2) − sin(θ/2))(cos(θ/2) + sin(θ/2)) (no cancellation). For even N the
+        // half angle of N/2 − k is π/2 − πk/N: its sine and cosine are those of k swapped, so the
+        // sin_cos of k ≤ N/4 serve both.
         let half = n / 2;
-        let (mut er, mut ei) = (Vec::with_capacity(half + 1), Vec::with_capacity(half + 1));
-        let (mut dv, mut dm) = (Vec::with_capacity(half + 1), Vec::with_capacity(half + 1));
+        let (mut er, mut ei) = (vec![0.0; half + 1], vec![0.0; half + 1]);
+        let (mut dv, mut dm) = (vec![0.0; half + 1], vec![0.0; half + 1]);
+        let (vc, isq) = (-(p - 1.0) / (nf * l), 1.0 / sq);
+        let mut set = |k: usize, s: f64, c: f64| {
+            let (sin, cos) = (2.0 * s * c, (c - s) * (c + s));
+            er[k] = cos * isq;
+            ei[k] = sin * isq;
+            if k > 0 {
+                let s2 = s * s;
+                dv[k] = vc * sin;
+                dm[k] = if identity {
+                    4.0 * s2 / l2
+                } else {
+                    l * (1.0 - 2.0 / 3.0 * s2) + 4.0 * w * s2 / l2
+                };
+            }
+        };
+        let even = n % 2 == 0;
         for k in 0..=half {
-            let e = c64::from_polar(1.0 / sq, TAU * k as f64 / nf);
-            er.push(e.re);
-            ei.push(e.im);
-            let (v, m) = if k == 0 {
-                (0.0, 0.0)
-            } else {
-                crate::periodic::mode_closed_forms(n, l, p, w, identity, k)
-            };
-            dv.push(v);
-            dm.push(m);
+            if even && 4 * k > n {
+                break;
+            }
+            let (s, c) = (std::f64::consts::PI * k as f64 / nf).sin_cos();
+            set(k, s, c);
+            if even && 2 * k != half {
+                set(half - k, c, s);
+            }
         }
         // edge vectors (module docs), from the first columns of V and M:
         // a = (s/L²)(N e₀ − 1), s = L(p − 1)/(2N²);
@@ -797,7 +929,7 @@ impl StructuredPencil {
     /// `i v̂_{N−k} = −i v̂_k`, `m̂_{N−k} = m̂_k`, `â_k = â` and `ĝ_k = ĝ⁰ + ĝ¹ ê_k` for `k ≠ 0`),
     /// branch-free with independent accumulators (module docs, "The count kernel"); a shift
     /// with a diagonal entry in `Z` other than `k = 0` and the middle mode `N/2` is counted by
-    /// the general pass [`count_with_zeros`](Self::count_with_zeros).
+    /// the general pass (`count_with_zeros`).
     pub fn count_above(&self, sigma: f64) -> Result<usize, OptimError> {
         match self.fast_capacitance(sigma) {
             Some(c) => self.combine(sigma, c.pos, positive(&c.s, c.m)?),
@@ -813,10 +945,17 @@ impl StructuredPencil {
             return None;
         }
         let (delta, tol) = self.delta_tol(sigma);
+        // the kernel's products d₁d₂ lie in (tol², δ²] = (1e-26 δ², δ²]: normal numbers (no
+        // underflow, no overflow) when δ is within 1e±100; other scales take the general pass
+        if !(delta > 1e-100 && delta < 1e100) {
+            return None;
+        }
         let half = (n - 1) / 2;
-        let t = self
-            .shift(sigma)
-            .sums(&self.er[1..=half], &self.ei[1..=half], &self.dm[1..=half]);
+        let shift = self.shift(sigma);
+        let t = shift.assemble(
+            shift.sums(&self.er[1..=half], &self.ei[1..=half], &self.dm[1..=half]),
+            n,
+        );
         if !(t.min_abs > tol) {
             return None;
         }
@@ -1351,6 +1490,103 @@ impl StructuredPencil {
 mod tests {
     use super::*;
 
+    /// The pair kernel's sums (three dot products and the identities of "The count kernel")
+    /// against the scalar formulas summed term by term with compensation, at shifts around the
+    /// top eigenvalue, far from it, negative, and next to a mode eigenvalue. Both evaluations
+    /// are within rounding of the exact sums in the sense of the first-order bound
+    /// `B = Σ_k n_k (1 + D_k/|d_k|)/|d_k|` (`n_k = X_k²`, `X_k E` or `1` for `q11`, `q12`, `Σ1/d`;
+    /// `X_k = |a| + |σ|(|ĝ⁰| + |ĝ¹||Re ê_k| + |ĝ¹||Im ê_k|)` the size of the parts of `x̂_k`,
+    /// `E = |ê_k|`, `D_k = |v_k| + |σ m̂_k|` that of `d_k`): what perturbing every input and
+    /// intermediate by a relative ε moves the sum by. They must agree within 64ε·B. Away from
+    /// the mode eigenvalues `B ≈ Σ|term|`, so an identity wrong by anything but rounding fails.
+    /// (Near a mode eigenvalue, where `x̂_k` nearly vanishes, `B ≫ Σ|term|` for both formulas:
+    /// `x̂_k` is a difference of O(X_k) parts either way.)
+    #[test]
+    fn pair_kernel_sums_match_the_termwise_sums() {
+        let cases = [
+            (100.0, 1.0, Cost::Dissipation { w: 1.0 }),
+            (0.3, 0.7, Cost::Dissipation { w: 0.0 }),
+            (5.0, 1.3, Cost::Dissipation { w: 10.0 }),
+            (100.0, 1.0, Cost::Identity),
+            (0.0, 2.0, Cost::Dissipation { w: 0.1 }),
+        ];
+        let mut worst = 0.0f64;
+        for n in [3usize, 4, 7, 16, 61, 300, 2001, 100_000] {
+            for (p, l, cost) in cases {
+                let sp = StructuredPencil::new(n, l, PModel::new(p).unwrap(), cost).unwrap();
+                let top = sp.largest_eigenvalues(1).unwrap()[0];
+                let (v1, m1) = sp.modes(1);
+                let near_mode = v1 / m1 * (1.0 + 1e-6);
+                for sigma in [
+                    0.0,
+                    top,
+                    top * (1.0 + 1e-9),
+                    0.37 * top,
+                    -0.8 * top,
+                    3.0 * top,
+                    near_mode,
+                ] {
+                    let half = (n - 1) / 2;
+                    let shift = sp.shift(sigma);
+                    let fast = shift.assemble(
+                        shift.sums(&sp.er[1..=half], &sp.ei[1..=half], &sp.dm[1..=half]),
+                        n,
+                    );
+                    let mut want = [Compensated::default(); 4];
+                    let mut size = [0.0f64; 4];
+                    let (mut pos, mut min_abs) = (0u64, f64::INFINITY);
+                    for k in (1..=half).chain(n - half..n) {
+                        let e = sp.e_hat(k);
+                        let m = sp.modes(k).1;
+                        let d = shift.cvsq * e.im - sigma * m;
+                        let x = x_hat_of(k, e, sigma, sp.a_c, sp.g_c0, sp.g_c1, sp.g_k0);
+                        let c = x.conj() * e / d;
+                        let parts = sp.a_c.abs()
+                            + sigma.abs()
+                                * (sp.g_c0.abs() + sp.g_c1.abs() * (e.re.abs() + e.im.abs()));
+                        let f = (1.0 + ((shift.cvsq * e.im).abs() + (sigma * m).abs()) / d.abs())
+                            / d.abs();
+                        let scale = [parts * parts, parts * e.norm(), parts * e.norm(), 1.0];
+                        let terms = [x.norm_sqr() / d, c.re, c.im, 1.0 / d];
+                        for j in 0..4 {
+                            want[j].add(terms[j]);
+                            size[j] += scale[j] * f;
+                        }
+                        pos += (d > 0.0) as u64;
+                        min_abs = min_abs.min(d.abs());
+                    }
+                    if min_abs <= sp.delta_tol(sigma).1 {
+                        // a zero of the diagonal: the count takes the general pass
+                        assert!(
+                            sp.fast_capacitance(sigma).is_none(),
+                            "N = {n}, σ = {sigma:e}"
+                        );
+                        continue;
+                    }
+                    let got = [fast.q11, fast.q12r, fast.q12i, fast.inv];
+                    for j in 0..4 {
+                        let err = (got[j] - want[j].value()).abs();
+                        // plus the error bound of recursive summation in four lanes
+                        let bound = (64.0 + (half / LANES) as f64) * f64::EPSILON * size[j];
+                        worst = worst
+                            .max(err / (f64::EPSILON * size[j]) / (64.0 + (half / LANES) as f64));
+                        assert!(
+                            err <= bound,
+                            "N = {n}, p = {p}, {cost:?}, σ = {sigma:e}, sum {j}: {:e} against {:e} \
+                             (B = {:e})",
+                            got[j],
+                            want[j].value(),
+                            size[j]
+                        );
+                    }
+                    assert_eq!(fast.pos, pos, "N = {n}, σ = {sigma:e}");
+                    assert_eq!(fast.min_abs, min_abs, "N = {n}, σ = {sigma:e}");
+                }
+            }
+        }
+        eprintln!("pair kernel: worst error / bound = {worst:.3e}");
+    }
+
     /// The count's sums are the same bits whichever instructions compute them: the AVX2 build
     /// of the lane loop against the baseline (SSE2) build, on pseudo-random modes of every
     /// length up to a few lanes past a multiple of four.
@@ -1377,7 +1613,7 @@ mod tests {
             };
             let base = shift.sums_lanes(&er, &ei, &dm);
             let used = shift.sums(&er, &ei, &dm);
-            let bits = |t: PairSums| [t.q11, t.q12r, t.q12i, t.inv, t.min_abs].map(f64::to_bits);
+            let bits = |t: KernelSums| [t.dm, t.e2, t.rdm, t.min_abs].map(f64::to_bits);
             assert_eq!(bits(base), bits(used), "len {len}");
             assert_eq!(base.pos, used.pos, "len {len}");
             #[cfg(target_arch = "x86_64")]
