@@ -244,6 +244,60 @@ fn top_eigenpairs_match_the_dense_solver() {
     }
 }
 
+/// The fused pass of `refine` (strains, normalisation and residual together) gives the vector of
+/// `eigenvector` and the residual of `residual`: at the eigenvalue (both at rounding level) and
+/// at a shift off it by 1e-6 relative, where the residual (~1e-7 of `‖V‖‖e‖`) is the shift's
+/// error and both must agree to 1e-4 relative (the two evaluations round differently, and `Ve`,
+/// `λMe` cancel to the residual; a wrong term would be off by O(1) of it).
+#[test]
+fn the_fused_residual_is_the_residual_of_the_eigenvector() {
+    for n in [3usize, 10, 57, 1000, 2000, 20_000] {
+        for (p, l, cost) in CASES {
+            let sp = StructuredPencil::new(n, l, pmodel(p), cost).unwrap();
+            let top = sp.largest_eigenvalues(1).unwrap()[0];
+            for shift in [top, top * (1.0 + 1e-6)] {
+                let z = sp.fourier_eigenvector(shift).unwrap();
+                // at the eigenvalue: the Rayleigh quotient (what `refine` does)
+                let lambda = if shift == top {
+                    sp.fourier_rayleigh_quotient(&z)
+                } else {
+                    shift
+                };
+                let (e, r) = sp.strains_and_residual(z, lambda).unwrap();
+                let want = sp.eigenvector(shift).unwrap();
+                let diff: f64 = e.iter().zip(&want).map(|(a, b)| (a - b).norm_sqr()).sum();
+                let size: f64 = want.iter().map(|b| b.norm_sqr()).sum();
+                assert!(
+                    diff.sqrt() <= 1e-13 * size.sqrt(),
+                    "N={n} p={p} {cost:?}: vectors differ by {:.1e}",
+                    (diff / size).sqrt()
+                );
+                let r_want = sp.residual(lambda, &want);
+                // (with the identity cost the residual grows like N²ε: 4e-11 at N = 1000,
+                // 5e-10 at 2000; module docs of `structured`, "Accuracy of the eigenvector")
+                let bounded = n <= 1000 || !matches!(cost, Cost::Identity);
+                if shift == top && n <= 2000 && bounded {
+                    assert!(
+                        r <= 1e-10 && r_want <= 1e-10,
+                        "N={n} p={p} {cost:?}: {r:e} {r_want:e}"
+                    );
+                }
+                if shift != top {
+                    assert!(
+                        r > 1e-9,
+                        "N={n} p={p} {cost:?}: residual {r:e} off the eigenvalue"
+                    );
+                }
+                // rounding-level residuals (~1e-15) may differ by any factor; larger ones agree
+                assert!(
+                    (r - r_want).abs() <= 1e-4 * r_want + 1e-14,
+                    "N={n} p={p} {cost:?}: residual {r:e} against {r_want:e}"
+                );
+            }
+        }
+    }
+}
+
 /// The optimal gait of every (A, B) combination is the same with either solver: eigenvalue,
 /// harmonic, moduli and phases, predicted displacement.
 #[test]

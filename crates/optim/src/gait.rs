@@ -353,22 +353,25 @@ impl GaitProblem {
         // eigenvector of (iV, B) has e^H B e = 1, so e^H M e = (2π/T)²: rescale by T/2π.
         let norm = if has_a { 1.0 } else { t / TAU };
         let alpha = (2.0 * c / t).sqrt() * norm;
-        let amplitudes: Vec<c64> = eigen.vector.iter().map(|z| z.conj() * alpha).collect();
         let predicted = TAU * harmonic as f64 * lambda_m * c / t;
-        // |z| without hypot's overflow guard: the amplitudes are O(√c), far from overflow
-        let moduli: Vec<f64> = amplitudes
-            .iter()
-            .map(|z| (z.re * z.re + z.im * z.im).sqrt())
-            .collect();
-        let arg0 = amplitudes[0].arg();
-        let phases: Vec<f64> = amplitudes
-            .iter()
-            .map(|z| wrap_difference(z.arg() - arg0))
-            .collect();
-        let phase_steps: Vec<f64> = phases
-            .windows(2)
-            .map(|w| wrap_difference(w[1] - w[0]))
-            .collect();
+        // one pass: amplitudes, moduli (|z| without hypot's overflow guard: the amplitudes are
+        // O(√c), far from overflow), phases relative to segment 1 and their steps
+        let n = eigen.vector.len();
+        let mut amplitudes = Vec::with_capacity(n);
+        let mut moduli = Vec::with_capacity(n);
+        let mut phases = Vec::with_capacity(n);
+        let mut phase_steps = Vec::with_capacity(n.saturating_sub(1));
+        let arg0 = (eigen.vector[0].conj() * alpha).arg();
+        for (i, z) in eigen.vector.iter().enumerate() {
+            let a = z.conj() * alpha;
+            amplitudes.push(a);
+            moduli.push((a.re * a.re + a.im * a.im).sqrt());
+            let phase = wrap_difference(a.arg() - arg0);
+            if i > 0 {
+                phase_steps.push(wrap_difference(phase - phases[i - 1]));
+            }
+            phases.push(phase);
+        }
         let ipd = ipd_fit(&moduli, &phase_steps);
         OptimalGait {
             eigen,
@@ -416,8 +419,7 @@ impl GaitProblem {
                 };
                 let mut pairs = Vec::with_capacity(k);
                 for l in lams {
-                    let (lambda, e) = sp.refine(l)?;
-                    let residual = sp.residual(lambda, &e);
+                    let (lambda, e, residual) = sp.refine(l)?;
                     pairs.push((lambda, e, residual));
                 }
                 (pairs, next)
@@ -468,27 +470,35 @@ pub struct Band {
 /// steps (phases unwrapped by accumulating the steps from `ϑ_1 = 0`).
 pub fn ipd_fit(moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
     let n = moduli.len();
-    let rho = moduli.iter().sum::<f64>() / n as f64;
-    let mut theta = vec![0.0; n];
-    for i in 1..n {
-        theta[i] = theta[i - 1] + phase_steps[i - 1];
+    let nf = n as f64;
+    // one pass: Σρ, the unwrapped phases and Σϑ
+    let (mut rho_sum, mut theta_sum) = (0.0, 0.0);
+    let mut theta = Vec::with_capacity(n);
+    let mut t = 0.0;
+    for i in 0..n {
+        if i > 0 {
+            t += phase_steps[i - 1];
+        }
+        theta.push(t);
+        rho_sum += moduli[i];
+        theta_sum += t;
     }
-    // regression of θ on the index j = 1..N
-    let js: Vec<f64> = (1..=n).map(|j| j as f64).collect();
-    let jm = js.iter().sum::<f64>() / n as f64;
-    let tm = theta.iter().sum::<f64>() / n as f64;
-    let sxy: f64 = js
+    let rho = rho_sum / nf;
+    // regression of ϑ on the index j = 1..N: mean (N + 1)/2 (exact), Σ(j − j̄)² = N(N² − 1)/12
+    let jm = 0.5 * (nf + 1.0);
+    let tm = theta_sum / nf;
+    let sxy: f64 = theta
         .iter()
-        .zip(&theta)
-        .map(|(j, t)| (j - jm) * (t - tm))
+        .enumerate()
+        .map(|(i, t)| (i as f64 + 1.0 - jm) * (t - tm))
         .sum();
-    let sxx: f64 = js.iter().map(|j| (j - jm) * (j - jm)).sum();
+    let sxx = nf * (nf * nf - 1.0) / 12.0;
     let step = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     let theta0 = tm - step * jm;
     // |ρ_n e^{iϑ_n} − ρ̄ e^{iφ_n}| = |ρ_n − ρ̄ e^{i(φ_n − ϑ_n)}|: one sin_cos per segment
     let relative_errors: Vec<f64> = (0..n)
         .map(|i| {
-            let (s, c) = (js[i] * step + theta0 - theta[i]).sin_cos();
+            let (s, c) = ((i as f64 + 1.0) * step + theta0 - theta[i]).sin_cos();
             let (re, im) = (moduli[i] - rho * c, rho * s);
             (re * re + im * im).sqrt() / moduli[i].max(f64::MIN_POSITIVE)
         })

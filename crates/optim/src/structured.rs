@@ -76,10 +76,15 @@
 //! prefix sums). **Accuracy of the eigenvector:** by the Davis–Kahan theorem the angle to the
 //! exact eigenvector is at most `‖r‖ / (gap·λ_min(M))`-ish; in the `M`-inner product,
 //! `sin∠ ≤ ‖M^{-1/2} r‖ / (λ₁ − λ₂)` with `r = iVe − λ₁Me`, `e^H M e = 1`.
+//! With the cost `G` the residual stays at rounding (1e-15 to 2e-13 up to N = 10⁶). **With the
+//! identity cost it grows like N²ε** (4e-11 at N = 1000, 5e-10 at 2000, 3e-9 at 2·10⁴; a dense
+//! product gives the same residual, so it is the vector's, not the sweep's): the low modes
+//! have `d_k = i v̂_k − λ m̂_k ~ 1/N²`, and `z_k = −(x̂_k y₁ + ê_k y₂)/d_k` is a cancellation of
+//! that size. The eigenvalue (a Rayleigh quotient, error quadratic in the vector's) still
+//! agrees with the dense one to ~1e-13. The residual is reported with every eigenpair.
 
 use crate::OptimError;
 use crate::eigen::Eigenpair;
-use crate::matrices::g_entries;
 use faer::{Mat, MatRef, Side, c64};
 use peristalsis_friction::PModel;
 use rustfft::{Fft, FftPlanner};
@@ -1277,100 +1282,134 @@ impl StructuredPencil {
     /// count's zero crossing can be off by ~1e-12 relative when the capacitance sums cancel
     /// (identity cost at large N), the Rayleigh quotient is not. A refinement that moves the eigenvalue by more than 1e-8 relative means
     /// the two disagree, and is reported.
-    pub fn refine(&self, lambda: f64) -> Result<(f64, Vec<c64>), OptimError> {
+    ///
+    /// Returns the quotient, the eigenvector (`e^H M e = 1`) and its residual
+    /// ([`residual`](Self::residual) at the quotient), the last two from the same two passes
+    /// over the strains ([`strains_and_residual`](Self::strains_and_residual)).
+    pub fn refine(&self, lambda: f64) -> Result<(f64, Vec<c64>, f64), OptimError> {
         let z = self.fourier_eigenvector(lambda)?;
         let rq = self.fourier_rayleigh_quotient(&z);
-        let e = self.to_strains(z)?;
         if !((rq - lambda).abs() <= 1e-8 * lambda.abs()) {
             return Err(OptimError::EigenSolver(format!(
                 "structured solver: bisection gives λ = {lambda}, the Rayleigh quotient of its eigenvector {rq}"
             )));
         }
-        Ok((rq, e))
+        let (e, residual) = self.strains_and_residual(z, rq)?;
+        Ok((rq, e, residual))
     }
 
-    /// `i ↦ (V x)_i`, to be called for `i = 0..N` in order: O(N) in all (prefix sums of `x_j`
-    /// and `j x_j`).
-    fn v_sweep<'a>(&self, x: &'a [c64]) -> impl FnMut(usize) -> c64 + 'a {
-        let nf = self.n as f64;
-        let s = self.v_scale;
+    /// [`to_strains`](Self::to_strains) and [`residual`](Self::residual) of the result at
+    /// `lambda` in two passes after the inverse FFT: the differences `e_i ∝ u_i − u_{i−1}` with
+    /// the totals the products by `V` and `M` start from, then one sweep of both products that
+    /// sums `e^H M e`, `‖iVe − λMe‖²` and `‖e‖²`. The residual is a ratio, the same for `e` and
+    /// any multiple of it, so it is taken before the normalisation.
+    pub fn strains_and_residual(
+        &self,
+        mut e: Vec<c64>,
+        lambda: f64,
+    ) -> Result<(Vec<c64>, f64), OptimError> {
+        inverse_fft(&mut e);
         let zero = c64::new(0.0, 0.0);
-        // suffix sums over j > i of x_j and j x_j; prefix sums over j < i
-        let (mut suf0, mut suf1) = (zero, zero);
-        for (j, xj) in x.iter().enumerate() {
-            suf0 += xj;
-            suf1 += xj * j as f64;
+        let (mut prev, mut t0, mut t1) = (zero, zero, zero);
+        for (j, v) in e.iter_mut().enumerate() {
+            // L e = J (√N u) up to the factor: e_j ∝ u_j − u_{j−1}
+            let u = *v;
+            let d = u - prev;
+            prev = u;
+            *v = d;
+            t0 += d;
+            t1 += d * j as f64;
         }
-        let (mut pre0, mut pre1) = (zero, zero);
-        move |i| {
-            suf0 -= x[i];
-            suf1 -= x[i] * i as f64;
-            let fi = i as f64;
-            // Σ_{j>i} s(N + i − j) x_j − Σ_{j<i} s(N + j − i) x_j
-            let out = (suf0 * (nf + fi) - suf1) * s - (pre0 * (nf - fi) + pre1) * s;
-            pre0 += x[i];
-            pre1 += x[i] * fi;
-            out
+        let (mut norm, mut r2, mut en2) = (0.0, 0.0, 0.0);
+        self.sweep(&e, (t0, t1), |i, vi, mi| {
+            let x = e[i];
+            norm += (x.conj() * mi).re;
+            r2 += (c64::new(0.0, 1.0) * vi - mi * lambda).norm_sqr();
+            en2 += x.norm_sqr();
+        });
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(OptimError::EigenSolver(
+                "the structured eigenvector vanished".into(),
+            ));
         }
+        let scale = 1.0 / norm.sqrt();
+        for v in &mut e {
+            *v *= scale;
+        }
+        let residual = r2.sqrt() / (self.v_frobenius() * en2.sqrt()).max(f64::MIN_POSITIVE);
+        Ok((e, residual))
     }
 
-    /// `i ↦ (M x)_i`, to be called for `i = 0..N` in order: `G` is `c f(min) h(max)` off the
-    /// diagonal, `f(i) = 2i + 1`, `h(j) = 2N − 2j − 1` (0-based), `c = L³/(4N)`, plus its own
-    /// diagonal (prefix and suffix sums).
-    fn cost_sweep<'a>(&self, x: &'a [c64]) -> impl FnMut(usize) -> c64 + 'a {
+    /// The totals `Σ x_j` and `Σ j x_j` (summed in index order) that
+    /// [`sweep`](Self::sweep) starts from.
+    fn totals(x: &[c64]) -> (c64, c64) {
+        let zero = c64::new(0.0, 0.0);
+        x.iter()
+            .enumerate()
+            .fold((zero, zero), |(t0, t1), (j, xj)| {
+                (t0 + xj, t1 + xj * j as f64)
+            })
+    }
+
+    /// `out(i, (Vx)_i, (Mx)_i)` for `i = 0..N` in order, in O(N), from the totals
+    /// `T₀ = Σ x_j`, `T₁ = Σ j x_j` and the prefix sums `P₀ = Σ_{j<i} x_j`, `P₁ = Σ_{j<i} j x_j`
+    /// (0-based). `V_ij = s(N + i − j)` for `i < j` and `V` skew, so
+    /// `(Vx)_i = s[(N + i)(T₀ − P₀ − x_i) − (T₁ − P₁ − i x_i) − (N − i)P₀ − P₁]
+    ///        = s[(N + i)T₀ − T₁ − N x_i − 2N P₀]`.
+    /// `G` is `c f(min) h(max)` off the diagonal (`f(a) = 2a + 1`, `h(b) = 2N − 2b − 1`,
+    /// `c = L³/(4N)`) plus its diagonal `g_ii = (L³/(12N))(4N(3i + 1) − 3(2i + 1)²) + w`, so with
+    /// `Σ_{j<i} f(j)x_j = 2P₁ + P₀` and `Σ_{j>i} h(j)x_j = (2N − 1)(T₀ − P₀ − x_i) − 2(T₁ − P₁ − i x_i)`
+    /// both products need only `P₀` and `P₁`.
+    fn sweep(&self, x: &[c64], (t0, t1): (c64, c64), mut out: impl FnMut(usize, c64, c64)) {
         let n = self.n;
+        let nf = n as f64;
+        let s = self.v_scale;
         let (w, identity) = match self.cost {
             Cost::Identity => (0.0, true),
             Cost::Dissipation { w } => (w, false),
         };
-        let g = g_entries(n, self.length, w).expect("validated in new");
-        let nf = n as f64;
-        let c = self.length.powi(3) / (4.0 * nf);
-        let f = |i: usize| 2.0 * i as f64 + 1.0;
-        let h = move |j: usize| 2.0 * nf - 2.0 * j as f64 - 1.0;
+        let l3 = self.length.powi(3);
+        let (c, cd) = (l3 / (4.0 * nf), l3 / (12.0 * nf));
         let zero = c64::new(0.0, 0.0);
-        let mut suf: c64 = if identity {
-            zero
-        } else {
-            x.iter().enumerate().map(|(j, xj)| xj * h(j)).sum()
-        };
-        let mut pre = zero;
-        move |i| {
-            if identity {
-                return x[i];
-            }
-            suf -= x[i] * h(i);
-            let out = (pre * h(i) + suf * f(i)) * c + x[i] * g(i, i);
-            pre += x[i] * f(i);
-            out
+        let (mut p0, mut p1) = (zero, zero);
+        for (i, &xi) in x.iter().enumerate().take(n) {
+            let fi = i as f64;
+            let v = (t0 * (nf + fi) - t1 - xi * nf - p0 * (2.0 * nf)) * s;
+            let m = if identity {
+                xi
+            } else {
+                let pf = p1 * 2.0 + p0;
+                let sh = (t0 - p0 - xi) * (2.0 * nf - 1.0) - (t1 - p1 - xi * fi) * 2.0;
+                let f = 2.0 * fi + 1.0;
+                let gii = cd * (4.0 * nf * (3.0 * fi + 1.0) - 3.0 * f * f) + w;
+                (pf * (2.0 * nf - f) + sh * f) * c + xi * gii
+            };
+            out(i, v, m);
+            p0 += xi;
+            p1 += xi * fi;
         }
     }
 
-    /// `out(i, (Vx)_i, (Mx)_i)` for `i = 0..N` in order, in O(N).
-    fn for_each_v_and_cost(&self, x: &[c64], mut out: impl FnMut(usize, c64, c64)) {
-        let (mut v, mut m) = (self.v_sweep(x), self.cost_sweep(x));
-        for i in 0..self.n {
-            out(i, v(i), m(i));
-        }
-    }
-
-    /// `V x` in O(N) (prefix sums of `x_j` and `j x_j`).
+    /// `V x` in O(N) (prefix sums, see `sweep`).
     pub fn apply_v(&self, x: &[c64]) -> Vec<c64> {
-        let mut v = self.v_sweep(x);
-        (0..self.n).map(&mut v).collect()
+        let mut out = Vec::with_capacity(self.n);
+        self.sweep(x, Self::totals(x), |_, v, _| out.push(v));
+        out
     }
 
     /// `M x` in O(N): `G` is `c f(min) h(max)` off the diagonal, `f(i) = 2i + 1`,
     /// `h(j) = 2N − 2j − 1` (0-based), `c = L³/(4N)`, plus its own diagonal.
     pub fn apply_cost(&self, x: &[c64]) -> Vec<c64> {
-        let mut m = self.cost_sweep(x);
-        (0..self.n).map(&mut m).collect()
+        let mut out = Vec::with_capacity(self.n);
+        self.sweep(x, Self::totals(x), |_, _, m| out.push(m));
+        out
     }
 
     /// `x^H M x` in O(N) without storing `M x`.
     fn cost_form(&self, x: &[c64]) -> f64 {
-        let mut m = self.cost_sweep(x);
-        (0..self.n).map(|i| (x[i].conj() * m(i)).re).sum()
+        let mut sum = 0.0;
+        self.sweep(x, Self::totals(x), |i, _, m| sum += (x[i].conj() * m).re);
+        sum
     }
 
     /// `‖V‖_F = s √2 · N(N − 1)/2` (closed form: `N − d` pairs at distance `d`, each `s(N − d)`).
@@ -1382,7 +1421,7 @@ impl StructuredPencil {
     /// `‖iVe − λMe‖ / (‖V‖_F ‖e‖)` in O(N), without storing `Ve` or `Me`.
     pub fn residual(&self, lambda: f64, e: &[c64]) -> f64 {
         let mut r2 = 0.0;
-        self.for_each_v_and_cost(e, |_, v, m| {
+        self.sweep(e, Self::totals(e), |_, v, m| {
             r2 += (c64::new(0.0, 1.0) * v - m * lambda).norm_sqr()
         });
         let r = r2.sqrt();
@@ -1474,8 +1513,7 @@ impl StructuredPencil {
         if relative_gap <= STRUCTURED_DEGENERACY_TOLERANCE {
             return Err(OptimError::DegenerateEigenspace { lambda, second });
         }
-        let (lambda, vector) = self.refine(lambda)?;
-        let residual = self.residual(lambda, &vector);
+        let (lambda, vector, residual) = self.refine(lambda)?;
         Ok(Eigenpair {
             lambda,
             vector,
