@@ -2,29 +2,10 @@
 //! animated motion against `peristalsis simulate`, and bad input (clear message, non-zero
 //! exit, no file written).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{fails_with, ok, root};
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_peristalsis"))
-        .args(args)
-        .output()
-        .expect("spawn peristalsis")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::path::Path;
 
 fn fig7() -> String {
     root()
@@ -352,16 +333,6 @@ fn the_animation_moves_as_the_dynamics() {
             .iter()
             .fold((f64::INFINITY, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
         assert!(hi - lo < 0.02, "height · √(1 + ε) from {lo} to {hi}");
-    }
-}
-
-fn fails_with(args: &[&str], needles: &[&str]) {
-    let out = run(args);
-    assert!(!out.status.success(), "{args:?} should fail");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: message lacks `{n}`: {err}");
     }
 }
 

@@ -2,52 +2,11 @@
 //! the returned coefficients re-evaluated independently (eq. 11 and the friction power written
 //! out here, and through `load-curve --coefficients-json`), scenarios and sweeps, bad input.
 
+mod common;
+use common::{fails_with, json, num, root, run};
+
 use serde_json::Value;
 use std::f64::consts::TAU;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_peristalsis"))
-        .args(args)
-        .output()
-        .expect("spawn peristalsis")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
-}
-
-fn num(v: &Value, key: &str) -> f64 {
-    v[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("{key} missing in {v}"))
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn fails_with(args: &[&str], needles: &[&str]) {
-    let out = run(args);
-    assert!(!out.status.success(), "{args:?} should fail");
-    let err = String::from_utf8_lossy(&out.stderr);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    assert!(
-        !stdout.contains("NaN") && !stdout.contains("null"),
-        "{args:?}: {stdout}"
-    );
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: message lacks `{n}`: {err}");
-    }
-}
 
 const BASE: [&str; 12] = [
     "optimize",

@@ -3,21 +3,22 @@
 //! left alone, the bytes do not depend on the thread count, and bad options are refused.
 //! Spot checks compare the figures' data with values computed here or by other subcommands.
 
+mod common;
+use common::root;
+
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
+/// Runs the binary in the workspace root (where `reproduce` looks for nothing but writes `out/`
+/// by default).
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_peristalsis"))
+    common::bin()
         .args(args)
         .current_dir(root())
         .output()
         .expect("spawn peristalsis")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// The figures: file stem and the CSV columns each must have.
