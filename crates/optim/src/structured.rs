@@ -79,10 +79,14 @@
 //! `sin∠ ≤ ‖M^{-1/2} r‖ / (λ₁ − λ₂)` with `r = iVe − λ₁Me`, `e^H M e = 1`.
 //! With the cost `G` the residual stays at rounding (1e-15 to 2e-13 up to N = 10⁶). **With the
 //! identity cost it grows like N²ε** (4e-11 at N = 1000, 5e-10 at 2000, 3e-9 at 2·10⁴; a dense
-//! product gives the same residual, so it is the vector's, not the sweep's): the low modes
-//! have `d_k = i v̂_k − λ m̂_k ~ 1/N²`, and `z_k = −(x̂_k y₁ + ê_k y₂)/d_k` is a cancellation of
-//! that size. The eigenvalue (a Rayleigh quotient, error quadratic in the vector's) still
-//! agrees with the dense one to ~1e-13. The residual is reported with every eigenpair.
+//! product gives the same residual, so it is the vector's, not the sweep's). That optimum is
+//! a near-uniform contraction (`e_i` ≈ 0.017–0.026 at N = 2000, a smooth residual of the same
+//! shape): `u` is a ramp, and its Fourier coefficients are dominated by the constant mode and
+//! decay like `1/k` (`|z_0|`, `|z_{N−1}|`, `|z_1|` = 0.79, 0.54, 0.15 of `‖z‖`), so `e = J F z`
+//! is a small difference of large parts. Not cures, measured: differencing in Fourier space,
+//! two steps of inverse iteration on `S`, moving the modes with small `|d_k|` into `Z`. The
+//! eigenvalue (a Rayleigh quotient, error quadratic in the vector's) still agrees with the dense
+//! one to ~1e-13; the residual is reported with every eigenpair.
 
 use crate::OptimError;
 use crate::eigen::Eigenpair;
@@ -1299,7 +1303,7 @@ impl StructuredPencil {
         Ok((rq, e, residual))
     }
 
-    /// [`to_strains`](Self::to_strains) and [`residual`](Self::residual) of the result at
+    /// The strains of `eigenvector` (`e = J F z`, `e^H M e = 1`) and their [`residual`](Self::residual) at
     /// `lambda` in two passes after the inverse FFT: the differences `e_i ∝ u_i − u_{i−1}` with
     /// the totals the products by `V` and `M` start from, then one sweep of both products that
     /// sums `e^H M e`, `‖iVe − λMe‖²` and `‖e‖²`. The residual is a ratio, the same for `e` and
