@@ -8,7 +8,9 @@ W = [x, e], x = F^H(i a - s g), e = F^H e_{N-1}. The number of eigenvalues above
 #{k not in Z : d_k(s) > 0} + pi(S(s)) - 1 with the small capacitance matrix
 S = -Gamma^-1 - W^H D~^-1 W (Haynsworth inertia additivity; Z = the vanishing diagonal entries,
 k = 0 included, moved into the low-rank part). As in the Rust code:
-- count_above(s): one vectorised pass over the modes, paired k <-> N - k;
+- count_above(s): the pair kernel of the Rust count, paired k <-> N - k: one reciprocal
+  t = 1/(h1 h2) per pair and three dot products, the sums of S following by exact identities
+  (--termwise-count: the previous count, four terms per mode formed one by one);
 - bisection on the count for the top two eigenvalues (an upper bound doubled from the periodic
   estimate, brackets shared between the two bisections, stop at 2 eps relative);
 - eigenvector from the kernel of S(lambda) and one inverse FFT, e = J u, e^H G e = 1 (one
@@ -29,6 +31,7 @@ scipy.linalg.eigh(1j*V, G) at N = 1000 with the matrices of benches/scipy_gait.p
 from it), best of 3, in a child process with OpenBLAS on both cores.
 
 Usage: python3 benches/numpy_structured.py [--rust FILE] [--sizes N,N,...] [--no-scipy]
+       [--plain-kernel] [--termwise-count]
 With --rust FILE (the stderr of `cargo bench --bench structured`, lines
 `structured: N=... lambda=... bisected=...`) the Rust eigenvalues are compared with NumPy's."""
 import argparse

@@ -83,7 +83,9 @@
 //! a near-uniform contraction (`e_i` ≈ 0.017–0.026 at N = 2000, a smooth residual of the same
 //! shape): `u` is a ramp, and its Fourier coefficients are dominated by the constant mode and
 //! decay like `1/k` (`|z_0|`, `|z_{N−1}|`, `|z_1|` = 0.79, 0.54, 0.15 of `‖z‖`), so `e = J F z`
-//! is a small difference of large parts. Not cures, measured: differencing in Fourier space,
+//! is a small difference of large parts (at N = 2000 the vector is within an angle of ~4e-8
+//! of the dense eigenvector; computing it at the dense λ instead of the bisected one changes
+//! its residual only between 1.5e-10 and 3.3e-10). Not cures, measured: differencing in Fourier space,
 //! two steps of inverse iteration on `S`, moving the modes with small `|d_k|` into `Z`. The
 //! eigenvalue (a Rayleigh quotient, error quadratic in the vector's) still agrees with the dense
 //! one to ~1e-13; the residual is reported with every eigenpair.
