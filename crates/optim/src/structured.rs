@@ -55,8 +55,10 @@
 //! chosen at run time (LLVM would keep the division scalar): the same IEEE operations on the
 //! same lanes in the same order (Rust never fuses a multiply and an add), hence the same bits
 //! as the baseline build (unit test). It runs at 0.63–0.69 ns per pair with AVX2 at N = 10⁴–10⁵
-//! (~2 cycles, the divider's throughput; 0.85 ns at 10⁶, where the 12 MB it streams leave the
-//! cache), where the term-by-term loop took 1.6–1.8 ns (`benches/README.md`).
+//! (~2 cycles: one division and ~5 other vector operations per pair, both near their
+//! throughput, and halving the divisions did not make it faster; 0.85 ns at 10⁶, where the 12 MB
+//! it streams leave the cache), where the term-by-term loop took 1.6–1.8 ns
+//! (`benches/README.md`).
 //!
 //! **Inertia of the capacitance matrix.** `π(S)` comes from a Bunch–Kaufman LDL^H factorisation
 //! of `S` equilibrated by powers of two (exact; `S` is strongly graded, diagonal ~5 and ~5·10⁹
