@@ -245,7 +245,8 @@ fn top_eigenpairs_match_the_dense_solver() {
 }
 
 /// The fused pass of `refine` (strains, normalisation and residual together) gives the vector of
-/// `eigenvector` and the residual of `residual`: at the eigenvalue (both at rounding level) and
+/// `eigenvector` (which uses the same pass, so this part guards the call sites) and the residual
+/// of the separate `residual` sweep: at the eigenvalue (both at rounding level) and
 /// at a shift off it by 1e-6 relative, where the residual (~1e-7 of `‖V‖‖e‖`) is the shift's
 /// error and both must agree to 1e-4 relative (the two evaluations round differently, and `Ve`,
 /// `λMe` cancel to the residual; a wrong term would be off by O(1) of it).

@@ -533,8 +533,8 @@ impl CountShift {
         }
     }
 
-    /// The pair sums of `S(σ)` from the kernel's three sums over `npairs` pairs (`N` modes in
-    /// all), by the identities of the module docs ("The count kernel").
+    /// The pair sums of `S(σ)` from the kernel's three sums over the pairs of `N` modes, by the
+    /// identities of the module docs ("The count kernel").
     fn assemble(&self, k: KernelSums, n: usize) -> PairSums {
         let (sigma, c, a, g0, g1) = (self.sigma, self.cvsq, self.a_c, self.g0r, self.g1r);
         let nf = n as f64;
@@ -1101,7 +1101,7 @@ impl StructuredPencil {
     /// The eigenvector for the eigenvalue `lambda` (ε-coordinates, `e^H M e = 1`).
     pub fn eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
         let z = self.fourier_eigenvector(lambda)?;
-        self.to_strains(z)
+        Ok(self.strains_and_residual(z, lambda)?.0)
     }
 
     /// The eigenvector in Fourier coordinates of `u` (`u = F z`): `z = −D̃⁻¹ W y`, `S(λ) y = 0`.
@@ -1198,31 +1198,6 @@ impl StructuredPencil {
         out
     }
 
-    /// `e = J F z`, normalised `e^H M e = 1` (in place). The factors `1/√N` of `F` and `1/L`
-    /// of `J` are left out: the normalisation removes them.
-    fn to_strains(&self, mut e: Vec<c64>) -> Result<Vec<c64>, OptimError> {
-        // √N u = √N F z: the unnormalised inverse transform
-        inverse_fft(&mut e);
-        // L e = J (√N u) ... up to the factor, e_i ∝ u_i − u_{i−1}
-        let mut prev = c64::new(0.0, 0.0);
-        for v in e.iter_mut() {
-            let u = *v;
-            *v = u - prev;
-            prev = u;
-        }
-        let norm = self.cost_form(&e);
-        if !(norm > 0.0 && norm.is_finite()) {
-            return Err(OptimError::EigenSolver(
-                "the structured eigenvector vanished".into(),
-            ));
-        }
-        let scale = 1.0 / norm.sqrt();
-        for v in &mut e {
-            *v *= scale;
-        }
-        Ok(e)
-    }
-
     /// The Rayleigh quotient in Fourier coordinates, `z^H (D_V + i(âê^H − êâ^H)) z /
     /// z^H (D_M + ĝê^H + êĝ^H) z = (Σ iv̂_k|z_k|² − 2 Im(conj(â^H z) ê^H z)) / (Σ m̂_k|z_k|² +
     /// 2 Re(conj(ĝ^H z) ê^H z))`, with `â^H z = â Σ_{k≥1} z_k` and
@@ -1307,8 +1282,8 @@ impl StructuredPencil {
         Ok((rq, e, residual))
     }
 
-    /// The strains of `eigenvector` (`e = J F z`, `e^H M e = 1`) and their [`residual`](Self::residual) at
-    /// `lambda` in two passes after the inverse FFT: the differences `e_i ∝ u_i − u_{i−1}` with
+    /// The strains `e = J F z` of the Fourier eigenvector `z`, normalised `e^H M e = 1`, and
+    /// their [`residual`](Self::residual) at `lambda`, in two passes after the inverse FFT: the differences `e_i ∝ u_i − u_{i−1}` with
     /// the totals the products by `V` and `M` start from, then one sweep of both products that
     /// sums `e^H M e`, `‖iVe − λMe‖²` and `‖e‖²`. The residual is a ratio, the same for `e` and
     /// any multiple of it, so it is taken before the normalisation.
@@ -1412,13 +1387,6 @@ impl StructuredPencil {
         let mut out = Vec::with_capacity(self.n);
         self.sweep(x, Self::totals(x), |_, _, m| out.push(m));
         out
-    }
-
-    /// `x^H M x` in O(N) without storing `M x`.
-    fn cost_form(&self, x: &[c64]) -> f64 {
-        let mut sum = 0.0;
-        self.sweep(x, Self::totals(x), |i, _, m| sum += (x[i].conj() * m).re);
-        sum
     }
 
     /// `‖V‖_F = s √2 · N(N − 1)/2` (closed form: `N − d` pairs at distance `d`, each `s(N − d)`).
