@@ -98,7 +98,7 @@ class StructuredPencil:
         half = (n - 1) // 2
         kk = np.arange(1, half + 1)
         er, ei = self.e_hat.real[kk], self.e_hat.imag[kk]
-        cdv = self.cv * sq * ei
+        cdv = dv[kk]
         idx = [kk, n - kk]
         c_er, c_ei, c_dv, c_dm = [er, er], [ei, -ei], [cdv, -cdv], [dm[kk], dm[kk]]
         if n % 2 == 0:
@@ -111,13 +111,20 @@ class StructuredPencil:
         self.c_k = np.concatenate(idx)
         self.c_er, self.c_ei = np.concatenate(c_er), np.concatenate(c_ei)
         self.c_dv, self.c_dm = np.concatenate(c_dv), np.concatenate(c_dm)
+        # r of the paired modes (r_{N-k} = -r_k), the diagonal being m (r - sigma)
+        self.c_r = np.divide(self.c_dv, self.c_dm, out=np.zeros_like(self.c_dv),
+                             where=self.c_dm > 0.0)
         # x = i â − σ ĝ = −σ c1 + i (a_c − σ c2) with c1 = ĝ⁰ + ĝ¹ Re ê, c2 = ĝ¹ Im ê
         self.c_c1 = self.g_c0 + self.g_c1 * self.c_er
         self.c_c2 = self.g_c1 * self.c_ei
-        # the pair kernel of count_above (the Rust count): the stored modes k = 1..half with
-        # v_k = C Im ê_k (C = cv sqrt(N)), and the sigma-free factors of its three sums
-        self.p_v, self.p_dm = cdv, dm[kk]
-        self.p_e2, self.p_rdm = ei * ei, dm[kk] * er
+        # the diagonal of every count and eigenvector, d_k = m_k (r_k - sigma) with
+        # r_k = i v_k / m_k (0 at k = 0), as in the Rust code
+        self.r = np.divide(dv, dm, out=np.zeros(n), where=dm > 0.0)
+        # the pair kernel of count_above (the Rust count): the stored modes k = 1..half and the
+        # sigma-free factors of its three sums, rho = |r|, w = 1/m, c = Re(e)/m
+        self.p_rho = np.abs(self.r[kk])
+        self.p_w = 1.0 / dm[kk]
+        self.p_c = er / dm[kk]
         self.cvsq = self.cv * sq
 
     def _delta_tol(self, sigma):
@@ -132,7 +139,7 @@ class StructuredPencil:
             s[2 + c, 0] = np.conj(s[0, 2 + c])
             s[1, 2 + c] = -np.conj(self.e_hat[k]) / delta
             s[2 + c, 1] = np.conj(s[1, 2 + c])
-            dk = self.dv[k] - sigma * self.dm[k]
+            dk = self.dm[k] * (self.r[k] - sigma)
             s[2 + c, 2 + c] = 1.0 / (delta - dk) - 1.0 / delta
 
     def _x(self, k, sigma):
@@ -140,26 +147,30 @@ class StructuredPencil:
 
     def count_above(self, sigma):
         """Number of eigenvalues of the pencil greater than sigma, in O(N): the pair kernel of
-        the Rust count (StructuredPencil::count_above). Per pair (k, N - k) with
-        h1 = v - sigma m = d_k, h2 = v + sigma m = -d_{N-k}, t = 1/(h1 h2), the pair's terms of
-        S(sigma) are combinations of t m, t (Im e)^2 and t Re(e) m (structured.rs module docs),
-        so the pass is three dot products; shifts on a zero of the diagonal (or of an extreme
-        scale) take the term-by-term pass."""
+        the Rust count (StructuredPencil::count_above). Per pair (k, N - k),
+        d_k d_{N-k} = -m^2 x with x = (rho - |sigma|)(rho + |sigma|), y = 1/x, the pair's terms
+        of S(sigma) are combinations of w y, rho^2 y and c y (structured.rs module docs), so the
+        pass is three dot products; shifts on a zero of the diagonal (or of an extreme scale)
+        take the term-by-term pass."""
         if self.termwise:
             return self.count_termwise(sigma)
         n = self.n
         delta, tol = self._delta_tol(sigma)
         if not (1e-100 < delta < 1e100):
             return self.count_termwise(sigma)
-        sm = sigma * self.p_dm
-        h1 = self.p_v - sm
-        h2 = self.p_v + sm
-        if n > 2 and min(np.abs(h1).min(), np.abs(h2).min()) <= tol:
+        sa = abs(sigma)
+        lo = self.p_rho - sa
+        # |d| = m |rho - |sigma|| for the smaller of the pair
+        if n > 2 and (np.abs(lo) - tol * self.p_w).min() <= 0.0:
             return self.count_termwise(sigma)
-        pos = int(np.count_nonzero(h1 > 0.0)) + int(np.count_nonzero(h2 < 0.0))
-        t = 1.0 / (h1 * h2)
-        tdm, te2, trdm = np.dot(t, self.p_dm), np.dot(t, self.p_e2), np.dot(t, self.p_rdm)
+        x = lo * (self.p_rho + sa)
+        neg = int(np.count_nonzero(x < 0.0))
+        pairs = len(x)
+        pos = pairs + neg if sigma < 0.0 else pairs - neg
+        y = 1.0 / x
         c, a, g0, g1, nf = self.cvsq, self.a_c, self.g_c0, self.g_c1, float(n)
+        tdm, trdm = np.dot(y, self.p_w), np.dot(y, self.p_c)
+        te2 = np.dot(y, self.p_rho * self.p_rho) / (c * c)
         s2 = sigma * sigma
         k1 = s2 * (g0 * g0 + g1 * g1 / nf) + a * a
         q11 = 2.0 * sigma * (k1 * tdm + 2.0 * s2 * g0 * g1 * trdm - 2.0 * a * g1 * c * te2)
@@ -169,7 +180,7 @@ class StructuredPencil:
         z = [0]
         if n % 2 == 0:
             h = n // 2
-            d = self.dv[h] - sigma * self.dm[h]
+            d = self.dm[h] * (self.r[h] - sigma)
             if abs(d) <= tol:
                 z.append(h)
                 d = delta
@@ -189,7 +200,7 @@ class StructuredPencil:
         --termwise-count times)."""
         n = self.n
         delta, tol = self._delta_tol(sigma)
-        d = self.c_dv - sigma * self.c_dm
+        d = self.c_dm * (self.c_r - sigma)
         zmask = np.abs(d) <= tol
         pos = int(np.count_nonzero(d > 0.0))
         if zmask.any():
@@ -272,7 +283,7 @@ class StructuredPencil:
     def fourier_eigenvector(self, lam):
         """The eigenvector in Fourier coordinates of u (u = F z): z = -D~^-1 W y, S(lam) y = 0."""
         delta, tol = self._delta_tol(lam)
-        d = self.dv - lam * self.dm
+        d = self.dm * (self.r - lam)
         zmask = np.abs(d) <= tol
         zmask[0] = True
         d = np.where(zmask, delta, d)

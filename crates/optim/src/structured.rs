@@ -131,8 +131,13 @@ pub struct StructuredPencil {
     ei: Vec<f64>,
     dv: Vec<f64>,
     dm: Vec<f64>,
+    /// `r_k = i v̂_k/m̂_k` (0 where `m̂_k = 0`): the diagonal of every count and eigenvector is
+    /// `d_k = m̂_k(r_k − σ)`, `d_{N−k} = −m̂_k(r_k + σ)` (module docs, "The count kernel").
+    r: Vec<f64>,
     dv_max: f64,
     dm_max: f64,
+    /// What each count streams: the σ-free factors of the pairs.
+    pairs: PairFactors,
     /// The edge vectors `a = (s/L²)(N e₀ − 1)`, `g = β 1 + (g₀ − β) e₀ + (g_{N−1} − β) e_{N−1}`:
     /// `−s/L²`, `Ns/L²`, `β`, `g₀`, `g_{N−1}`.
     a_rest: f64,
@@ -472,6 +477,11 @@ struct FastCapacitance {
 /// The constants of the count at one shift (see [`StructuredPencil::count_above`]).
 struct CountShift {
     sigma: f64,
+    /// `σ²`.
+    s2: f64,
+    /// `|σ|` and the tolerance of a zero of the diagonal: what the kernel depends on.
+    sabs: f64,
+    tol: f64,
     /// `cv √N`: `i v̂_k = cv √N Im ê_k`.
     cvsq: f64,
     a_c: f64,
@@ -481,20 +491,42 @@ struct CountShift {
     sg1: f64,
 }
 
-/// The three sums of the count kernel over the mode pairs `(k, N − k)`,
-/// `t_k = 1/((v_k − σm̂_k)(v_k + σm̂_k))` with `v_k = i v̂_k = C Im ê_k`:
-/// `Σ t m̂`, `Σ t (Im ê)²`, `Σ t Re ê m̂`; the number of positive `d` and the smallest `|d|`.
-#[derive(Clone, Copy)]
+/// The σ-free factors of the count kernel for the stored pairs `k = 1..=⌊(N−1)/2⌋` (module
+/// docs, "The count kernel"): `ρ_k = |i v̂_k/m̂_k|`, `w_k = 1/m̂_k`, `c_k = Re ê_k/m̂_k`.
+#[derive(Debug, Clone)]
+struct PairFactors {
+    rho: Vec<f64>,
+    w: Vec<f64>,
+    c: Vec<f64>,
+}
+
+impl PairFactors {
+    /// From `Re ê_k`, `r_k`, `m̂_k` of the stored modes, for the pairs `k = 1..=pairs`.
+    fn new(er: &[f64], r: &[f64], dm: &[f64], pairs: usize) -> PairFactors {
+        let ks = 1..=pairs;
+        PairFactors {
+            rho: r[ks.clone()].iter().map(|r| r.abs()).collect(),
+            w: ks.clone().map(|k| 1.0 / dm[k]).collect(),
+            c: ks.map(|k| er[k] / dm[k]).collect(),
+        }
+    }
+}
+
+/// The kernel's sums over the mode pairs, `x_k = (ρ_k − |σ|)(ρ_k + |σ|)`, `y_k = 1/x_k`:
+/// `Σ w y`, `Σ ρ² y`, `Σ c y`, the number of negative `x_k` and the smallest
+/// `|ρ_k − |σ|| − tol w_k` (`≤ 0` where a diagonal entry `m̂_k|ρ_k − |σ||` is within `tol` of
+/// zero).
+#[derive(Clone, Copy, Debug)]
 struct KernelSums {
-    dm: f64,
-    e2: f64,
-    rdm: f64,
-    pos: u64,
-    min_abs: f64,
+    w: f64,
+    q: f64,
+    c: f64,
+    neg: u64,
+    min_gap: f64,
 }
 
 /// The sums over the pairs that enter `S(σ)` (`q11 = Σ|x̂_k|²/d_k`, `q12 = Σ conj(x̂_k) ê_k/d_k`,
-/// `Σ 1/d_k`), the number of positive `d_k` and the smallest `|d_k|`.
+/// `Σ 1/d_k`) and the number of positive `d_k`.
 #[derive(Clone, Copy)]
 struct PairSums {
     q11: f64,
@@ -502,11 +534,10 @@ struct PairSums {
     q12i: f64,
     inv: f64,
     pos: u64,
-    min_abs: f64,
 }
 
-/// Independent accumulators of the count loop: four pairs per step, each lane its own sums
-/// (no dependency between lanes, so the compiler keeps them in SIMD registers).
+/// Independent accumulators of the portable count loop: four pairs per step, each lane its
+/// own sums (no dependency between lanes, so the compiler keeps them in SIMD registers).
 const LANES: usize = 4;
 const _: () = assert!(
     LANES == 4,
@@ -514,121 +545,226 @@ const _: () = assert!(
 );
 
 impl CountShift {
-    /// The terms of the pair `k`, `N − k` from `Re ê`, `Im ê`, `m̂` of `k` (module docs, "The
-    /// count kernel"): `h₁ = v − σm̂ = d_k`, `h₂ = v + σm̂ = −d_{N−k}`, `t = 1/(h₁h₂)`.
+    /// The terms of the pair `k`, `N − k` (module docs, "The count kernel"):
+    /// `x = (ρ − |σ|)(ρ + |σ|) = h₁h₂/m̂_k²`, `y = 1/x`; the smaller of `|h₁|`, `|h₂|` is
+    /// `m̂|ρ − |σ||`.
     #[inline(always)]
-    fn pair(&self, er: f64, ei: f64, dm: f64) -> KernelSums {
-        let v = self.cvsq * ei;
-        let sdm = self.sigma * dm;
-        let (h1, h2) = (v - sdm, v + sdm);
-        let t = 1.0 / (h1 * h2);
-        let tdm = t * dm;
-        let (a1, a2) = (h1.abs(), h2.abs());
+    fn pair(&self, rho: f64, w: f64, c: f64) -> KernelSums {
+        let a = rho - self.sabs;
+        let x = a * (rho + self.sabs);
+        let y = 1.0 / x;
         KernelSums {
-            dm: tdm,
-            e2: (t * ei) * ei,
-            rdm: tdm * er,
-            pos: (h1 > 0.0) as u64 + (h2 < 0.0) as u64,
-            min_abs: if a1 < a2 { a1 } else { a2 },
+            w: w * y,
+            q: (rho * rho) * y,
+            c: c * y,
+            neg: (x < 0.0) as u64,
+            min_gap: a.abs() - self.tol * w,
         }
     }
 
-    /// The pair sums of `S(σ)` from the kernel's three sums over the pairs of `N` modes, by the
-    /// identities of the module docs ("The count kernel").
-    fn assemble(&self, k: KernelSums, n: usize) -> PairSums {
+    /// The pair sums of `S(σ)` from the kernel's three sums over the `pairs` pairs of `N`
+    /// modes, by the identities of the module docs ("The count kernel"): `t = y/m̂²`, so
+    /// `Σ t m̂ = Σ w y`, `Σ t (Im ê)² = Σ r² y/(cv²N)`, `Σ t Re ê m̂ = Σ c y`. The signs: `h₂ − h₁
+    /// = 2σm̂`, so for `σ ≥ 0` a pair with `x > 0` has one positive `d` and one with `x < 0`
+    /// none; for `σ < 0`, one and two.
+    fn assemble(&self, k: KernelSums, n: usize, pairs: usize) -> PairSums {
         let (sigma, c, a, g0, g1) = (self.sigma, self.cvsq, self.a_c, self.g0r, self.g1r);
         let nf = n as f64;
-        let s2 = sigma * sigma;
+        let s2 = self.s2;
+        let (tdm, te2, trdm) = (k.w, k.q / (c * c), k.c);
         let k1 = s2 * (g0 * g0 + g1 * g1 / nf) + a * a;
+        let pos = if sigma < 0.0 {
+            pairs as u64 + k.neg
+        } else {
+            pairs as u64 - k.neg
+        };
         PairSums {
-            q11: 2.0 * sigma * (k1 * k.dm + 2.0 * s2 * g0 * g1 * k.rdm - 2.0 * a * g1 * c * k.e2),
-            q12r: 2.0 * (a * c * k.e2 - s2 * (g0 * k.rdm + g1 / nf * k.dm)),
-            q12i: -2.0 * sigma * (c * g0 * k.e2 + a * k.rdm),
-            inv: 2.0 * sigma * k.dm,
-            pos: k.pos,
-            min_abs: k.min_abs,
+            q11: 2.0 * sigma * (k1 * tdm + 2.0 * s2 * g0 * g1 * trdm - 2.0 * a * g1 * c * te2),
+            q12r: 2.0 * (a * c * te2 - s2 * (g0 * trdm + g1 / nf * tdm)),
+            q12i: -2.0 * sigma * (c * g0 * te2 + a * trdm),
+            inv: 2.0 * sigma * tdm,
+            pos,
         }
     }
 
-    /// The kernel's sums over all pairs: [`sums_lanes`](Self::sums_lanes) compiled for AVX2
-    /// when the CPU has it (same operations on the same lanes in the same order, so the same
-    /// bits: no FMA contraction in Rust, IEEE division, compare-and-select minimum, integer
-    /// counts), else for the baseline target (SSE2 on x86-64).
-    fn sums(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> KernelSums {
+    /// The kernel's sums over all pairs: with AVX-512 when the CPU has it
+    /// ([`sums_avx512`](Self::sums_avx512): a reciprocal by Newton steps, fused multiply-adds,
+    /// so within a few ulps of the others), else [`sums_lanes`](Self::sums_lanes) compiled for
+    /// AVX2 when the CPU has it (the same operations on the same lanes in the same order, so
+    /// the same bits: no FMA contraction in Rust, IEEE division, compare-and-select minimum,
+    /// integer counts), else for the baseline target (SSE2 on x86-64). The choice depends only
+    /// on the CPU, so one machine gives the same bits at any thread count.
+    fn sums(&self, f: &PairFactors) -> KernelSums {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.sums_avx(er, ei, dm) };
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked just above).
+                return unsafe { self.sums_avx512(&f.rho, &f.w, &f.c) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.sums_avx(&f.rho, &f.w, &f.c) };
+            }
         }
-        self.sums_lanes(er, ei, dm)
+        self.sums_lanes(&f.rho, &f.w, &f.c)
+    }
+
+    /// The kernel with AVX-512, eight pairs per step: `y = 1/x` from the 14-bit estimate
+    /// `vrcp14pd` and two Newton steps `y ← y + y(1 − xy)` (relative error 2⁻¹⁴ → 2⁻²⁸ → ~2⁻⁵⁶,
+    /// then rounding: within 2 ulps of the division), the sums by fused multiply-adds. A
+    /// division is ~16 cycles per eight lanes here; this is 5 operations. The pairs after the
+    /// last full step are added by the portable pair (IEEE division) into a ninth sum.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn sums_avx512(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+        use std::arch::x86_64::*;
+        const W: usize = 8;
+        let len = rho.len();
+        assert!(w.len() == len && c.len() == len);
+        let main = len - len % W;
+        let (sg, tol) = (_mm512_set1_pd(self.sabs), _mm512_set1_pd(self.tol));
+        let (one, zero) = (_mm512_set1_pd(1.0), _mm512_setzero_pd());
+        let (mut aw, mut aq, mut ac) = (zero, zero, zero);
+        let mut neg = _mm512_setzero_si512();
+        let unit = _mm512_set1_epi64(1);
+        let mut mn = _mm512_set1_pd(f64::INFINITY);
+        for j in (0..main).step_by(W) {
+            // SAFETY: j + W ≤ main ≤ len, the length of all three slices.
+            let (rv, wv, cv) = unsafe {
+                (
+                    _mm512_loadu_pd(rho.as_ptr().add(j)),
+                    _mm512_loadu_pd(w.as_ptr().add(j)),
+                    _mm512_loadu_pd(c.as_ptr().add(j)),
+                )
+            };
+            let a = _mm512_sub_pd(rv, sg);
+            let x = _mm512_mul_pd(a, _mm512_add_pd(rv, sg));
+            let y0 = _mm512_rcp14_pd(x);
+            let y1 = _mm512_fmadd_pd(y0, _mm512_fnmadd_pd(x, y0, one), y0);
+            let y = _mm512_fmadd_pd(y1, _mm512_fnmadd_pd(x, y1, one), y1);
+            aw = _mm512_fmadd_pd(wv, y, aw);
+            aq = _mm512_fmadd_pd(_mm512_mul_pd(rv, rv), y, aq);
+            ac = _mm512_fmadd_pd(cv, y, ac);
+            let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, zero);
+            neg = _mm512_mask_add_epi64(neg, below, neg, unit);
+            // not fused: the same bits as the portable kernel's, so the same decision
+            let gap = _mm512_sub_pd(_mm512_abs_pd(a), _mm512_mul_pd(tol, wv));
+            mn = _mm512_min_pd(gap, mn);
+        }
+        let mut lanes = [[0.0f64; W]; 4];
+        let mut counts = [0u64; W];
+        // SAFETY: each store writes W values into an array of W.
+        unsafe {
+            _mm512_storeu_pd(lanes[0].as_mut_ptr(), aw);
+            _mm512_storeu_pd(lanes[1].as_mut_ptr(), aq);
+            _mm512_storeu_pd(lanes[2].as_mut_ptr(), ac);
+            _mm512_storeu_pd(lanes[3].as_mut_ptr(), mn);
+            _mm512_storeu_si512(counts.as_mut_ptr().cast(), neg);
+        }
+        let total = |x: [f64; W]| ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
+        let mut s = KernelSums {
+            w: total(lanes[0]),
+            q: total(lanes[1]),
+            c: total(lanes[2]),
+            neg: counts.iter().sum(),
+            min_gap: lanes[3]
+                .iter()
+                .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
+        };
+        let mut rest = KernelSums {
+            w: 0.0,
+            q: 0.0,
+            c: 0.0,
+            neg: 0,
+            min_gap: f64::INFINITY,
+        };
+        for j in main..len {
+            let t = self.pair(rho[j], w[j], c[j]);
+            rest.w += t.w;
+            rest.q += t.q;
+            rest.c += t.c;
+            rest.neg += t.neg;
+            rest.min_gap = if t.min_gap < rest.min_gap {
+                t.min_gap
+            } else {
+                rest.min_gap
+            };
+        }
+        s.w += rest.w;
+        s.q += rest.q;
+        s.c += rest.c;
+        s.neg += rest.neg;
+        s.min_gap = if rest.min_gap < s.min_gap {
+            rest.min_gap
+        } else {
+            s.min_gap
+        };
+        s
     }
 
     /// [`sums_lanes`](Self::sums_lanes) written with AVX2 intrinsics: lane `l` of each vector is
     /// lane `l` of the baseline, every operation the same IEEE operation in the same order
-    /// (multiply, add, subtract, divide, compare, the sign bit cleared, `a < b ? a : b`), so the
+    /// (subtract, divide, multiply, add, compare, the sign bit cleared, `a < b ? a : b`), so the
     /// bits are the baseline's. (Left to the auto-vectoriser, LLVM keeps the division scalar.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
-    fn sums_avx(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> KernelSums {
+    fn sums_avx(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
         use std::arch::x86_64::*;
-        let len = er.len();
-        assert!(ei.len() == len && dm.len() == len);
+        let len = rho.len();
+        assert!(w.len() == len && c.len() == len);
         let main = len - len % LANES;
-        let (c, sg) = (_mm256_set1_pd(self.cvsq), _mm256_set1_pd(self.sigma));
+        let (sg, tol) = (_mm256_set1_pd(self.sabs), _mm256_set1_pd(self.tol));
         let (one, zero) = (_mm256_set1_pd(1.0), _mm256_setzero_pd());
         let magnitude = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
-        let (mut sdm, mut se2, mut srdm) = (zero, zero, zero);
-        let mut pos = _mm256_setzero_si256();
+        let (mut aw, mut aq, mut ac) = (zero, zero, zero);
+        let mut neg = _mm256_setzero_si256();
         let mut mn = _mm256_set1_pd(f64::INFINITY);
         for j in (0..main).step_by(LANES) {
             // SAFETY: j + LANES ≤ main ≤ len, the length of all three slices.
-            let (r, i, m) = unsafe {
+            let (rv, wv, cv) = unsafe {
                 (
-                    _mm256_loadu_pd(er.as_ptr().add(j)),
-                    _mm256_loadu_pd(ei.as_ptr().add(j)),
-                    _mm256_loadu_pd(dm.as_ptr().add(j)),
+                    _mm256_loadu_pd(rho.as_ptr().add(j)),
+                    _mm256_loadu_pd(w.as_ptr().add(j)),
+                    _mm256_loadu_pd(c.as_ptr().add(j)),
                 )
             };
-            let v = _mm256_mul_pd(c, i);
-            let sm = _mm256_mul_pd(sg, m);
-            let (h1, h2) = (_mm256_sub_pd(v, sm), _mm256_add_pd(v, sm));
-            let t = _mm256_div_pd(one, _mm256_mul_pd(h1, h2));
-            let tdm = _mm256_mul_pd(t, m);
-            sdm = _mm256_add_pd(sdm, tdm);
-            se2 = _mm256_add_pd(se2, _mm256_mul_pd(_mm256_mul_pd(t, i), i));
-            srdm = _mm256_add_pd(srdm, _mm256_mul_pd(tdm, r));
+            let a = _mm256_sub_pd(rv, sg);
+            let x = _mm256_mul_pd(a, _mm256_add_pd(rv, sg));
+            let y = _mm256_div_pd(one, x);
+            aw = _mm256_add_pd(aw, _mm256_mul_pd(wv, y));
+            aq = _mm256_add_pd(aq, _mm256_mul_pd(_mm256_mul_pd(rv, rv), y));
+            ac = _mm256_add_pd(ac, _mm256_mul_pd(cv, y));
             // a true comparison is the integer −1
-            let up = _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_GT_OQ>(h1, zero));
-            let down = _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LT_OQ>(h2, zero));
-            pos = _mm256_sub_epi64(pos, _mm256_add_epi64(up, down));
-            let a = _mm256_min_pd(_mm256_and_pd(h1, magnitude), _mm256_and_pd(h2, magnitude));
-            mn = _mm256_min_pd(a, mn);
+            let below = _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LT_OQ>(x, zero));
+            neg = _mm256_sub_epi64(neg, below);
+            let gap = _mm256_sub_pd(_mm256_and_pd(a, magnitude), _mm256_mul_pd(tol, wv));
+            mn = _mm256_min_pd(gap, mn);
         }
         let mut lanes = Lanes::default();
         // SAFETY: each store writes LANES values into an array of LANES.
         unsafe {
-            _mm256_storeu_pd(lanes.dm.as_mut_ptr(), sdm);
-            _mm256_storeu_pd(lanes.e2.as_mut_ptr(), se2);
-            _mm256_storeu_pd(lanes.rdm.as_mut_ptr(), srdm);
-            _mm256_storeu_si256(lanes.pos.as_mut_ptr().cast(), pos);
-            _mm256_storeu_pd(lanes.min_abs.as_mut_ptr(), mn);
+            _mm256_storeu_pd(lanes.w.as_mut_ptr(), aw);
+            _mm256_storeu_pd(lanes.q.as_mut_ptr(), aq);
+            _mm256_storeu_pd(lanes.c.as_mut_ptr(), ac);
+            _mm256_storeu_si256(lanes.neg.as_mut_ptr().cast(), neg);
+            _mm256_storeu_pd(lanes.min_gap.as_mut_ptr(), mn);
         }
-        self.finish(lanes, er, ei, dm, main)
+        self.finish(lanes, rho, w, c, main)
     }
 
     /// The kernel's sums over all pairs, `LANES` independent accumulators (fixed order: the
-    /// result does not depend on the machine or on the instructions chosen).
-    fn sums_lanes(&self, er: &[f64], ei: &[f64], dm: &[f64]) -> KernelSums {
-        let len = er.len();
-        assert!(ei.len() == len && dm.len() == len);
+    /// result does not depend on the instructions chosen).
+    fn sums_lanes(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+        let len = rho.len();
+        assert!(w.len() == len && c.len() == len);
         let main = len - len % LANES;
         let mut lanes = Lanes::default();
         for j in (0..main).step_by(LANES) {
             for l in 0..LANES {
-                lanes.add(l, self.pair(er[j + l], ei[j + l], dm[j + l]));
+                lanes.add(l, self.pair(rho[j + l], w[j + l], c[j + l]));
             }
         }
-        self.finish(lanes, er, ei, dm, main)
+        self.finish(lanes, rho, w, c, main)
     }
 
     /// The pairs after the last full step (`main..`) into lanes `0..`, then the lanes summed in
@@ -636,45 +772,45 @@ impl CountShift {
     fn finish(
         &self,
         mut lanes: Lanes,
-        er: &[f64],
-        ei: &[f64],
-        dm: &[f64],
+        rho: &[f64],
+        w: &[f64],
+        c: &[f64],
         main: usize,
     ) -> KernelSums {
-        for j in main..er.len() {
-            lanes.add(j - main, self.pair(er[j], ei[j], dm[j]));
+        for j in main..rho.len() {
+            lanes.add(j - main, self.pair(rho[j], w[j], c[j]));
         }
         let total = |x: [f64; LANES]| (x[0] + x[1]) + (x[2] + x[3]);
         KernelSums {
-            dm: total(lanes.dm),
-            e2: total(lanes.e2),
-            rdm: total(lanes.rdm),
-            pos: lanes.pos.iter().sum(),
-            min_abs: lanes
-                .min_abs
+            w: total(lanes.w),
+            q: total(lanes.q),
+            c: total(lanes.c),
+            neg: lanes.neg.iter().sum(),
+            min_gap: lanes
+                .min_gap
                 .iter()
                 .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
         }
     }
 }
 
-/// The accumulators of the count kernel, one per lane.
+/// The accumulators of the portable count kernel, one per lane.
 struct Lanes {
-    dm: [f64; LANES],
-    e2: [f64; LANES],
-    rdm: [f64; LANES],
-    pos: [u64; LANES],
-    min_abs: [f64; LANES],
+    w: [f64; LANES],
+    q: [f64; LANES],
+    c: [f64; LANES],
+    neg: [u64; LANES],
+    min_gap: [f64; LANES],
 }
 
 impl Default for Lanes {
     fn default() -> Lanes {
         Lanes {
-            dm: [0.0; LANES],
-            e2: [0.0; LANES],
-            rdm: [0.0; LANES],
-            pos: [0; LANES],
-            min_abs: [f64::INFINITY; LANES],
+            w: [0.0; LANES],
+            q: [0.0; LANES],
+            c: [0.0; LANES],
+            neg: [0; LANES],
+            min_gap: [f64::INFINITY; LANES],
         }
     }
 }
@@ -682,14 +818,14 @@ impl Default for Lanes {
 impl Lanes {
     #[inline(always)]
     fn add(&mut self, l: usize, t: KernelSums) {
-        self.dm[l] += t.dm;
-        self.e2[l] += t.e2;
-        self.rdm[l] += t.rdm;
-        self.pos[l] += t.pos;
-        self.min_abs[l] = if t.min_abs < self.min_abs[l] {
-            t.min_abs
+        self.w[l] += t.w;
+        self.q[l] += t.q;
+        self.c[l] += t.c;
+        self.neg[l] += t.neg;
+        self.min_gap[l] = if t.min_gap < self.min_gap[l] {
+            t.min_gap
         } else {
-            self.min_abs[l]
+            self.min_gap[l]
         };
     }
 }
@@ -771,6 +907,12 @@ impl StructuredPencil {
         };
         let dv_max = dv.iter().fold(0.0f64, |x, y| x.max(y.abs()));
         let dm_max = dm.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+        let r: Vec<f64> = dv
+            .iter()
+            .zip(&dm)
+            .map(|(&v, &m)| if m > 0.0 { v / m } else { 0.0 })
+            .collect();
+        let pairs = PairFactors::new(&er, &r, &dm, (n - 1) / 2);
         Ok(StructuredPencil {
             n,
             length,
@@ -780,8 +922,10 @@ impl StructuredPencil {
             ei,
             dv,
             dm,
+            r,
             dv_max,
             dm_max,
+            pairs,
             a_rest: -s_v / l2,
             a_first: nf * s_v / l2,
             beta,
@@ -824,6 +968,15 @@ impl StructuredPencil {
         (if partner { -self.dv[j] } else { self.dv[j] }, self.dm[j])
     }
 
+    /// The diagonal entry `d_k(σ) = m̂_k(r_k − σ)` (`r_{N−k} = −r_k`), the one form every count
+    /// and eigenvector uses.
+    #[inline]
+    fn diag(&self, k: usize, sigma: f64) -> f64 {
+        let (j, partner) = self.stored(k);
+        let r = if partner { -self.r[j] } else { self.r[j] };
+        self.dm[j] * (r - sigma)
+    }
+
     /// `x̂_k = i â_k − σ ĝ_k`.
     #[inline]
     fn x_hat(&self, k: usize, sigma: f64) -> c64 {
@@ -863,17 +1016,22 @@ impl StructuredPencil {
         (delta, 1e-13 * scale)
     }
 
-    /// Calls `f(k, Re ê_k, Im ê_k, i v̂_k, m̂_k)` for `k = 0..N` in index order (the stored
-    /// modes, then the partners).
+    /// Calls `f(k, Re ê_k, Im ê_k, d_k(σ))` for `k = 0..N` in index order (the stored modes,
+    /// then the partners).
     #[inline]
-    fn for_each_mode(&self, mut f: impl FnMut(usize, f64, f64, f64, f64)) {
+    fn for_each_mode(&self, sigma: f64, mut f: impl FnMut(usize, f64, f64, f64)) {
         let (n, half) = (self.n, self.n / 2);
         for k in 0..=half {
-            f(k, self.er[k], self.ei[k], self.dv[k], self.dm[k]);
+            f(k, self.er[k], self.ei[k], self.dm[k] * (self.r[k] - sigma));
         }
         for k in half + 1..n {
             let j = n - k;
-            f(k, self.er[j], -self.ei[j], -self.dv[j], self.dm[j]);
+            f(
+                k,
+                self.er[j],
+                -self.ei[j],
+                self.dm[j] * (-self.r[j] - sigma),
+            );
         }
     }
 
@@ -900,8 +1058,7 @@ impl StructuredPencil {
             s[j * m] = s[j].conj();
             s[m + j] = -self.e_hat(k).conj() / delta;
             s[j * m + 1] = s[m + j].conj();
-            let (v, mk) = self.modes(k);
-            let dk = v - sigma * mk;
+            let dk = self.diag(k, sigma);
             s[j * m + j] = c64::new(1.0 / (delta - dk) - 1.0 / delta, 0.0);
         }
     }
@@ -913,11 +1070,10 @@ impl StructuredPencil {
         let mut z = vec![0];
         let (mut q11, mut q12, mut q22) = (0.0, c64::new(0.0, 0.0), 0.0);
         let (g0, g1, gk0, a_c) = (self.g_c0, self.g_c1, self.g_k0, self.a_c);
-        self.for_each_mode(|k, er, ei, v, m| {
+        self.for_each_mode(sigma, |k, er, ei, x| {
             let d = if k == 0 {
                 delta
             } else {
-                let x = v - sigma * m;
                 if x.abs() <= tol {
                     z.push(k);
                     delta
@@ -964,15 +1120,14 @@ impl StructuredPencil {
         if !(delta > 1e-100 && delta < 1e100) {
             return None;
         }
-        let half = (n - 1) / 2;
         let shift = self.shift(sigma);
-        let t = shift.assemble(
-            shift.sums(&self.er[1..=half], &self.ei[1..=half], &self.dm[1..=half]),
-            n,
-        );
-        if !(t.min_abs > tol) {
+        let f = &self.pairs;
+        let k = shift.sums(f);
+        // a diagonal entry within `tol` of zero (or sums that are not finite)
+        if !(k.min_gap > 0.0 && k.w.is_finite() && k.q.is_finite() && k.c.is_finite()) {
             return None;
         }
+        let t = shift.assemble(k, n, f.rho.len());
         // k = 0 is in Z: D̃ = δ
         let x0 = self.x_hat(0, sigma);
         let inv0 = 1.0 / delta;
@@ -988,8 +1143,7 @@ impl StructuredPencil {
         if n % 2 == 0 {
             // the middle mode k = N/2 of even N (a zero of the diagonal at σ = 0)
             let k = n / 2;
-            let (v, m) = self.modes(k);
-            let d = v - sigma * m;
+            let d = self.diag(k, sigma);
             let dd = if d.abs() <= tol {
                 z[1] = k;
                 zs = 2;
@@ -1024,6 +1178,9 @@ impl StructuredPencil {
     fn shift(&self, sigma: f64) -> CountShift {
         CountShift {
             sigma,
+            s2: sigma * sigma,
+            sabs: sigma.abs(),
+            tol: self.delta_tol(sigma).1,
             cvsq: self.cv * (self.n as f64).sqrt(),
             a_c: self.a_c,
             g0r: self.g_c0,
@@ -1047,8 +1204,7 @@ impl StructuredPencil {
     fn count_with_zeros(&self, sigma: f64) -> Result<usize, OptimError> {
         let n = self.n;
         let (delta, tol) = self.delta_tol(sigma);
-        let sq = (n as f64).sqrt();
-        let (a_c, g0r, g1r, cv) = (self.a_c, self.g_c0, self.g_c1, self.cv);
+        let (a_c, g0r, g1r) = (self.a_c, self.g_c0, self.g_c1);
         // k = 0 is in Z: D̃ = δ
         let x0 = self.x_hat(0, sigma);
         let inv0 = 1.0 / delta;
@@ -1079,15 +1235,12 @@ impl StructuredPencil {
         let half = (n - 1) / 2;
         for k in 1..=half {
             let (er, ei) = (self.er[k], self.ei[k]);
-            let dv = cv * sq * ei;
-            let dm = self.dm[k];
-            term(k, er, ei, dv - sigma * dm);
-            term(n - k, er, -ei, -dv - sigma * dm);
+            term(k, er, ei, self.diag(k, sigma));
+            term(n - k, er, -ei, self.diag(n - k, sigma));
         }
         if n % 2 == 0 {
             let k = n / 2;
-            let (v, m) = self.modes(k);
-            term(k, self.er[k], self.ei[k], v - sigma * m);
+            term(k, self.er[k], self.ei[k], self.diag(k, sigma));
         }
         let q22 = inv_sum / n as f64;
         z.sort_unstable();
@@ -1136,7 +1289,7 @@ impl StructuredPencil {
         let (g0, g1, gk0, a_c) = (self.g_c0, self.g_c1, self.g_k0, self.a_c);
         let mut next_z = 0; // position in the sorted Z
         let mut buf = Vec::with_capacity(self.n);
-        self.for_each_mode(|k, er, ei, v, mk| {
+        self.for_each_mode(lambda, |k, er, ei, dk| {
             let e = c64::new(er, ei);
             let mut wy = x_hat_of(k, e, lambda, a_c, g0, g1, gk0) * y[0] + e * y[1];
             let d = if next_z < z.len() && z[next_z] == k {
@@ -1144,7 +1297,7 @@ impl StructuredPencil {
                 next_z += 1;
                 delta
             } else {
-                v - lambda * mk
+                dk
             };
             buf.push(-wy * (1.0 / d));
         });
@@ -1172,8 +1325,7 @@ impl StructuredPencil {
         };
         special(0, delta);
         if n % 2 == 0 {
-            let (v, m) = self.modes(n / 2);
-            special(n / 2, v - lambda * m);
+            special(n / 2, self.diag(n / 2, lambda));
         }
         let (y0, y1) = (y[0], y[1]);
         let half = (n - 1) / 2;
@@ -1184,10 +1336,8 @@ impl StructuredPencil {
             .enumerate()
         {
             let k = j + 1;
-            let (er, ei, dm) = (self.er[k], self.ei[k], self.dm[k]);
-            let dv = t.cvsq * ei;
-            let sdm = t.sigma * dm;
-            let (d1, d2) = (dv - sdm, -dv - sdm);
+            let (er, ei, r, dm) = (self.er[k], self.ei[k], self.r[k], self.dm[k]);
+            let (d1, d2) = (dm * (r - t.sigma), dm * (-r - t.sigma));
             let xr = -t.sigma * (t.g0r + t.g1r * er);
             let sge = t.sg1 * ei;
             let (x1, x2) = (c64::new(xr, t.a_c - sge), c64::new(xr, t.a_c + sge));
@@ -1543,24 +1693,20 @@ mod tests {
                 ] {
                     let half = (n - 1) / 2;
                     let shift = sp.shift(sigma);
-                    let fast = shift.assemble(
-                        shift.sums(&sp.er[1..=half], &sp.ei[1..=half], &sp.dm[1..=half]),
-                        n,
-                    );
+                    let fast = shift.assemble(shift.sums(&sp.pairs), n, half);
                     let mut want = [Compensated::default(); 4];
                     let mut size = [0.0f64; 4];
                     let (mut pos, mut min_abs) = (0u64, f64::INFINITY);
                     for k in (1..=half).chain(n - half..n) {
                         let e = sp.e_hat(k);
-                        let m = sp.modes(k).1;
-                        let d = shift.cvsq * e.im - sigma * m;
+                        let (v, m) = sp.modes(k);
+                        let d = sp.diag(k, sigma);
                         let x = x_hat_of(k, e, sigma, sp.a_c, sp.g_c0, sp.g_c1, sp.g_k0);
                         let c = x.conj() * e / d;
                         let parts = sp.a_c.abs()
                             + sigma.abs()
                                 * (sp.g_c0.abs() + sp.g_c1.abs() * (e.re.abs() + e.im.abs()));
-                        let f = (1.0 + ((shift.cvsq * e.im).abs() + (sigma * m).abs()) / d.abs())
-                            / d.abs();
+                        let f = (1.0 + (v.abs() + (sigma * m).abs()) / d.abs()) / d.abs();
                         let scale = [parts * parts, parts * e.norm(), parts * e.norm(), 1.0];
                         let terms = [x.norm_sqr() / d, c.re, c.im, 1.0 / d];
                         for j in 0..4 {
@@ -1595,18 +1741,18 @@ mod tests {
                         );
                     }
                     assert_eq!(fast.pos, pos, "N = {n}, σ = {sigma:e}");
-                    assert_eq!(fast.min_abs, min_abs, "N = {n}, σ = {sigma:e}");
                 }
             }
         }
         eprintln!("pair kernel: worst error / bound = {worst:.3e}");
     }
 
-    /// The count's sums are the same bits whichever instructions compute them: the AVX2 build
-    /// of the lane loop against the baseline (SSE2) build, on pseudo-random modes of every
-    /// length up to a few lanes past a multiple of four.
+    /// The count's sums are the same bits whether the lane loop runs as AVX2 intrinsics or as
+    /// the baseline (SSE2) build; the AVX-512 kernel (Newton reciprocal, fused multiply-adds)
+    /// is within a few ulps of the terms' magnitudes, with the same counts and minimum: on
+    /// pseudo-random factors of every length up to a few steps past a multiple of eight.
     #[test]
-    fn simd_sums_are_bit_identical_to_the_baseline() {
+    fn simd_sums_match_the_baseline() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut next = move || {
             state ^= state << 13;
@@ -1614,30 +1760,64 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
+        let mut worst = 0.0f64;
         for len in (0..40).chain([1000, 4099]) {
-            let er: Vec<f64> = (0..len).map(|_| next()).collect();
-            let ei: Vec<f64> = (0..len).map(|_| next()).collect();
-            let dm: Vec<f64> = (0..len).map(|_| 1.0 + next()).collect();
+            let rho: Vec<f64> = (0..len).map(|_| 2.0 * next().abs()).collect();
+            let w: Vec<f64> = (0..len).map(|_| 1.0 + next()).collect();
+            let c: Vec<f64> = (0..len).map(|_| next()).collect();
+            let sigma = 0.3 + next();
             let shift = CountShift {
-                sigma: 0.3 + next(),
+                sigma,
+                s2: sigma * sigma,
+                sabs: sigma.abs(),
+                tol: 1e-3 * next().abs(),
                 cvsq: -2.0 + next(),
                 a_c: next(),
                 g0r: next(),
                 g1r: next(),
                 sg1: next(),
             };
-            let base = shift.sums_lanes(&er, &ei, &dm);
-            let used = shift.sums(&er, &ei, &dm);
-            let bits = |t: KernelSums| [t.dm, t.e2, t.rdm, t.min_abs].map(f64::to_bits);
-            assert_eq!(bits(base), bits(used), "len {len}");
-            assert_eq!(base.pos, used.pos, "len {len}");
+            let factors = PairFactors {
+                rho: rho.clone(),
+                w: w.clone(),
+                c: c.clone(),
+            };
+            let base = shift.sums_lanes(&rho, &w, &c);
+            let bits = |t: KernelSums| [t.w, t.q, t.c, t.min_gap].map(f64::to_bits);
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked above).
-                let avx = unsafe { shift.sums_avx(&er, &ei, &dm) };
-                assert_eq!(bits(base), bits(avx), "len {len}");
-                assert_eq!(base.pos, avx.pos, "len {len}");
+            {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked above).
+                    let avx = unsafe { shift.sums_avx(&rho, &w, &c) };
+                    assert_eq!(bits(base), bits(avx), "len {len}");
+                    assert_eq!(base.neg, avx.neg, "len {len}");
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F (checked above).
+                    let wide = unsafe { shift.sums_avx512(&rho, &w, &c) };
+                    assert_eq!(base.neg, wide.neg, "len {len}");
+                    assert_eq!(base.min_gap.to_bits(), wide.min_gap.to_bits(), "len {len}");
+                    let size = |f: &dyn Fn(usize) -> f64| {
+                        (0..len)
+                            .map(|j| (f(j) / ((rho[j] - shift.sabs) * (rho[j] + shift.sabs))).abs())
+                            .sum::<f64>()
+                    };
+                    let sizes = [size(&|j| w[j]), size(&|j| rho[j] * rho[j]), size(&|j| c[j])];
+                    for (s, (a, b)) in
+                        sizes
+                            .iter()
+                            .zip([(base.w, wide.w), (base.q, wide.q), (base.c, wide.c)])
+                    {
+                        // two roundings of the reciprocal, and both summations' error bounds
+                        let bound = (4.0 + (len / 4 + len / 8 + 4) as f64) * f64::EPSILON * s;
+                        worst = worst.max((a - b).abs() / bound);
+                        assert!((a - b).abs() <= bound, "len {len}: {a:e} against {b:e}");
+                    }
+                }
             }
+            let used = shift.sums(&factors);
+            assert_eq!(base.neg, used.neg, "len {len}");
         }
+        eprintln!("AVX-512 kernel: worst difference / bound = {worst:.3e}");
     }
 }
