@@ -64,13 +64,13 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
     };
     let (cos, sin) = (rows("cos")?, rows("sin")?);
     let n = cos.len();
-    if let Some(seg) = a.segments {
-        if seg != n {
-            return Err(anyhow!(
-                "{}: segments = {seg}, but {shown} has {n} rows of coefficients",
-                describe(src, "segments")
-            ));
-        }
+    if let Some(seg) = a.segments
+        && seg != n
+    {
+        return Err(anyhow!(
+            "{}: segments = {seg}, but {shown} has {n} rows of coefficients",
+            describe(src, "segments")
+        ));
     }
     let period = match (a.period, v.get("period").and_then(Value::as_f64)) {
         (Some(t), _) | (None, Some(t)) => t,

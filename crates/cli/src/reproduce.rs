@@ -840,10 +840,11 @@ fn fig10(dir: &Path) -> Result<Section> {
         if kc as f64 != k {
             closed_form_mismatch += 1;
         }
-        if let Some((n0, k0)) = last {
-            if n0 == n && k > k0 {
-                monotone = false;
-            }
+        if let Some((n0, k0)) = last
+            && n0 == n
+            && k > k0
+        {
+            monotone = false;
         }
         last = Some((n, k));
     }

@@ -32,10 +32,10 @@ impl Source {
         let mut offset = 0;
         for line in self.text.split_inclusive('\n') {
             let t = line.trim_start();
-            if let Some(rest) = t.strip_prefix(key) {
-                if rest.trim_start().starts_with('=') {
-                    return Some(self.position(offset + (line.len() - t.len())));
-                }
+            if let Some(rest) = t.strip_prefix(key)
+                && rest.trim_start().starts_with('=')
+            {
+                return Some(self.position(offset + (line.len() - t.len())));
             }
             offset += line.len();
         }

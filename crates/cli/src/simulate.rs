@@ -43,14 +43,14 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             };
             let log = crate::gait_csv::read(&path)?;
             let n = log.rows[0].len();
-            if let Some(seg) = a.segments {
-                if seg != n {
-                    return Err(anyhow!(
-                        "{}: segments = {seg}, but {} has {n} strain columns",
-                        describe(src, "segments"),
-                        path.display()
-                    ));
-                }
+            if let Some(seg) = a.segments
+                && seg != n
+            {
+                return Err(anyhow!(
+                    "{}: segments = {seg}, but {} has {n} strain columns",
+                    describe(src, "segments"),
+                    path.display()
+                ));
             }
             let interp = match a.interpolation {
                 InterpolationArg::Linear => Interpolation::Linear,

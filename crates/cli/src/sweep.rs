@@ -397,12 +397,12 @@ fn key_in(src: &Source, section: &str, key: &str) -> String {
         let t = line.trim_start();
         if let Some(h) = t.strip_prefix('[') {
             current = h.split(']').next().unwrap_or("").trim().to_string();
-        } else if current == section {
-            if let Some(rest) = t.strip_prefix(key) {
-                let rest = rest.trim_start();
-                if rest.starts_with('=') {
-                    return src.position(offset + (line.len() - t.len()));
-                }
+        } else if current == section
+            && let Some(rest) = t.strip_prefix(key)
+        {
+            let rest = rest.trim_start();
+            if rest.starts_with('=') {
+                return src.position(offset + (line.len() - t.len()));
             }
         }
         offset += line.len();
@@ -573,10 +573,10 @@ fn axis(name: &str, v: &toml::Value) -> Result<Axis, String> {
         return Err("the axis is empty".into());
     }
     for (i, x) in values.iter().enumerate() {
-        if let Some(f) = number(x) {
-            if f.is_nan() {
-                return Err("NaN is not a grid value".into());
-            }
+        if let Some(f) = number(x)
+            && f.is_nan()
+        {
+            return Err("NaN is not a grid value".into());
         }
         if let Some(j) = values[..i].iter().position(|y| number(y) == number(x)) {
             return Err(format!(
@@ -716,18 +716,17 @@ fn from_source(src: Source) -> Result<Sweep> {
             );
         }
         let a = axis(name, v).map_err(|e| anyhow!("{}: grid axis `{name}`: {e}", at()))?;
-        if command.integer(name) {
-            if let Some(x) = a
+        if command.integer(name)
+            && let Some(x) = a
                 .values
                 .iter()
                 .find(|x| !matches!(x, toml::Value::Integer(_)))
-            {
-                bail!(
-                    "{}: grid axis `{name}` takes integers; {} is not one (use range or a list of integers)",
-                    at(),
-                    text_of(x)
-                );
-            }
+        {
+            bail!(
+                "{}: grid axis `{name}` takes integers; {} is not one (use range or a list of integers)",
+                at(),
+                text_of(x)
+            );
         }
         axes.push(a);
     }
@@ -1007,11 +1006,11 @@ fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<crate::p
     let mut cells = vec![None; nx * ny];
     let mut seen = false;
     for (&i, o) in done {
-        if let Ok(c) = o {
-            if let Some(text) = c.get(column) {
-                seen = true;
-                cells[i] = text.parse::<f64>().ok().filter(|x| x.is_finite());
-            }
+        if let Ok(c) = o
+            && let Some(text) = c.get(column)
+        {
+            seen = true;
+            cells[i] = text.parse::<f64>().ok().filter(|x| x.is_finite());
         }
     }
     if !seen {

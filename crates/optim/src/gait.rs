@@ -306,10 +306,10 @@ impl GaitProblem {
                 let mut k = 1usize;
                 loop {
                     let bound = eb.lambda * c * t / (TAU * k as f64);
-                    if let Some((_, _, d)) = &best {
-                        if bound < *d {
-                            break;
-                        }
+                    if let Some((_, _, d)) = &best
+                        && bound < *d
+                    {
+                        break;
                     }
                     let s = (TAU * k as f64 / t).powi(2);
                     let m = match (&a, &b) {

@@ -878,7 +878,7 @@ impl StructuredPencil {
                 };
             }
         };
-        let even = n % 2 == 0;
+        let even = n.is_multiple_of(2);
         for k in 0..=half {
             if even && 4 * k > n {
                 break;
@@ -1140,7 +1140,7 @@ impl StructuredPencil {
         let mut pos = t.pos as usize;
         let mut z = [0, 0];
         let mut zs = 1;
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             // the middle mode k = N/2 of even N (a zero of the diagonal at σ = 0)
             let k = n / 2;
             let d = self.diag(k, sigma);
@@ -1238,7 +1238,7 @@ impl StructuredPencil {
             term(k, er, ei, self.diag(k, sigma));
             term(n - k, er, -ei, self.diag(n - k, sigma));
         }
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             let k = n / 2;
             term(k, self.er[k], self.ei[k], self.diag(k, sigma));
         }
@@ -1324,7 +1324,7 @@ impl StructuredPencil {
             out[k] = -wy * (1.0 / d);
         };
         special(0, delta);
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             special(n / 2, self.diag(n / 2, lambda));
         }
         let (y0, y1) = (y[0], y[1]);
@@ -1380,7 +1380,7 @@ impl StructuredPencil {
             ]
         };
         add(0, single(0));
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             add(1, single(n / 2));
         }
         // the pairs (k, N − k): ê_{N−k} = conj ê_k, iv̂_{N−k} = −iv̂_k, m̂_{N−k} = m̂_k
