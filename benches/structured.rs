@@ -25,6 +25,10 @@ use peristalsis_optim::{Cost, CostMatrix, GaitProblem, Solver, StructuredPencil}
 use std::hint::black_box;
 use std::time::Duration;
 
+/// As the `peristalsis` binary: large vectors on huge pages (`peristalsis_optim::alloc`).
+#[global_allocator]
+static ALLOC: peristalsis_optim::alloc::HugePages = peristalsis_optim::alloc::HugePages;
+
 const LARGE: [usize; 4] = [1_000, 10_000, 100_000, 1_000_000];
 const SMALL: [usize; 7] = [8, 12, 16, 24, 32, 48, 64];
 

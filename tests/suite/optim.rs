@@ -6,8 +6,8 @@ use faer::Mat;
 use peristalsis_dynamics::{Crawler, period_displacement};
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{
-    CostMatrix, GaitProblem, OptimError, dissipation_matrix, g_matrix, largest_eigenpair, reflect,
-    v_matrix,
+    CostMatrix, GaitProblem, OptimError, Solver, dissipation_matrix, g_matrix, ipd_fit,
+    largest_eigenpair, reflect, v_matrix,
 };
 use peristalsis_suite::{brute_force_optimum, dissipation_by_quadrature, pmodel};
 use proptest::prelude::*;
@@ -119,6 +119,90 @@ fn exact_dissipation_matches_quadrature_of_the_friction_power() {
             (quad_form - reference).abs() <= 1e-7 * reference,
             "p={p}: {quad_form} vs {reference}"
         );
+    }
+}
+
+/// The IPD fit a solve reports (relative errors from the amplitudes and tables of phasors)
+/// against the definition evaluated directly, `|ρ_n e^{iϑ_n} − ρ̄ e^{i(nϑ* + ϑ₀)}|/ρ_n` with
+/// the unwrapped phases and one `from_polar` each, and against [`ipd_fit`] from the moduli and
+/// steps (the same regression, so the same bits for `ρ̄`, `ϑ*`, `ϑ₀`); the mirrored fit
+/// against [`ipd_fit`] of the negated steps. Both evaluations round `nϑ* + ϑ₀` once, so they
+/// may differ by `ε nπ ρ̄/ρ_n`.
+#[test]
+fn the_reported_ipd_fit_is_the_definition() {
+    let cases = [
+        (40, 3.0, 0.1, CostMatrix::Identity, Solver::Dense),
+        (
+            1000,
+            100.0,
+            1.0,
+            CostMatrix::Dissipation,
+            Solver::Structured,
+        ),
+        (
+            20_001,
+            100.0,
+            1.0,
+            CostMatrix::Dissipation,
+            Solver::Structured,
+        ),
+        (3000, 0.3, 0.5, CostMatrix::Identity, Solver::Structured),
+    ];
+    for (n, p, w, b, solver) in cases {
+        let g = problem(n, p, w, CostMatrix::Zero, b, 1.0)
+            .solve_with(solver)
+            .unwrap();
+        let fit = &g.ipd;
+        let plain = ipd_fit(&g.moduli, &g.phase_steps);
+        assert_eq!(
+            [fit.rho, fit.step, fit.theta0].map(f64::to_bits),
+            [plain.rho, plain.step, plain.theta0].map(f64::to_bits),
+            "N = {n}"
+        );
+        let mut theta = 0.0;
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            if i > 0 {
+                theta += g.phase_steps[i - 1];
+            }
+            let rho_n = g.moduli[i];
+            let here = faer::c64::from_polar(rho_n, theta);
+            let fitted = faer::c64::from_polar(fit.rho, (i + 1) as f64 * fit.step + fit.theta0);
+            let want = (here - fitted).norm() / rho_n;
+            let tol =
+                8.0 * f64::EPSILON * (1.0 + (n as f64) * std::f64::consts::PI) * fit.rho / rho_n;
+            for got in [fit.relative_errors[i], plain.relative_errors[i]] {
+                assert!(
+                    (got - want).abs() <= tol,
+                    "N = {n}, segment {i}: {got:e} against {want:e}"
+                );
+            }
+            worst = worst.max(want);
+        }
+        assert_eq!(
+            fit.max_relative_error.to_bits(),
+            fit.relative_errors
+                .iter()
+                .copied()
+                .fold(0.0, f64::max)
+                .to_bits()
+        );
+        assert!(
+            (fit.max_relative_error - worst).abs() <= 1e-9 * worst.max(1.0),
+            "N = {n}"
+        );
+        let steps: Vec<f64> = g.phase_steps.iter().map(|s| -s).collect();
+        let left = ipd_fit(&g.moduli, &steps);
+        let mirrored = fit.mirrored(&g.phase_steps).unwrap();
+        assert_eq!(mirrored.step.to_bits(), left.step.to_bits(), "N = {n}");
+        assert_eq!(mirrored.theta0.to_bits(), left.theta0.to_bits(), "N = {n}");
+        for (a, b) in mirrored.relative_errors.iter().zip(&left.relative_errors) {
+            let tol = 8.0 * f64::EPSILON * (1.0 + (n as f64) * std::f64::consts::PI) * 1e3;
+            assert!(
+                (a - b).abs() <= tol * (1.0 + a.abs()),
+                "N = {n}: {a:e} against {b:e}"
+            );
+        }
     }
 }
 

@@ -289,9 +289,12 @@ fn the_fused_residual_is_the_residual_of_the_eigenvector() {
                         "N={n} p={p} {cost:?}: residual {r:e} off the eigenvalue"
                     );
                 }
-                // rounding-level residuals (~1e-15) may differ by any factor; larger ones agree
+                // rounding-level residuals (~1e-15, growing with N through the prefix sums,
+                // which the fused sweep adds in eight ranges and `residual` in one) may differ
+                // by any factor; larger ones agree
+                let floor = 1e-14 * (n as f64 / 1000.0).max(1.0);
                 assert!(
-                    (r - r_want).abs() <= 1e-4 * r_want + 1e-14,
+                    (r - r_want).abs() <= 1e-4 * r_want + floor,
                     "N={n} p={p} {cost:?}: residual {r:e} against {r_want:e}"
                 );
             }

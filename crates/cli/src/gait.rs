@@ -205,7 +205,14 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
         .iter()
         .map(|x| peristalsis_optim::wrap_angle(sign * x))
         .collect();
-    let ipd = peristalsis_optim::ipd_fit(&gait.moduli, &steps);
+    // the library's fit of the right-moving gait, mirrored exactly for the left-moving one
+    let ipd = if sign > 0.0 {
+        gait.ipd.clone()
+    } else {
+        gait.ipd
+            .mirrored(&gait.phase_steps)
+            .unwrap_or_else(|| peristalsis_optim::ipd_fit(&gait.moduli, &steps))
+    };
     let predicted = sign * gait.predicted_displacement;
 
     let mut s = Map::new();

@@ -65,6 +65,10 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
 }
 
+/// Large vectors on huge pages (`peristalsis_optim::alloc`: fewer page faults at N ≥ 10⁵).
+#[global_allocator]
+static ALLOC: peristalsis_optim::alloc::HugePages = peristalsis_optim::alloc::HugePages;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // single-threaded dense linear algebra: the same input gives the same bytes on any machine

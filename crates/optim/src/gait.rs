@@ -354,25 +354,22 @@ impl GaitProblem {
         let norm = if has_a { 1.0 } else { t / TAU };
         let alpha = (2.0 * c / t).sqrt() * norm;
         let predicted = TAU * harmonic as f64 * lambda_m * c / t;
-        // one pass: amplitudes, moduli (|z| without hypot's overflow guard: the amplitudes are
-        // O(√c), far from overflow), phases relative to segment 1 and their steps
+        // amplitudes and moduli (|z| without hypot's overflow guard: the amplitudes are O(√c),
+        // far from overflow); the phases relative to segment 1, ϑ_n = arg(a_n conj(a_1)), by
+        // the vectorised `atan2` of `phases_into`, and their steps
         let n = eigen.vector.len();
-        let mut amplitudes = Vec::with_capacity(n);
-        let mut moduli = Vec::with_capacity(n);
-        let mut phases = Vec::with_capacity(n);
-        let mut phase_steps = Vec::with_capacity(n.saturating_sub(1));
-        let arg0 = (eigen.vector[0].conj() * alpha).arg();
-        for (i, z) in eigen.vector.iter().enumerate() {
-            let a = z.conj() * alpha;
-            amplitudes.push(a);
-            moduli.push((a.re * a.re + a.im * a.im).sqrt());
-            let phase = wrap_difference(a.arg() - arg0);
-            if i > 0 {
-                phase_steps.push(wrap_difference(phase - phases[i - 1]));
-            }
-            phases.push(phase);
-        }
-        let ipd = ipd_fit(&moduli, &phase_steps);
+        let amplitudes: Vec<c64> = eigen.vector.iter().map(|z| z.conj() * alpha).collect();
+        let moduli: Vec<f64> = amplitudes
+            .iter()
+            .map(|a| (a.re * a.re + a.im * a.im).sqrt())
+            .collect();
+        let mut phases = vec![0.0; n];
+        phases_into(&amplitudes, &mut phases);
+        let phase_steps: Vec<f64> = phases
+            .windows(2)
+            .map(|w| wrap_difference(w[1] - w[0]))
+            .collect();
+        let ipd = ipd_fit_amplitudes(&amplitudes, &moduli, &phase_steps);
         OptimalGait {
             eigen,
             harmonic,
@@ -466,49 +463,290 @@ pub struct Band {
     pub next: f64,
 }
 
+/// `(−1)^k/(2k + 1)`, `k = 0..20`: the Taylor series `atan t = t Σ (−1)^k t^{2k}/(2k + 1)`,
+/// whose 20 terms leave a relative error below 0.8 ulp for `|t| ≤ tan(π/8)` (the first term
+/// left out is `t^41/41 < 2⁻⁵³ t` there; measured against `long double` with 2·10⁵ points).
+const ATAN_TAYLOR: [f64; 20] = {
+    let mut c = [0.0; 20];
+    let mut k = 0;
+    while k < 20 {
+        let v = 1.0 / (2 * k + 1) as f64;
+        c[k] = if k % 2 == 0 { v } else { -v };
+        k += 1;
+    }
+    c
+};
+
+/// `π − fl(π)`: with `fl(π)` the two-term `π` (and its halves and quarters, exactly).
+const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
+
+/// `atan2(y, x)` without branches, for vectorised loops: the octant by `|x|`, `|y|`, a swap
+/// and one division (`t = min/max`, or `(t − 1)/(t + 1)` past `tan(π/8)`, so `|t| ≤ tan(π/8)`),
+/// the Taylor series of [`ATAN_TAYLOR`], then `π/4 +`, `π/2 −`, `π −` with two-term constants,
+/// and the sign of `y`. Within 2 ulps of the correctly rounded value (unit test against
+/// `f64::atan2`); the same IEEE operations on every target (no fused multiply-add), so the
+/// same bits. `atan2(±0, −0)` gives `±0` where `f64::atan2` gives `±π`.
+#[inline(always)]
+fn atan2_branchless(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    let big = num > TAN_PI_8 * den;
+    let (p, q) = if big {
+        (num - den, num + den)
+    } else {
+        (num, den)
+    };
+    let t = if q > 0.0 { p / q } else { 0.0 };
+    // atan t = t + t z Q(z), Q = Σ_{k≥1} (−1)^k z^{k−1}/(2k + 1): the correction is below
+    // z/3 < 6 % of t, so its rounding adds < 0.06 ulp
+    let z = t * t;
+    let mut s = ATAN_TAYLOR[19];
+    for k in (1..19).rev() {
+        s = s * z + ATAN_TAYLOR[k];
+    }
+    let mut r = t + (t * z) * s;
+    r = if big {
+        FRAC_PI_4 + (r + 0.25 * PI_LO)
+    } else {
+        r
+    };
+    r = if swap {
+        (FRAC_PI_2 - r) + 0.5 * PI_LO
+    } else {
+        r
+    };
+    r = if x < 0.0 { (PI - r) + PI_LO } else { r };
+    r.copysign(y)
+}
+
+/// `out[n] = arg(w_n conj(w_0))` for all `n` ([`atan2_branchless`]; compiled for AVX-512 or AVX2
+/// when the CPU has them, the same bits).
+fn phases_into(w: &[c64], out: &mut [f64]) {
+    #[inline(always)]
+    fn run(w: &[c64], out: &mut [f64]) {
+        let Some(&w0) = w.first() else { return };
+        let r = w0.conj();
+        for (o, z) in out.iter_mut().zip(w) {
+            let v = *z * r;
+            *o = atan2_branchless(v.im, v.re);
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn wide(w: &[c64], out: &mut [f64]) {
+            run(w, out)
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(w: &[c64], out: &mut [f64]) {
+            run(w, out)
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { wide(w, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { avx2(w, out) };
+        }
+    }
+    run(w, out)
+}
+
 /// Least-squares IPD fit `ρ_n ≈ ρ̄`, `ϑ_n ≈ nϑ* + ϑ₀` of a gait given by its moduli and phase
 /// steps (phases unwrapped by accumulating the steps from `ϑ_1 = 0`).
 pub fn ipd_fit(moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
-    let n = moduli.len();
-    let nf = n as f64;
-    // one pass: Σρ, the unwrapped phases and Σϑ
-    let (mut rho_sum, mut theta_sum) = (0.0, 0.0);
-    let mut theta = Vec::with_capacity(n);
-    let mut t = 0.0;
-    for i in 0..n {
-        if i > 0 {
-            t += phase_steps[i - 1];
-        }
-        theta.push(t);
-        rho_sum += moduli[i];
-        theta_sum += t;
-    }
-    let rho = rho_sum / nf;
-    // regression of ϑ on the index j = 1..N: mean (N + 1)/2 (exact), Σ(j − j̄)² = N(N² − 1)/12
-    let jm = 0.5 * (nf + 1.0);
-    let tm = theta_sum / nf;
-    let sxy: f64 = theta
-        .iter()
-        .enumerate()
-        .map(|(i, t)| (i as f64 + 1.0 - jm) * (t - tm))
-        .sum();
-    let sxx = nf * (nf * nf - 1.0) / 12.0;
-    let step = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    let theta0 = tm - step * jm;
+    let (rho, step, theta0, theta) = ipd_regression(moduli, phase_steps, true);
     // |ρ_n e^{iϑ_n} − ρ̄ e^{iφ_n}| = |ρ_n − ρ̄ e^{i(φ_n − ϑ_n)}|: one sin_cos per segment
-    let relative_errors: Vec<f64> = (0..n)
+    let relative_errors: Vec<f64> = (0..moduli.len())
         .map(|i| {
             let (s, c) = ((i as f64 + 1.0) * step + theta0 - theta[i]).sin_cos();
             let (re, im) = (moduli[i] - rho * c, rho * s);
             (re * re + im * im).sqrt() / moduli[i].max(f64::MIN_POSITIVE)
         })
         .collect();
-    let max_relative_error = relative_errors.iter().copied().fold(0.0, f64::max);
-    IpdFit {
-        rho,
-        step,
-        theta0,
-        relative_errors,
-        max_relative_error,
+    IpdFit::new(rho, step, theta0, relative_errors)
+}
+
+/// [`ipd_fit`] of a gait given by its complex amplitudes as well (`a_n = ρ_n e^{i(ϑ_n + ϑ_a)}`
+/// for one constant `ϑ_a`, as [`GaitProblem::solve`] builds them): the same regression, and
+/// the relative errors without a sine per segment, `|a_n u − ρ̄ E_n|/ρ_n` with
+/// `u = conj(a_1)/|a_1|` (so `a_n u = ρ_n e^{iϑ_n}`) and `E_n = e^{i(nϑ* + ϑ₀)}` from two
+/// tables of `⌈√(N+1)⌉` phasors, `E_n = e^{iϑ₀} e^{i⌊n/B⌋Bϑ*} e^{i(n mod B)ϑ*}` (each table
+/// entry one `sin_cos` of an argument rounded once, as `nϑ* + ϑ₀` is in [`ipd_fit`]; the
+/// products add a few ulps).
+pub fn ipd_fit_amplitudes(amplitudes: &[c64], moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
+    let n = moduli.len();
+    let (rho, step, theta0, _) = ipd_regression(moduli, phase_steps, false);
+    let b = ((n + 1) as f64).sqrt().ceil() as usize;
+    let phasor = |x: f64| {
+        let (s, c) = x.sin_cos();
+        c64::new(c, s)
+    };
+    let lo: Vec<c64> = (0..b).map(|l| phasor(l as f64 * step)).collect();
+    let hi: Vec<c64> = (0..=(n / b))
+        .map(|m| phasor((m * b) as f64 * step) * phasor(theta0) * rho)
+        .collect();
+    let a1 = amplitudes.first().copied().unwrap_or(c64::new(1.0, 0.0));
+    let u = a1.conj()
+        * (1.0
+            / moduli
+                .first()
+                .copied()
+                .unwrap_or(1.0)
+                .max(f64::MIN_POSITIVE));
+    let relative_errors: Vec<f64> = (0..n)
+        .map(|i| {
+            let j = i + 1;
+            let d = amplitudes[i] * u - hi[j / b] * lo[j % b];
+            (d.re * d.re + d.im * d.im).sqrt() / moduli[i].max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    IpdFit::new(rho, step, theta0, relative_errors)
+}
+
+impl IpdFit {
+    fn new(rho: f64, step: f64, theta0: f64, relative_errors: Vec<f64>) -> IpdFit {
+        let max_relative_error = relative_errors.iter().copied().fold(0.0, f64::max);
+        IpdFit {
+            rho,
+            step,
+            theta0,
+            relative_errors,
+            max_relative_error,
+        }
+    }
+
+    /// The fit of the mirrored gait `ϑ_n → −ϑ_n` (the left-moving one): `ϑ* → −ϑ*`,
+    /// `ϑ₀ → −ϑ₀`, the same `ρ̄` and relative errors (those of the complex conjugate). Exactly
+    /// the regression [`ipd_fit`] gives for the negated steps, as negation is exact, unless a
+    /// step is exactly `π` (wrapped to `π`, not `−π`): `None` then.
+    pub fn mirrored(&self, phase_steps: &[f64]) -> Option<IpdFit> {
+        if phase_steps.contains(&PI) {
+            return None;
+        }
+        Some(IpdFit {
+            step: -self.step,
+            theta0: -self.theta0,
+            ..self.clone()
+        })
+    }
+}
+
+/// The regression of [`ipd_fit`]: `ρ̄`, `ϑ*`, `ϑ₀` and the unwrapped phases (empty unless
+/// `keep`), in one pass: with `j̄ = (N + 1)/2` exact, `Σ(j − j̄)(ϑ_j − ϑ̄) = Σ(j − j̄)ϑ_j`.
+fn ipd_regression(moduli: &[f64], phase_steps: &[f64], keep: bool) -> (f64, f64, f64, Vec<f64>) {
+    let n = moduli.len();
+    let nf = n as f64;
+    // regression of ϑ on the index j = 1..N: mean (N + 1)/2 (exact), Σ(j − j̄)² = N(N² − 1)/12
+    let jm = 0.5 * (nf + 1.0);
+    let (mut rho_sum, mut theta_sum, mut sxy) = (0.0, 0.0, 0.0);
+    let mut theta = Vec::with_capacity(if keep { n } else { 0 });
+    let mut t = 0.0;
+    for i in 0..n {
+        if i > 0 {
+            t += phase_steps[i - 1];
+        }
+        if keep {
+            theta.push(t);
+        }
+        rho_sum += moduli[i];
+        theta_sum += t;
+        sxy += (i as f64 + 1.0 - jm) * t;
+    }
+    let rho = rho_sum / nf;
+    let tm = theta_sum / nf;
+    let sxx = nf * (nf * nf - 1.0) / 12.0;
+    let step = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    let theta0 = tm - step * jm;
+    (rho, step, theta0, theta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The distance in units in the last place between two finite doubles of one sign.
+    fn ulps(a: f64, b: f64) -> u64 {
+        if a == b {
+            return 0;
+        }
+        assert_eq!(
+            a.is_sign_negative(),
+            b.is_sign_negative(),
+            "{a:e} against {b:e}"
+        );
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    /// `atan2_branchless` against the correctly rounded `f64::atan2` (glibc's is within one
+    /// ulp): pseudo-random points of every quadrant and scale, and the hard places (the axes,
+    /// the diagonals, the reduction point `tan(π/8)`, tiny and huge ratios, signed zeros).
+    #[test]
+    fn branchless_atan2_is_within_two_ulps() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut points = vec![
+            (0.0, 1.0),
+            (-0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (1.0, 1.0),
+            (-1.0, -1.0),
+            (1e-300, 1.0),
+            (1.0, 1e-300),
+            (0.414_213_562_373_095_03, 1.0),
+            (0.414_213_562_373_095_1, 1.0),
+            (1.0, 0.414_213_562_373_095_03),
+        ];
+        for _ in 0..200_000 {
+            let scale = 10f64.powf(40.0 * next() - 20.0);
+            let (y, x) = (2.0 * next() - 1.0, 2.0 * next() - 1.0);
+            points.push((y * scale, x * scale));
+            // near the diagonals and the reduction point
+            let t = 0.414_213_562_373_095 * (1.0 + 1e-6 * (next() - 0.5));
+            points.push((t * x, x));
+            points.push((x, x * (1.0 + 1e-9 * (next() - 0.5))));
+        }
+        let mut worst = 0;
+        for (y, x) in points {
+            let (got, want) = (atan2_branchless(y, x), y.atan2(x));
+            let d = ulps(got, want);
+            worst = worst.max(d);
+            assert!(
+                d <= 2,
+                "atan2({y:e}, {x:e}) = {got:e}, want {want:e} ({d} ulps)"
+            );
+        }
+        eprintln!("branchless atan2: worst {worst} ulps");
+    }
+
+    /// The dispatched phase loop gives the bits of the baseline loop.
+    #[test]
+    fn phases_are_the_same_bits_on_every_path() {
+        let w: Vec<c64> = (0..1037)
+            .map(|j| c64::from_polar(1.0 + 0.1 * (j as f64).sin(), 0.37 * j as f64))
+            .collect();
+        let mut got = vec![0.0; w.len()];
+        phases_into(&w, &mut got);
+        let r = w[0].conj();
+        for (j, z) in w.iter().enumerate() {
+            let v = *z * r;
+            assert_eq!(
+                got[j].to_bits(),
+                atan2_branchless(v.im, v.re).to_bits(),
+                "{j}"
+            );
+        }
     }
 }

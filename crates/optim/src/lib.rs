@@ -12,6 +12,7 @@
 //! ([`nonlinear`]). It uses the dynamics crate for `v(ε)` and the weights, and knows nothing
 //! of files or the terminal.
 
+pub mod alloc;
 pub mod eigen;
 pub mod fang;
 pub mod gait;
@@ -23,7 +24,8 @@ pub mod structured;
 pub use eigen::{Eigenpair, largest_eigenpair};
 pub use fang::{FangComparison, FangProblem, FangStart};
 pub use gait::{
-    AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit, wrap_angle,
+    AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit,
+    ipd_fit_amplitudes, wrap_angle,
 };
 pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
 pub use nonlinear::{

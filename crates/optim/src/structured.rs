@@ -31,8 +31,7 @@
 //! **The count kernel.** A solve takes ~107 counts, and a count is a pass over the modes, so
 //! this loop is most of the solver's time ([`StructuredPencil::count_above`]). The modes `k`
 //! and `N − k` share `Re ê_k` and `m̂_k` (`ê_{N−k} = conj ê_k`, `i v̂_{N−k} = −i v̂_k`), so one
-//! step handles a pair, streaming `Re ê_k`, `Im ê_k`, `m̂_k` of the stored modes `k ≤ N/2`
-//! (struct of arrays: 24 bytes per pair). Write `v = i v̂_k = C Im ê_k` (`C = cv√N`),
+//! step handles a pair. Write `v = i v̂_k = C Im ê_k` (`C = cv√N`), `r = v/m̂`,
 //! `h₁ = v − σm̂ = d_k`, `h₂ = v + σm̂ = −d_{N−k}` and `t = 1/(h₁h₂)`, so that
 //! `1/d_k + 1/d_{N−k} = 2σm̂ t` and `1/d_k − 1/d_{N−k} = 2v t`. With `x̂ = −σγ + i(a ∓ s)`
 //! for `k` and `N − k` (`γ = ĝ⁰ + ĝ¹ Re ê`, `s = σĝ¹ Im ê`, `a = â`) and `|ê|² = 1/N`, the pair's
@@ -43,22 +42,43 @@
 //! `Im conj(x̂)ê/d`: `−2σ t [Cĝ⁰ (Im ê)² + a Re ê m̂]`, `1/d`: `2σ t m̂`,
 //!
 //! so a count is three dot products of `t` with σ-free factors, `Σ t m̂`, `Σ t (Im ê)²`,
-//! `Σ t Re ê m̂` (`KernelSums`; `CountShift::assemble` applies the coefficients), one division
-//! per pair. Rounding: the first-order error of these sums is that of the term-by-term
-//! formulas (`x̂_k` is a difference of parts of size `X_k` either way; a unit test bounds both
-//! by `64ε Σ_k n_k(1 + D_k/|d_k|)/|d_k|` against a compensated term-by-term sum). `h₁h₂` is a
-//! normal number whenever the diagonal's scale `δ` lies within 1e±100 (other shifts take the
-//! general pass). The loop has no branch (signs counted as integers; a zero of the diagonal
-//! is detected afterwards from the smallest `|d_k|`, and such a rare shift is recounted by a
-//! general pass that moves those modes into `Z`) and four independent lanes of accumulators,
-//! summed in a fixed order at the end. On x86-64 it is also written with AVX2 intrinsics and
-//! chosen at run time (LLVM would keep the division scalar): the same IEEE operations on the
-//! same lanes in the same order (Rust never fuses a multiply and an add), hence the same bits
-//! as the baseline build (unit test). It runs at 0.63–0.69 ns per pair with AVX2 at N = 10⁴–10⁵
-//! (~2 cycles: one division and ~5 other vector operations per pair, both near their
-//! throughput, and halving the divisions did not make it faster; 0.85 ns at 10⁶, where the 12 MB
-//! it streams leave the cache), where the term-by-term loop took 1.6–1.8 ns
-//! (`benches/README.md`).
+//! `Σ t Re ê m̂` (`CountShift::assemble` applies the coefficients). With `h₁h₂ = m̂²x`,
+//! `x = (ρ − |σ|)(ρ + |σ|)`, `ρ = |r|`, and `y = 1/x`: `t m̂ = w y`, `t (Im ê)² = ρ² y/C²`,
+//! `t Re ê m̂ = c y` with the stored factors `ρ`, `w = 1/m̂`, `c = Re ê/m̂` (`PairFactors`: 24
+//! bytes per pair), so the kernel is one subtraction, one addition, one product, one
+//! reciprocal and three multiply-adds per pair (`KernelSums`). The signs come from `x` alone
+//! (`h₂ − h₁ = 2σm̂`: for `σ ≥ 0` a pair with `x > 0` has one positive `d`, with `x < 0`
+//! none; for `σ < 0` one and two), and the smaller of `|h₁|`, `|h₂|` is `m̂|ρ − |σ||`, so a zero
+//! of the diagonal (`|d| ≤ tol`) is `|ρ − |σ|| − tol·w ≤ 0`, tracked in the loop; such a rare
+//! shift is recounted by a general pass that moves those modes into `Z`.
+//!
+//! **One diagonal everywhere.** Every count, capacitance matrix and eigenvector takes the
+//! diagonal in the same form, `d_k = m̂_k(r_k − σ)` from the stored `r_k` (`diag`). This is
+//! not a detail. Near the top of the spectrum `λ₁` lies within ~1e-9 (relative) of the
+//! clustered mode eigenvalues. So if the count's pencil differs from the eigenvector's by one
+//! rounding of `i v̂_k` (`(v − σm̂)` against `m̂(r − σ)`), the bisected `λ` is an eigenvalue of
+//! the one but not of the other, and the kernel vector's residual grew from 7e-14 to 2e-10 at
+//! N = 10⁵ (measured).
+//!
+//! **Rounding.** The first-order error of these sums is that of the term-by-term formulas
+//! (`x̂_k` is a difference of parts of size `X_k` either way). A unit test bounds both by
+//! `64ε Σ_k n_k(1 + D_k/|d_k|)/|d_k|` against a compensated term-by-term sum. `x` is a normal
+//! number whenever the diagonal's scale `δ` lies within 1e±100 (other shifts, and sums that are
+//! not finite, take the general pass).
+//!
+//! **The loop.** It has no branch (signs are counted as integers) and runs four independent
+//! lanes of accumulators, summed in a fixed order at the end. On x86-64 it is also written
+//! with intrinsics, chosen at run time:
+//! - AVX2: the same IEEE operations on the same lanes in the same order (Rust never fuses a
+//!   multiply and an add), hence the same bits as the baseline build (unit test).
+//! - AVX-512: eight pairs a step, the reciprocal from `vrcp14pd` and two Newton steps, and
+//!   fused multiply-adds. A division costs ~16 cycles per eight lanes here, this ~5
+//!   operations. The result is within a few ulps of the others (unit test, with the same
+//!   counts and the same zero test); on one machine it is the same bits at any thread count.
+//!
+//! It runs at ~0.45 ns per pair with AVX-512 at N = 10⁴–10⁵; the AVX2 division kernel of the
+//! previous layout took 0.63–0.69 ns and the term-by-term loop 1.6–1.8 ns. At N = 10⁶, where
+//! the 12 MB it streams leave the cache, it takes 0.86 ns either way (`benches/README.md`).
 //!
 //! **Inertia of the capacitance matrix.** `π(S)` comes from a Bunch–Kaufman LDL^H factorisation
 //! of `S` equilibrated by powers of two (exact; `S` is strongly graded, diagonal ~5 and ~5·10⁹
@@ -535,6 +555,10 @@ struct PairSums {
     inv: f64,
     pos: u64,
 }
+
+/// The consecutive ranges of the vectorised residual sweep
+/// ([`StructuredPencil::residual_sums`]).
+const RANGES: usize = 8;
 
 /// Independent accumulators of the portable count loop: four pairs per step, each lane its
 /// own sums (no dependency between lanes, so the compiler keeps them in SIMD registers).
@@ -1443,24 +1467,14 @@ impl StructuredPencil {
         lambda: f64,
     ) -> Result<(Vec<c64>, f64), OptimError> {
         inverse_fft(&mut e);
-        let zero = c64::new(0.0, 0.0);
-        let (mut prev, mut t0, mut t1) = (zero, zero, zero);
-        for (j, v) in e.iter_mut().enumerate() {
+        let mut prev = c64::new(0.0, 0.0);
+        for v in e.iter_mut() {
             // L e = J (√N u) up to the factor: e_j ∝ u_j − u_{j−1}
             let u = *v;
-            let d = u - prev;
+            *v = u - prev;
             prev = u;
-            *v = d;
-            t0 += d;
-            t1 += d * j as f64;
         }
-        let (mut norm, mut r2, mut en2) = (0.0, 0.0, 0.0);
-        self.sweep(&e, (t0, t1), |i, vi, mi| {
-            let x = e[i];
-            norm += (x.conj() * mi).re;
-            r2 += (c64::new(0.0, 1.0) * vi - mi * lambda).norm_sqr();
-            en2 += x.norm_sqr();
-        });
+        let (norm, r2, en2) = self.residual_sums(&e, lambda);
         if !(norm > 0.0 && norm.is_finite()) {
             return Err(OptimError::EigenSolver(
                 "the structured eigenvector vanished".into(),
@@ -1472,6 +1486,132 @@ impl StructuredPencil {
         }
         let residual = r2.sqrt() / (self.v_frobenius() * en2.sqrt()).max(f64::MIN_POSITIVE);
         Ok((e, residual))
+    }
+
+    /// `e^H M e = Σ Re(conj(x_i)(Mx)_i)`, `‖iVx − λMx‖² = Σ |i(Vx)_i − λ(Mx)_i|²` and
+    /// `‖x‖²`: the products of [`sweep`](Self::sweep), its prefix sums run in `RANGES`
+    /// consecutive ranges at once (each range's start from the range totals of a first pass),
+    /// so that the loop over the ranges is a vector loop (the prefix sums are a chain of
+    /// dependent additions, one element at a time in `sweep`). Real and imaginary parts
+    /// apart; fixed order, so the same bits on every target.
+    fn residual_sums(&self, x: &[c64], lambda: f64) -> (f64, f64, f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { self.residual_sums_wide(x, lambda) };
+        }
+        self.residual_sums_plain(x, lambda)
+    }
+
+    /// [`residual_sums`](Self::residual_sums) compiled for AVX-512 (the same operations).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn residual_sums_wide(&self, x: &[c64], lambda: f64) -> (f64, f64, f64) {
+        self.residual_sums_plain(x, lambda)
+    }
+
+    #[inline(always)]
+    fn residual_sums_plain(&self, x: &[c64], lambda: f64) -> (f64, f64, f64) {
+        match self.cost {
+            Cost::Identity => self.residual_sums_of::<true>(x, lambda),
+            Cost::Dissipation { .. } => self.residual_sums_of::<false>(x, lambda),
+        }
+    }
+
+    #[inline(always)]
+    fn residual_sums_of<const IDENTITY: bool>(&self, x: &[c64], lambda: f64) -> (f64, f64, f64) {
+        const R: usize = RANGES;
+        type L = [f64; R];
+        let n = x.len();
+        let nf = n as f64;
+        let chunk = n / R;
+        let s = self.v_scale;
+        let w = match self.cost {
+            Cost::Identity => 0.0,
+            Cost::Dissipation { w } => w,
+        };
+        let l3 = self.length.powi(3);
+        let (c, cd) = (l3 / (4.0 * nf), l3 / (12.0 * nf));
+        // lane r of every [f64; R] is the range r·chunk..(r + 1)·chunk; each statement below is
+        // one operation on all lanes (a vector operation)
+        let load = |i: usize| -> (L, L, L) {
+            let xr: L = std::array::from_fn(|r| x[r * chunk + i].re);
+            let xi: L = std::array::from_fn(|r| x[r * chunk + i].im);
+            let fj: L = std::array::from_fn(|r| (r * chunk + i) as f64);
+            (xr, xi, fj)
+        };
+        // the ranges' Σ x_j, Σ j x_j
+        let (mut s0r, mut s0i, mut s1r, mut s1i) = ([0.0; R], [0.0; R], [0.0; R], [0.0; R]);
+        for i in 0..chunk {
+            let (xr, xi, fj) = load(i);
+            for r in 0..R {
+                s0r[r] += xr[r];
+                s0i[r] += xi[r];
+                s1r[r] += xr[r] * fj[r];
+                s1i[r] += xi[r] * fj[r];
+            }
+        }
+        // the prefix sums at each range's start, the totals
+        let zero = c64::new(0.0, 0.0);
+        let (mut t0, mut t1) = (zero, zero);
+        let (mut p0r, mut p0i, mut p1r, mut p1i) = ([0.0; R], [0.0; R], [0.0; R], [0.0; R]);
+        for r in 0..R {
+            (p0r[r], p0i[r], p1r[r], p1i[r]) = (t0.re, t0.im, t1.re, t1.im);
+            t0 += c64::new(s0r[r], s0i[r]);
+            t1 += c64::new(s1r[r], s1i[r]);
+        }
+        let (rest0, rest1) = (t0, t1);
+        for (j, xj) in x.iter().enumerate().skip(R * chunk) {
+            t0 += xj;
+            t1 += xj * j as f64;
+        }
+        let (mut norm, mut r2, mut en2) = ([0.0; R], [0.0; R], [0.0; R]);
+        // one element of the sweep: (Vx)_j, (Mx)_j from x_j and the prefix sums before j
+        let body = |fj: f64, (xr, xi): (f64, f64), (q0r, q0i, q1r, q1i): (f64, f64, f64, f64)| {
+            let vr = (t0.re * (nf + fj) - t1.re - xr * nf - q0r * (2.0 * nf)) * s;
+            let vi = (t0.im * (nf + fj) - t1.im - xi * nf - q0i * (2.0 * nf)) * s;
+            let (mr, mi) = if IDENTITY {
+                (xr, xi)
+            } else {
+                let f = 2.0 * fj + 1.0;
+                let gii = cd * (4.0 * nf * (3.0 * fj + 1.0) - 3.0 * f * f) + w;
+                let (pfr, pfi) = (q1r * 2.0 + q0r, q1i * 2.0 + q0i);
+                let shr = (t0.re - q0r - xr) * (2.0 * nf - 1.0) - (t1.re - q1r - xr * fj) * 2.0;
+                let shi = (t0.im - q0i - xi) * (2.0 * nf - 1.0) - (t1.im - q1i - xi * fj) * 2.0;
+                (
+                    (pfr * (2.0 * nf - f) + shr * f) * c + xr * gii,
+                    (pfi * (2.0 * nf - f) + shi * f) * c + xi * gii,
+                )
+            };
+            // i v − λ m
+            let (rr, ri) = (-vi - lambda * mr, vr - lambda * mi);
+            (xr * mr + xi * mi, rr * rr + ri * ri, xr * xr + xi * xi)
+        };
+        for i in 0..chunk {
+            let (xr, xi, fj) = load(i);
+            for r in 0..R {
+                let (a, b, e) = body(fj[r], (xr[r], xi[r]), (p0r[r], p0i[r], p1r[r], p1i[r]));
+                norm[r] += a;
+                r2[r] += b;
+                en2[r] += e;
+                p0r[r] += xr[r];
+                p0i[r] += xi[r];
+                p1r[r] += xr[r] * fj[r];
+                p1i[r] += xi[r] * fj[r];
+            }
+        }
+        let (mut q0, mut q1) = (rest0, rest1);
+        let (mut tn, mut tr, mut te) = (0.0, 0.0, 0.0);
+        for j in R * chunk..n {
+            let (a, b, e) = body(j as f64, (x[j].re, x[j].im), (q0.re, q0.im, q1.re, q1.im));
+            tn += a;
+            tr += b;
+            te += e;
+            q0 += x[j];
+            q1 += x[j] * j as f64;
+        }
+        let total = |v: [f64; R], t: f64| v.iter().fold(0.0, |a, b| a + b) + t;
+        (total(norm, tn), total(r2, tr), total(en2, te))
     }
 
     /// The totals `Σ x_j` and `Σ j x_j` (summed in index order) that
