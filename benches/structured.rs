@@ -25,9 +25,11 @@ use peristalsis_optim::{Cost, CostMatrix, GaitProblem, Solver, StructuredPencil}
 use std::hint::black_box;
 use std::time::Duration;
 
-/// As the `peristalsis` binary: large vectors on huge pages (`peristalsis_optim::alloc`).
+/// As the `peristalsis` binary: mimalloc, which keeps freed pages for the next vectors (the
+/// system allocator returns them, and a solve at N = 10⁶ then spends ~20 % of its time
+/// faulting in and zeroing fresh pages; `benches/README.md`).
 #[global_allocator]
-static ALLOC: peristalsis_optim::alloc::HugePages = peristalsis_optim::alloc::HugePages;
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 const LARGE: [usize; 4] = [1_000, 10_000, 100_000, 1_000_000];
 const SMALL: [usize; 7] = [8, 12, 16, 24, 32, 48, 64];

@@ -65,9 +65,11 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
 }
 
-/// Large vectors on huge pages (`peristalsis_optim::alloc`: fewer page faults at N ≥ 10⁵).
+/// mimalloc: it keeps freed pages for the next vectors, where the system allocator returns
+/// them to the kernel and a structured solve at N = 10⁶ spends ~20 % of its time faulting in
+/// and zeroing fresh ones (sweeps, `reproduce`; `benches/README.md`).
 #[global_allocator]
-static ALLOC: peristalsis_optim::alloc::HugePages = peristalsis_optim::alloc::HugePages;
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();

@@ -12,7 +12,6 @@
 //! ([`nonlinear`]). It uses the dynamics crate for `v(ε)` and the weights, and knows nothing
 //! of files or the terminal.
 
-pub mod alloc;
 pub mod eigen;
 pub mod fang;
 pub mod gait;
