@@ -125,6 +125,14 @@ class StructuredPencil:
         self.p_rho = np.abs(self.r[kk])
         self.p_w = 1.0 / dm[kk]
         self.p_c = er / dm[kk]
+        # c = Re(e)/m is affine in w = 1/m (m = c0 + c1 sin^2(th/2), sqrt(N) Re e = 1 - 2 sin^2):
+        # c = A w + B, so the kernel sums y instead of c y where that is well conditioned
+        c0, c1 = l, 4.0 * w / l2 - 2.0 / 3.0 * l
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fa, fb = (1.0 + 2.0 * c0 / c1) / sq, -2.0 / c1 / sq
+        ok = np.isfinite(fa) and np.isfinite(fb) and bool(
+            np.all(abs(fa) * self.p_w + abs(fb) <= 8.0 * self.p_w / sq))
+        self.p_affine = (fa, fb) if ok else None
         self.cvsq = self.cv * sq
 
     def _delta_tol(self, sigma):
@@ -169,7 +177,11 @@ class StructuredPencil:
         pos = pairs + neg if sigma < 0.0 else pairs - neg
         y = 1.0 / x
         c, a, g0, g1, nf = self.cvsq, self.a_c, self.g_c0, self.g_c1, float(n)
-        tdm, trdm = np.dot(y, self.p_w), np.dot(y, self.p_c)
+        tdm = np.dot(y, self.p_w)
+        if self.p_affine is not None:
+            trdm = self.p_affine[0] * tdm + self.p_affine[1] * y.sum()
+        else:
+            trdm = np.dot(y, self.p_c)
         te2 = np.dot(y, self.p_rho * self.p_rho) / (c * c)
         s2 = sigma * sigma
         k1 = s2 * (g0 * g0 + g1 * g1 / nf) + a * a
@@ -420,7 +432,9 @@ def gait(n, p=100.0, w=1.0, l=1.0, period=1.0, cost=1.0, refine_kernel=True, ter
     step = np.dot(jc, tc) / sxx if sxx > 0.0 else 0.0
     theta0 = theta.mean() - step * js.mean()
     fit = rho * np.exp(1j * (js * step + theta0))
-    rel = np.abs(moduli * np.exp(1j * theta) - fit) / np.maximum(moduli, TINY)
+    # rho_n e^{i theta_n} = a_n conj(a_1)/|a_1| (as GaitProblem::solve_with)
+    here = amp * (np.conj(amp[0]) / max(moduli[0], TINY))
+    rel = np.abs(here - fit) / np.maximum(moduli, TINY)
     return {
         "lambda": lam,
         "bisected": pencil.bisected[0],

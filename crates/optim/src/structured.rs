@@ -512,22 +512,53 @@ struct CountShift {
 }
 
 /// The σ-free factors of the count kernel for the stored pairs `k = 1..=⌊(N−1)/2⌋` (module
-/// docs, "The count kernel"): `ρ_k = |i v̂_k/m̂_k|`, `w_k = 1/m̂_k`, `c_k = Re ê_k/m̂_k`.
+/// docs, "The count kernel"): `ρ_k = |i v̂_k/m̂_k|`, `w_k = 1/m̂_k`, and `c_k = Re ê_k/m̂_k`,
+/// stored only where it is not the affine function `A w_k + B` of `w_k`.
 #[derive(Debug, Clone)]
 struct PairFactors {
     rho: Vec<f64>,
     w: Vec<f64>,
+    /// `c_k`, empty when `affine` gives it.
     c: Vec<f64>,
+    /// `(A, B)` with `c_k = A w_k + B`, when that is well conditioned.
+    affine: Option<(f64, f64)>,
 }
 
+/// How much larger than the natural size `w_k/√N` of `c_k` its parts `|A| w_k`, `|B|` may be
+/// for the affine form to be used (their rounding then adds at most this many ulps of
+/// `w_k/√N` to a term, within the kernel's rounding bound; module docs, "The count kernel").
+const AFFINE_GROWTH: f64 = 8.0;
+
 impl PairFactors {
-    /// From `Re ê_k`, `r_k`, `m̂_k` of the stored modes, for the pairs `k = 1..=pairs`.
-    fn new(er: &[f64], r: &[f64], dm: &[f64], pairs: usize) -> PairFactors {
+    /// From `Re ê_k`, `r_k`, `m̂_k` of the stored modes, for the pairs `k = 1..=pairs`, with
+    /// `isq = 1/√N` and the coefficients of `m̂ = c₀ + c₁ sin²(θ/2)`: then
+    /// `√N Re ê = 1 − 2 sin²(θ/2)` is affine in `m̂`, `c_k = A/m̂_k + B` with
+    /// `A = (1 + 2c₀/c₁)/√N`, `B = −2/(c₁√N)`, unless `c₁` (nearly) vanishes.
+    fn new(
+        er: &[f64],
+        r: &[f64],
+        dm: &[f64],
+        pairs: usize,
+        isq: f64,
+        (c0, c1): (f64, f64),
+    ) -> PairFactors {
         let ks = 1..=pairs;
+        let w: Vec<f64> = ks.clone().map(|k| 1.0 / dm[k]).collect();
+        let affine = Some(((1.0 + 2.0 * c0 / c1) * isq, -2.0 / c1 * isq)).filter(|&(a, b)| {
+            a.is_finite()
+                && b.is_finite()
+                && w.iter()
+                    .all(|&wk| a.abs() * wk + b.abs() <= AFFINE_GROWTH * wk * isq)
+        });
         PairFactors {
             rho: r[ks.clone()].iter().map(|r| r.abs()).collect(),
-            w: ks.clone().map(|k| 1.0 / dm[k]).collect(),
-            c: ks.map(|k| er[k] / dm[k]).collect(),
+            c: if affine.is_some() {
+                Vec::new()
+            } else {
+                ks.map(|k| er[k] / dm[k]).collect()
+            },
+            w,
+            affine,
         }
     }
 }
@@ -591,11 +622,17 @@ impl CountShift {
     /// `Σ t m̂ = Σ w y`, `Σ t (Im ê)² = Σ r² y/(cv²N)`, `Σ t Re ê m̂ = Σ c y`. The signs: `h₂ − h₁
     /// = 2σm̂`, so for `σ ≥ 0` a pair with `x > 0` has one positive `d` and one with `x < 0`
     /// none; for `σ < 0`, one and two.
-    fn assemble(&self, k: KernelSums, n: usize, pairs: usize) -> PairSums {
+    fn assemble(&self, k: KernelSums, n: usize, f: &PairFactors) -> PairSums {
         let (sigma, c, a, g0, g1) = (self.sigma, self.cvsq, self.a_c, self.g0r, self.g1r);
+        let pairs = f.rho.len();
         let nf = n as f64;
         let s2 = self.s2;
-        let (tdm, te2, trdm) = (k.w, k.q / (c * c), k.c);
+        // Σ c y, or A Σ w y + B Σ y in the affine form
+        let cy = match f.affine {
+            Some((fa, fb)) => fa * k.w + fb * k.c,
+            None => k.c,
+        };
+        let (tdm, te2, trdm) = (k.w, k.q / (c * c), cy);
         let k1 = s2 * (g0 * g0 + g1 * g1 / nf) + a * a;
         let pos = if sigma < 0.0 {
             pairs as u64 + k.neg
@@ -619,18 +656,28 @@ impl CountShift {
     /// integer counts), else for the baseline target (SSE2 on x86-64). The choice depends only
     /// on the CPU, so one machine gives the same bits at any thread count.
     fn sums(&self, f: &PairFactors) -> KernelSums {
+        if f.affine.is_some() {
+            self.sums_of::<false>(f)
+        } else {
+            self.sums_of::<true>(f)
+        }
+    }
+
+    /// [`sums`](Self::sums) with `c_k` streamed (`THIRD`) or `Σ y` in its place (the affine
+    /// form: 16 bytes a pair instead of 24, what bounds the pass at N = 10⁶).
+    fn sums_of<const THIRD: bool>(&self, f: &PairFactors) -> KernelSums {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F (checked just above).
-                return unsafe { self.sums_avx512(&f.rho, &f.w, &f.c) };
+                return unsafe { self.sums_avx512::<THIRD>(&f.rho, &f.w, &f.c) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2 (checked just above).
-                return unsafe { self.sums_avx(&f.rho, &f.w, &f.c) };
+                return unsafe { self.sums_avx::<THIRD>(&f.rho, &f.w, &f.c) };
             }
         }
-        self.sums_lanes(&f.rho, &f.w, &f.c)
+        self.sums_lanes::<THIRD>(&f.rho, &f.w, &f.c)
     }
 
     /// The kernel with AVX-512, eight pairs per step: `y = 1/x` from the 14-bit estimate
@@ -640,11 +687,11 @@ impl CountShift {
     /// last full step are added by the portable pair (IEEE division) into a ninth sum.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn sums_avx512(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+    fn sums_avx512<const THIRD: bool>(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
         use std::arch::x86_64::*;
         const W: usize = 8;
         let len = rho.len();
-        assert!(w.len() == len && c.len() == len);
+        assert!(w.len() == len && (!THIRD || c.len() == len));
         let main = len - len % W;
         let (sg, tol) = (_mm512_set1_pd(self.sabs), _mm512_set1_pd(self.tol));
         let (one, zero) = (_mm512_set1_pd(1.0), _mm512_setzero_pd());
@@ -658,7 +705,11 @@ impl CountShift {
                 (
                     _mm512_loadu_pd(rho.as_ptr().add(j)),
                     _mm512_loadu_pd(w.as_ptr().add(j)),
-                    _mm512_loadu_pd(c.as_ptr().add(j)),
+                    if THIRD {
+                        _mm512_loadu_pd(c.as_ptr().add(j))
+                    } else {
+                        one
+                    },
                 )
             };
             let a = _mm512_sub_pd(rv, sg);
@@ -668,7 +719,11 @@ impl CountShift {
             let y = _mm512_fmadd_pd(y1, _mm512_fnmadd_pd(x, y1, one), y1);
             aw = _mm512_fmadd_pd(wv, y, aw);
             aq = _mm512_fmadd_pd(_mm512_mul_pd(rv, rv), y, aq);
-            ac = _mm512_fmadd_pd(cv, y, ac);
+            ac = if THIRD {
+                _mm512_fmadd_pd(cv, y, ac)
+            } else {
+                _mm512_add_pd(y, ac)
+            };
             let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, zero);
             neg = _mm512_mask_add_epi64(neg, below, neg, unit);
             // not fused: the same bits as the portable kernel's, so the same decision
@@ -703,7 +758,7 @@ impl CountShift {
             min_gap: f64::INFINITY,
         };
         for j in main..len {
-            let t = self.pair(rho[j], w[j], c[j]);
+            let t = self.pair(rho[j], w[j], if THIRD { c[j] } else { 1.0 });
             rest.w += t.w;
             rest.q += t.q;
             rest.c += t.c;
@@ -732,10 +787,10 @@ impl CountShift {
     /// bits are the baseline's. (Left to the auto-vectoriser, LLVM keeps the division scalar.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx,avx2")]
-    fn sums_avx(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+    fn sums_avx<const THIRD: bool>(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
         use std::arch::x86_64::*;
         let len = rho.len();
-        assert!(w.len() == len && c.len() == len);
+        assert!(w.len() == len && (!THIRD || c.len() == len));
         let main = len - len % LANES;
         let (sg, tol) = (_mm256_set1_pd(self.sabs), _mm256_set1_pd(self.tol));
         let (one, zero) = (_mm256_set1_pd(1.0), _mm256_setzero_pd());
@@ -749,7 +804,11 @@ impl CountShift {
                 (
                     _mm256_loadu_pd(rho.as_ptr().add(j)),
                     _mm256_loadu_pd(w.as_ptr().add(j)),
-                    _mm256_loadu_pd(c.as_ptr().add(j)),
+                    if THIRD {
+                        _mm256_loadu_pd(c.as_ptr().add(j))
+                    } else {
+                        one
+                    },
                 )
             };
             let a = _mm256_sub_pd(rv, sg);
@@ -757,6 +816,7 @@ impl CountShift {
             let y = _mm256_div_pd(one, x);
             aw = _mm256_add_pd(aw, _mm256_mul_pd(wv, y));
             aq = _mm256_add_pd(aq, _mm256_mul_pd(_mm256_mul_pd(rv, rv), y));
+            // (c·y with c = 1 is y: the same bits as the portable pair's)
             ac = _mm256_add_pd(ac, _mm256_mul_pd(cv, y));
             // a true comparison is the integer −1
             let below = _mm256_castpd_si256(_mm256_cmp_pd::<_CMP_LT_OQ>(x, zero));
@@ -773,27 +833,28 @@ impl CountShift {
             _mm256_storeu_si256(lanes.neg.as_mut_ptr().cast(), neg);
             _mm256_storeu_pd(lanes.min_gap.as_mut_ptr(), mn);
         }
-        self.finish(lanes, rho, w, c, main)
+        self.finish::<THIRD>(lanes, rho, w, c, main)
     }
 
     /// The kernel's sums over all pairs, `LANES` independent accumulators (fixed order: the
     /// result does not depend on the instructions chosen).
-    fn sums_lanes(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+    fn sums_lanes<const THIRD: bool>(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
         let len = rho.len();
-        assert!(w.len() == len && c.len() == len);
+        assert!(w.len() == len && (!THIRD || c.len() == len));
         let main = len - len % LANES;
         let mut lanes = Lanes::default();
         for j in (0..main).step_by(LANES) {
             for l in 0..LANES {
-                lanes.add(l, self.pair(rho[j + l], w[j + l], c[j + l]));
+                let cj = if THIRD { c[j + l] } else { 1.0 };
+                lanes.add(l, self.pair(rho[j + l], w[j + l], cj));
             }
         }
-        self.finish(lanes, rho, w, c, main)
+        self.finish::<THIRD>(lanes, rho, w, c, main)
     }
 
     /// The pairs after the last full step (`main..`) into lanes `0..`, then the lanes summed in
     /// a fixed order.
-    fn finish(
+    fn finish<const THIRD: bool>(
         &self,
         mut lanes: Lanes,
         rho: &[f64],
@@ -802,7 +863,8 @@ impl CountShift {
         main: usize,
     ) -> KernelSums {
         for j in main..rho.len() {
-            lanes.add(j - main, self.pair(rho[j], w[j], c[j]));
+            let cj = if THIRD { c[j] } else { 1.0 };
+            lanes.add(j - main, self.pair(rho[j], w[j], cj));
         }
         let total = |x: [f64; LANES]| (x[0] + x[1]) + (x[2] + x[3]);
         KernelSums {
@@ -936,7 +998,12 @@ impl StructuredPencil {
             .zip(&dm)
             .map(|(&v, &m)| if m > 0.0 { v / m } else { 0.0 })
             .collect();
-        let pairs = PairFactors::new(&er, &r, &dm, (n - 1) / 2);
+        let shape = if identity {
+            (0.0, 4.0 / l2)
+        } else {
+            (l, 4.0 * w / l2 - 2.0 / 3.0 * l)
+        };
+        let pairs = PairFactors::new(&er, &r, &dm, (n - 1) / 2, isq, shape);
         Ok(StructuredPencil {
             n,
             length,
@@ -1151,7 +1218,7 @@ impl StructuredPencil {
         if !(k.min_gap > 0.0 && k.w.is_finite() && k.q.is_finite() && k.c.is_finite()) {
             return None;
         }
-        let t = shift.assemble(k, n, f.rho.len());
+        let t = shift.assemble(k, n, f);
         // k = 0 is in Z: D̃ = δ
         let x0 = self.x_hat(0, sigma);
         let inv0 = 1.0 / delta;
@@ -1814,11 +1881,16 @@ mod tests {
             (5.0, 1.3, Cost::Dissipation { w: 10.0 }),
             (100.0, 1.0, Cost::Identity),
             (0.0, 2.0, Cost::Dissipation { w: 0.1 }),
+            // m̂ constant (c₁ = 4w/L² − 2L/3 = 0) and nearly so: c_k streamed, not affine
+            (100.0, 1.0, Cost::Dissipation { w: 1.0 / 6.0 }),
+            (3.0, 1.0, Cost::Dissipation { w: 0.17 }),
         ];
         let mut worst = 0.0f64;
+        let mut forms = [0usize; 2];
         for n in [3usize, 4, 7, 16, 61, 300, 2001, 100_000] {
             for (p, l, cost) in cases {
                 let sp = StructuredPencil::new(n, l, PModel::new(p).unwrap(), cost).unwrap();
+                forms[sp.pairs.affine.is_some() as usize] += 1;
                 let top = sp.largest_eigenvalues(1).unwrap()[0];
                 let (v1, m1) = sp.modes(1);
                 let near_mode = v1 / m1 * (1.0 + 1e-6);
@@ -1833,7 +1905,7 @@ mod tests {
                 ] {
                     let half = (n - 1) / 2;
                     let shift = sp.shift(sigma);
-                    let fast = shift.assemble(shift.sums(&sp.pairs), n, half);
+                    let fast = shift.assemble(shift.sums(&sp.pairs), n, &sp.pairs);
                     let mut want = [Compensated::default(); 4];
                     let mut size = [0.0f64; 4];
                     let (mut pos, mut min_abs) = (0u64, f64::INFINITY);
@@ -1885,6 +1957,8 @@ mod tests {
             }
         }
         eprintln!("pair kernel: worst error / bound = {worst:.3e}");
+        // both forms of c_k were exercised
+        assert!(forms[0] >= 8 && forms[1] >= 8, "{forms:?}");
     }
 
     /// The count's sums are the same bits whether the lane loop runs as AVX2 intrinsics or as
@@ -1921,20 +1995,41 @@ mod tests {
                 rho: rho.clone(),
                 w: w.clone(),
                 c: c.clone(),
+                affine: None,
             };
-            let base = shift.sums_lanes(&rho, &w, &c);
             let bits = |t: KernelSums| [t.w, t.q, t.c, t.min_gap].map(f64::to_bits);
+            let base = shift.sums_lanes::<true>(&rho, &w, &c);
+            // the affine form's kernel: Σ y for Σ c y
+            let ones = vec![1.0; len];
+            let base_y = shift.sums_lanes::<true>(&rho, &w, &ones);
+            let plain_y = shift.sums_lanes::<false>(&rho, &w, &[]);
+            assert_eq!(bits(base_y), bits(plain_y), "len {len}");
             #[cfg(target_arch = "x86_64")]
             {
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU supports AVX2 (checked above).
-                    let avx = unsafe { shift.sums_avx(&rho, &w, &c) };
+                    let avx = unsafe { shift.sums_avx::<true>(&rho, &w, &c) };
+                    // SAFETY: as above.
+                    let avx_y = unsafe { shift.sums_avx::<false>(&rho, &w, &[]) };
+                    assert_eq!(bits(base_y), bits(avx_y), "len {len}");
                     assert_eq!(bits(base), bits(avx), "len {len}");
                     assert_eq!(base.neg, avx.neg, "len {len}");
                 }
                 if std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: the CPU supports AVX-512F (checked above).
-                    let wide = unsafe { shift.sums_avx512(&rho, &w, &c) };
+                    let wide = unsafe { shift.sums_avx512::<true>(&rho, &w, &c) };
+                    // SAFETY: as above.
+                    let wide_y = unsafe { shift.sums_avx512::<false>(&rho, &w, &[]) };
+                    let size_y: f64 = (0..len)
+                        .map(|j| (1.0 / ((rho[j] - shift.sabs) * (rho[j] + shift.sabs))).abs())
+                        .sum();
+                    let bound_y = (4.0 + (len / 4 + len / 8 + 4) as f64) * f64::EPSILON * size_y;
+                    assert!(
+                        (wide_y.c - base_y.c).abs() <= bound_y,
+                        "len {len}: Σy {:e} against {:e}",
+                        wide_y.c,
+                        base_y.c
+                    );
                     assert_eq!(base.neg, wide.neg, "len {len}");
                     assert_eq!(base.min_gap.to_bits(), wide.min_gap.to_bits(), "len {len}");
                     let size = |f: &dyn Fn(usize) -> f64| {
