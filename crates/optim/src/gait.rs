@@ -356,15 +356,13 @@ impl GaitProblem {
         let predicted = TAU * harmonic as f64 * lambda_m * c / t;
         // amplitudes and moduli (|z| without hypot's overflow guard: the amplitudes are O(√c),
         // far from overflow); the phases relative to segment 1, ϑ_n = arg(a_n conj(a_1)), by
-        // the vectorised `atan2` of `phases_into`, and their steps
-        let n = eigen.vector.len();
+        // the vectorised `atan2` of `phases_of`, and their steps
         let amplitudes: Vec<c64> = eigen.vector.iter().map(|z| z.conj() * alpha).collect();
         let moduli: Vec<f64> = amplitudes
             .iter()
             .map(|a| (a.re * a.re + a.im * a.im).sqrt())
             .collect();
-        let mut phases = vec![0.0; n];
-        phases_into(&amplitudes, &mut phases);
+        let phases = phases_of(&amplitudes);
         let phase_steps: Vec<f64> = phases
             .windows(2)
             .map(|w| wrap_difference(w[1] - w[0]))
@@ -522,38 +520,44 @@ fn atan2_branchless(y: f64, x: f64) -> f64 {
     r.copysign(y)
 }
 
-/// `out[n] = arg(w_n conj(w_0))` for all `n` ([`atan2_branchless`]; compiled for AVX-512 or AVX2
-/// when the CPU has them, the same bits).
-fn phases_into(w: &[c64], out: &mut [f64]) {
+/// `arg(w_n conj(w_0))` for all `n` ([`atan2_branchless`]; compiled for AVX-512 or AVX2 when
+/// the CPU has them, the same bits).
+fn phases_of(w: &[c64]) -> Vec<f64> {
     #[inline(always)]
-    fn run(w: &[c64], out: &mut [f64]) {
-        let Some(&w0) = w.first() else { return };
+    fn run(w: &[c64]) -> Vec<f64> {
+        let Some(&w0) = w.first() else {
+            return Vec::new();
+        };
         let r = w0.conj();
+        // a plain loop into a zeroed buffer: an iterator chain's closures are not inlined into
+        // the target-feature function, and the loop then stays scalar
+        let mut out = vec![0.0; w.len()];
         for (o, z) in out.iter_mut().zip(w) {
             let v = *z * r;
             *o = atan2_branchless(v.im, v.re);
         }
+        out
     }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f")]
-        fn wide(w: &[c64], out: &mut [f64]) {
-            run(w, out)
+        fn wide(w: &[c64]) -> Vec<f64> {
+            run(w)
         }
         #[target_feature(enable = "avx2")]
-        fn avx2(w: &[c64], out: &mut [f64]) {
-            run(w, out)
+        fn avx2(w: &[c64]) -> Vec<f64> {
+            run(w)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { wide(w, out) };
+            return unsafe { wide(w) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { avx2(w, out) };
+            return unsafe { avx2(w) };
         }
     }
-    run(w, out)
+    run(w)
 }
 
 /// Least-squares IPD fit `ρ_n ≈ ρ̄`, `ϑ_n ≈ nϑ* + ϑ₀` of a gait given by its moduli and phase
@@ -737,8 +741,7 @@ mod tests {
         let w: Vec<c64> = (0..1037)
             .map(|j| c64::from_polar(1.0 + 0.1 * (j as f64).sin(), 0.37 * j as f64))
             .collect();
-        let mut got = vec![0.0; w.len()];
-        phases_into(&w, &mut got);
+        let got = phases_of(&w);
         let r = w[0].conj();
         for (j, z) in w.iter().enumerate() {
             let v = *z * r;

@@ -183,6 +183,75 @@ thread_local! {
     static INVERSE_PLAN: RefCell<Option<Arc<dyn Fft<f64>>>> = const { RefCell::new(None) };
 }
 
+/// `(−1)^j/(2j + 1)!` and `(−1)^j/(2j)!`, `j = 1..=9`: the Taylor series of `sin` and `cos`,
+/// whose terms past these are below `2⁻⁶³` of the value for `|x| ≤ π/4` (`x¹⁹/19!`, `x²⁰/20!`).
+const SIN_TAYLOR: [f64; 9] = taylor(1);
+const COS_TAYLOR: [f64; 9] = taylor(0);
+
+const fn taylor(odd: u64) -> [f64; 9] {
+    let mut c = [0.0; 9];
+    let mut j = 1;
+    while j <= 9 {
+        // every i! up to 19! is exact in f64: its odd part is below 2⁵³
+        let mut f = 1.0;
+        let mut i = 2;
+        while i <= 2 * j + odd {
+            f *= i as f64;
+            i += 1;
+        }
+        c[j as usize - 1] = if j % 2 == 1 { -1.0 / f } else { 1.0 / f };
+        j += 1;
+    }
+    c
+}
+
+/// `sin(πk/N)`, `cos(πk/N)` for `k = 0..=count` (`πk/N ≤ π/4` for `count ≤ N/4`, or up to `π/2`
+/// for odd N, where `count = ⌊N/2⌋` and `x > π/4` is reduced by `sin x = cos(π/2 − x)` with
+/// `π/2 − x` in two parts): Taylor polynomials, within an ulp or two of `sin_cos` (unit test),
+/// without branches, so the loop is vectorised (compiled for AVX-512 when the CPU has it; no
+/// fused multiply-adds, so the same bits on every path).
+fn half_angles(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
+    #[inline(always)]
+    fn run(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+        // π/2 − fl(π/2)
+        const HALF_PI_LO: f64 = 6.123_233_995_736_766e-17;
+        let nf = n as f64;
+        let one = |k: usize| {
+            let x = PI * k as f64 / nf;
+            let far = x > FRAC_PI_4;
+            let y = if far { (FRAC_PI_2 - x) + HALF_PI_LO } else { x };
+            let z = y * y;
+            let mut ps = SIN_TAYLOR[8];
+            let mut pc = COS_TAYLOR[8];
+            for j in (0..8).rev() {
+                ps = ps * z + SIN_TAYLOR[j];
+                pc = pc * z + COS_TAYLOR[j];
+            }
+            let (s, c) = (y + (y * z) * ps, 1.0 + z * pc);
+            if far { (c, s) } else { (s, c) }
+        };
+        // a plain loop (an iterator chain's closures would not be inlined, see `phases_of`)
+        let (mut s, mut c) = (vec![0.0; count + 1], vec![0.0; count + 1]);
+        for (k, (sk, ck)) in s.iter_mut().zip(c.iter_mut()).enumerate() {
+            (*sk, *ck) = one(k);
+        }
+        (s, c)
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn wide(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
+            run(n, count)
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { wide(n, count) };
+        }
+    }
+    run(n, count)
+}
+
 /// The unnormalised inverse DFT, in place.
 fn inverse_fft(x: &mut [c64]) {
     let plan = INVERSE_PLAN.with_borrow_mut(|cached| match cached {
@@ -965,11 +1034,8 @@ impl StructuredPencil {
             }
         };
         let even = n.is_multiple_of(2);
-        for k in 0..=half {
-            if even && 4 * k > n {
-                break;
-            }
-            let (s, c) = (std::f64::consts::PI * k as f64 / nf).sin_cos();
+        let (hs, hc) = half_angles(n, if even { n / 4 } else { half });
+        for (k, (&s, &c)) in hs.iter().zip(&hc).enumerate() {
             set(k, s, c);
             if even && 2 * k != half {
                 set(half - k, c, s);
@@ -1959,6 +2025,31 @@ mod tests {
         eprintln!("pair kernel: worst error / bound = {worst:.3e}");
         // both forms of c_k were exercised
         assert!(forms[0] >= 8 && forms[1] >= 8, "{forms:?}");
+    }
+
+    /// The polynomial half angles against `f64::sin_cos` (glibc's, within an ulp): every
+    /// `k` of even and odd `N`, the range up to `π/4` and the reduced one up to `π/2`.
+    #[test]
+    fn half_angles_are_within_two_ulps_of_sin_cos() {
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        let mut worst = 0;
+        for n in [2usize, 3, 4, 7, 64, 1001, 4096, 100_003, 1_000_000] {
+            let count = if n % 2 == 0 { n / 4 } else { n / 2 };
+            let (s, c) = half_angles(n, count);
+            assert_eq!(s.len(), count + 1);
+            for k in 0..=count {
+                let (ws, wc) = (std::f64::consts::PI * k as f64 / n as f64).sin_cos();
+                let d = ulps(s[k], ws).max(ulps(c[k], wc));
+                worst = worst.max(d);
+                assert!(
+                    d <= 2,
+                    "N = {n}, k = {k}: ({:e}, {:e}) against ({ws:e}, {wc:e})",
+                    s[k],
+                    c[k]
+                );
+            }
+        }
+        eprintln!("half angles: worst {worst} ulps");
     }
 
     /// The count's sums are the same bits whether the lane loop runs as AVX2 intrinsics or as
