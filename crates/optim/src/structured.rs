@@ -732,6 +732,23 @@ impl CountShift {
         }
     }
 
+    /// [`sums`](Self::sums) at two shifts: one pass with AVX-512 (the same operations per
+    /// shift as [`sums_avx512`](Self::sums_avx512), so the same bits), else two passes.
+    fn sums_two(a: &CountShift, b: &CountShift, f: &PairFactors) -> (KernelSums, KernelSums) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe {
+                if f.affine.is_some() {
+                    Self::sums_two_avx512::<false>(a, b, &f.rho, &f.w, &f.c)
+                } else {
+                    Self::sums_two_avx512::<true>(a, b, &f.rho, &f.w, &f.c)
+                }
+            };
+        }
+        (a.sums(f), b.sums(f))
+    }
+
     /// [`sums`](Self::sums) with `c_k` streamed (`THIRD`) or `Σ y` in its place (the affine
     /// form: 16 bytes a pair instead of 24, what bounds the pass at N = 10⁶).
     fn sums_of<const THIRD: bool>(&self, f: &PairFactors) -> KernelSums {
@@ -757,17 +774,46 @@ impl CountShift {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn sums_avx512<const THIRD: bool>(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+        let [k] = Self::sums_multi_avx512::<THIRD, 1>([self], rho, w, c);
+        k
+    }
+
+    /// [`sums_avx512`](Self::sums_avx512) at two shifts in one pass.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn sums_two_avx512<const THIRD: bool>(
+        a: &CountShift,
+        b: &CountShift,
+        rho: &[f64],
+        w: &[f64],
+        c: &[f64],
+    ) -> (KernelSums, KernelSums) {
+        let [ka, kb] = Self::sums_multi_avx512::<THIRD, 2>([a, b], rho, w, c);
+        (ka, kb)
+    }
+
+    /// The AVX-512 kernel at `S` shifts, the factors loaded once per step for all of them; each
+    /// shift's operations are those of one shift alone, in the same order.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn sums_multi_avx512<const THIRD: bool, const S: usize>(
+        shifts: [&CountShift; S],
+        rho: &[f64],
+        w: &[f64],
+        c: &[f64],
+    ) -> [KernelSums; S] {
         use std::arch::x86_64::*;
         const W: usize = 8;
         let len = rho.len();
         assert!(w.len() == len && (!THIRD || c.len() == len));
         let main = len - len % W;
-        let (sg, tol) = (_mm512_set1_pd(self.sabs), _mm512_set1_pd(self.tol));
+        let sg: [__m512d; S] = std::array::from_fn(|i| _mm512_set1_pd(shifts[i].sabs));
+        let tol: [__m512d; S] = std::array::from_fn(|i| _mm512_set1_pd(shifts[i].tol));
         let (one, zero) = (_mm512_set1_pd(1.0), _mm512_setzero_pd());
-        let (mut aw, mut aq, mut ac) = (zero, zero, zero);
-        let mut neg = _mm512_setzero_si512();
+        let (mut aw, mut aq, mut ac) = ([zero; S], [zero; S], [zero; S]);
+        let mut neg = [_mm512_setzero_si512(); S];
         let unit = _mm512_set1_epi64(1);
-        let mut mn = _mm512_set1_pd(f64::INFINITY);
+        let mut mn = [_mm512_set1_pd(f64::INFINITY); S];
         for j in (0..main).step_by(W) {
             // SAFETY: j + W ≤ main ≤ len, the length of all three slices.
             let (rv, wv, cv) = unsafe {
@@ -781,73 +827,79 @@ impl CountShift {
                     },
                 )
             };
-            let a = _mm512_sub_pd(rv, sg);
-            let x = _mm512_mul_pd(a, _mm512_add_pd(rv, sg));
-            let y0 = _mm512_rcp14_pd(x);
-            let y1 = _mm512_fmadd_pd(y0, _mm512_fnmadd_pd(x, y0, one), y0);
-            let y = _mm512_fmadd_pd(y1, _mm512_fnmadd_pd(x, y1, one), y1);
-            aw = _mm512_fmadd_pd(wv, y, aw);
-            aq = _mm512_fmadd_pd(_mm512_mul_pd(rv, rv), y, aq);
-            ac = if THIRD {
-                _mm512_fmadd_pd(cv, y, ac)
-            } else {
-                _mm512_add_pd(y, ac)
+            let rr = _mm512_mul_pd(rv, rv);
+            for i in 0..S {
+                let a = _mm512_sub_pd(rv, sg[i]);
+                let x = _mm512_mul_pd(a, _mm512_add_pd(rv, sg[i]));
+                let y0 = _mm512_rcp14_pd(x);
+                let y1 = _mm512_fmadd_pd(y0, _mm512_fnmadd_pd(x, y0, one), y0);
+                let y = _mm512_fmadd_pd(y1, _mm512_fnmadd_pd(x, y1, one), y1);
+                aw[i] = _mm512_fmadd_pd(wv, y, aw[i]);
+                aq[i] = _mm512_fmadd_pd(rr, y, aq[i]);
+                ac[i] = if THIRD {
+                    _mm512_fmadd_pd(cv, y, ac[i])
+                } else {
+                    _mm512_add_pd(y, ac[i])
+                };
+                let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, zero);
+                neg[i] = _mm512_mask_add_epi64(neg[i], below, neg[i], unit);
+                // not fused: the same bits as the portable kernel's, so the same decision
+                let gap = _mm512_sub_pd(_mm512_abs_pd(a), _mm512_mul_pd(tol[i], wv));
+                mn[i] = _mm512_min_pd(gap, mn[i]);
+            }
+        }
+        std::array::from_fn(|i| {
+            let mut lanes = [[0.0f64; W]; 4];
+            let mut counts = [0u64; W];
+            // SAFETY: each store writes W values into an array of W.
+            unsafe {
+                _mm512_storeu_pd(lanes[0].as_mut_ptr(), aw[i]);
+                _mm512_storeu_pd(lanes[1].as_mut_ptr(), aq[i]);
+                _mm512_storeu_pd(lanes[2].as_mut_ptr(), ac[i]);
+                _mm512_storeu_pd(lanes[3].as_mut_ptr(), mn[i]);
+                _mm512_storeu_si512(counts.as_mut_ptr().cast(), neg[i]);
+            }
+            let total =
+                |x: [f64; W]| ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
+            let mut s = KernelSums {
+                w: total(lanes[0]),
+                q: total(lanes[1]),
+                c: total(lanes[2]),
+                neg: counts.iter().sum(),
+                min_gap: lanes[3]
+                    .iter()
+                    .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
             };
-            let below = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(x, zero);
-            neg = _mm512_mask_add_epi64(neg, below, neg, unit);
-            // not fused: the same bits as the portable kernel's, so the same decision
-            let gap = _mm512_sub_pd(_mm512_abs_pd(a), _mm512_mul_pd(tol, wv));
-            mn = _mm512_min_pd(gap, mn);
-        }
-        let mut lanes = [[0.0f64; W]; 4];
-        let mut counts = [0u64; W];
-        // SAFETY: each store writes W values into an array of W.
-        unsafe {
-            _mm512_storeu_pd(lanes[0].as_mut_ptr(), aw);
-            _mm512_storeu_pd(lanes[1].as_mut_ptr(), aq);
-            _mm512_storeu_pd(lanes[2].as_mut_ptr(), ac);
-            _mm512_storeu_pd(lanes[3].as_mut_ptr(), mn);
-            _mm512_storeu_si512(counts.as_mut_ptr().cast(), neg);
-        }
-        let total = |x: [f64; W]| ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
-        let mut s = KernelSums {
-            w: total(lanes[0]),
-            q: total(lanes[1]),
-            c: total(lanes[2]),
-            neg: counts.iter().sum(),
-            min_gap: lanes[3]
-                .iter()
-                .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
-        };
-        let mut rest = KernelSums {
-            w: 0.0,
-            q: 0.0,
-            c: 0.0,
-            neg: 0,
-            min_gap: f64::INFINITY,
-        };
-        for j in main..len {
-            let t = self.pair(rho[j], w[j], if THIRD { c[j] } else { 1.0 });
-            rest.w += t.w;
-            rest.q += t.q;
-            rest.c += t.c;
-            rest.neg += t.neg;
-            rest.min_gap = if t.min_gap < rest.min_gap {
-                t.min_gap
-            } else {
+            let mut rest = KernelSums {
+                w: 0.0,
+                q: 0.0,
+                c: 0.0,
+                neg: 0,
+                min_gap: f64::INFINITY,
+            };
+            for j in main..len {
+                let t = shifts[i].pair(rho[j], w[j], if THIRD { c[j] } else { 1.0 });
+                rest.w += t.w;
+                rest.q += t.q;
+                rest.c += t.c;
+                rest.neg += t.neg;
+                rest.min_gap = if t.min_gap < rest.min_gap {
+                    t.min_gap
+                } else {
+                    rest.min_gap
+                };
+            }
+            s.w += rest.w;
+            s.q += rest.q;
+            s.c += rest.c;
+            s.neg += rest.neg;
+            s.min_gap = if rest.min_gap < s.min_gap {
                 rest.min_gap
+            } else {
+                s.min_gap
             };
-        }
-        s.w += rest.w;
-        s.q += rest.q;
-        s.c += rest.c;
-        s.neg += rest.neg;
-        s.min_gap = if rest.min_gap < s.min_gap {
-            rest.min_gap
-        } else {
-            s.min_gap
-        };
-        s
+            s
+        })
     }
 
     /// [`sums_lanes`](Self::sums_lanes) written with AVX2 intrinsics: lane `l` of each vector is
@@ -1267,19 +1319,54 @@ impl StructuredPencil {
     /// The count's pass: `S(σ)` with `Z ⊆ {0, N/2}` and the number of positive `d_k` outside
     /// `Z`; `None` when another diagonal entry vanishes (or `σ` is not finite).
     fn fast_capacitance(&self, sigma: f64) -> Option<FastCapacitance> {
-        let n = self.n;
+        let shift = self.fast_shift(sigma)?;
+        let k = shift.sums(&self.pairs);
+        self.fast_capacitance_from(sigma, &shift, k)
+    }
+
+    /// The kernel's constants at `σ`, or `None` where the count takes the general pass (`σ` not
+    /// finite, or an extreme scale).
+    fn fast_shift(&self, sigma: f64) -> Option<CountShift> {
         if !sigma.is_finite() {
             return None;
         }
-        let (delta, tol) = self.delta_tol(sigma);
+        let delta = self.delta_tol(sigma).0;
         // the kernel's products d₁d₂ lie in (tol², δ²] = (1e-26 δ², δ²]: normal numbers (no
         // underflow, no overflow) when δ is within 1e±100; other scales take the general pass
         if !(delta > 1e-100 && delta < 1e100) {
             return None;
         }
-        let shift = self.shift(sigma);
+        Some(self.shift(sigma))
+    }
+
+    /// The counts at two shifts (what a bisection of two separated eigenvalues needs at each
+    /// step): the same numbers as two calls of [`count_above`](Self::count_above), with one
+    /// pass over the modes for both where the AVX-512 kernel runs (the pass is bound by its
+    /// loads at large N).
+    pub fn count_above_two(&self, a: f64, b: f64) -> Result<(usize, usize), OptimError> {
+        let (Some(sa), Some(sb)) = (self.fast_shift(a), self.fast_shift(b)) else {
+            return Ok((self.count_above(a)?, self.count_above(b)?));
+        };
+        let (ka, kb) = CountShift::sums_two(&sa, &sb, &self.pairs);
+        let count = |sigma: f64, shift: &CountShift, k: KernelSums| match self
+            .fast_capacitance_from(sigma, shift, k)
+        {
+            Some(c) => self.combine(sigma, c.pos, positive(&c.s, c.m)?),
+            None => self.count_with_zeros(sigma),
+        };
+        Ok((count(a, &sa, ka)?, count(b, &sb, kb)?))
+    }
+
+    /// The rest of the count's pass from the kernel's sums at `σ`.
+    fn fast_capacitance_from(
+        &self,
+        sigma: f64,
+        shift: &CountShift,
+        k: KernelSums,
+    ) -> Option<FastCapacitance> {
+        let n = self.n;
+        let (delta, tol) = self.delta_tol(sigma);
         let f = &self.pairs;
-        let k = shift.sums(f);
         // a diagonal entry within `tol` of zero (or sums that are not finite)
         if !(k.min_gap > 0.0 && k.w.is_finite() && k.q.is_finite() && k.c.is_finite()) {
             return None;
@@ -1866,36 +1953,74 @@ impl StructuredPencil {
                 });
             }
         }
-        let mut out = Vec::with_capacity(k);
-        for j in 1..=k {
-            // bracket from all counts so far: count(lo) ≥ j > count(hi)
-            let lo0 = evaluated
+        // all k bisections at once: bracket j from all counts so far, count(lo) ≥ j > count(hi);
+        // each round evaluates the midpoints of the open brackets (one count for brackets that
+        // coincide, as they do until the eigenvalues separate), two at a time in one pass over
+        // the modes, and every count narrows every bracket it falls in. For a separated pair
+        // these are the shifts, hence the results, of bisecting one eigenvalue after the other.
+        let bracket = |evaluated: &[(f64, usize)], j: usize| {
+            let lo = evaluated
                 .iter()
                 .filter(|(_, c)| *c >= j)
                 .map(|(s, _)| *s)
                 .fold(f64::NEG_INFINITY, f64::max);
-            let hi0 = evaluated
+            let hi = evaluated
                 .iter()
                 .filter(|(_, c)| *c < j)
                 .map(|(s, _)| *s)
                 .fold(f64::INFINITY, f64::min);
-            let (mut lo, mut hi) = (lo0, hi0);
-            for _ in 0..1100 {
-                let mid = 0.5 * (lo + hi);
-                if !(mid > lo && mid < hi) || hi - lo <= 2.0 * f64::EPSILON * hi {
-                    break;
+            (lo, hi)
+        };
+        let mut lo: Vec<f64> = Vec::with_capacity(k);
+        let mut hi: Vec<f64> = Vec::with_capacity(k);
+        for j in 1..=k {
+            let (l, h) = bracket(&evaluated, j);
+            lo.push(l);
+            hi.push(h);
+        }
+        let mut done = vec![false; k];
+        for _ in 0..1100 {
+            let mut mids: Vec<f64> = Vec::with_capacity(k);
+            for j in 0..k {
+                if done[j] {
+                    continue;
                 }
-                let c = self.count_above(mid)?;
-                evaluated.push((mid, c));
-                if c >= j {
-                    lo = mid;
-                } else {
-                    hi = mid;
+                let mid = 0.5 * (lo[j] + hi[j]);
+                if !(mid > lo[j] && mid < hi[j]) || hi[j] - lo[j] <= 2.0 * f64::EPSILON * hi[j] {
+                    done[j] = true;
+                } else if !mids.contains(&mid) {
+                    mids.push(mid);
                 }
             }
-            out.push(0.5 * (lo + hi));
+            if mids.is_empty() {
+                break;
+            }
+            let mut counts = Vec::with_capacity(mids.len());
+            for m in mids.chunks(2) {
+                match *m {
+                    [a, b] => {
+                        let (ca, cb) = self.count_above_two(a, b)?;
+                        counts.push((a, ca));
+                        counts.push((b, cb));
+                    }
+                    [a] => counts.push((a, self.count_above(a)?)),
+                    _ => unreachable!("chunks of two"),
+                }
+            }
+            for &(sigma, c) in &counts {
+                evaluated.push((sigma, c));
+                for j in 0..k {
+                    if c > j {
+                        if sigma > lo[j] {
+                            lo[j] = sigma;
+                        }
+                    } else if sigma < hi[j] {
+                        hi[j] = sigma;
+                    }
+                }
+            }
         }
-        Ok(out)
+        Ok((0..k).map(|j| 0.5 * (lo[j] + hi[j])).collect())
     }
 
     /// The top eigenpair, the next eigenvalue, the relative gap and the residual, as the dense
@@ -2025,6 +2150,89 @@ mod tests {
         eprintln!("pair kernel: worst error / bound = {worst:.3e}");
         // both forms of c_k were exercised
         assert!(forms[0] >= 8 && forms[1] >= 8, "{forms:?}");
+    }
+
+    /// Two counts in one pass are the counts one at a time, at shifts around the top of the
+    /// spectrum, on diagonal zeros and far away, for both forms of `c_k`; and the bisection
+    /// that uses them gives the eigenvalues of bisecting one after the other (the same bits).
+    #[test]
+    fn two_counts_in_one_pass_are_two_counts() {
+        for (n, w) in [
+            (7usize, 1.0),
+            (64, 1.0),
+            (1001, 1.0),
+            (4096, 1.0 / 6.0),
+            (30_000, 0.3),
+        ] {
+            let sp =
+                StructuredPencil::new(n, 1.0, PModel::new(100.0).unwrap(), Cost::Dissipation { w })
+                    .unwrap();
+            let top = sp.largest_eigenvalues(3.min(n / 2)).unwrap();
+            let (v1, m1) = sp.modes(1);
+            let mut shifts = vec![0.0, -top[0], 2.0 * top[0], v1 / m1, f64::NAN];
+            for t in &top {
+                for f in [1.0 - 1e-6, 1.0 - 1e-13, 1.0, 1.0 + 1e-13, 1.0 + 1e-9] {
+                    shifts.push(t * f);
+                }
+            }
+            for &a in &shifts {
+                for &b in &shifts {
+                    let one = (sp.count_above(a), sp.count_above(b));
+                    match (one, sp.count_above_two(a, b)) {
+                        ((Ok(ca), Ok(cb)), Ok(two)) => {
+                            assert_eq!((ca, cb), two, "N = {n}, {a:e}, {b:e}")
+                        }
+                        ((Err(_), _) | (_, Err(_)), Err(_)) => {}
+                        (one, two) => panic!("N = {n}, {a:e}, {b:e}: {one:?} against {two:?}"),
+                    }
+                }
+            }
+            // one after the other, as before the bisections ran together: the same start
+            // (the count at 0 and the doubled upper bound), then eigenvalue j from all counts
+            let k = top.len();
+            let mut evaluated = vec![(0.0, sp.count_above(0.0).unwrap())];
+            let mut h = (1..sp.dm.len())
+                .filter(|&j| sp.dm[j] > 0.0)
+                .map(|j| (sp.dv[j] / sp.dm[j]).abs())
+                .fold(0.0f64, f64::max)
+                .max(f64::MIN_POSITIVE);
+            loop {
+                let c = sp.count_above(h).unwrap();
+                evaluated.push((h, c));
+                if c == 0 {
+                    break;
+                }
+                h *= 2.0;
+            }
+            for j in 1..=k {
+                let mut lo = evaluated
+                    .iter()
+                    .filter(|e| e.1 >= j)
+                    .map(|e| e.0)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let mut hi = evaluated
+                    .iter()
+                    .filter(|e| e.1 < j)
+                    .map(|e| e.0)
+                    .fold(f64::INFINITY, f64::min);
+                loop {
+                    let mid = 0.5 * (lo + hi);
+                    if !(mid > lo && mid < hi) || hi - lo <= 2.0 * f64::EPSILON * hi {
+                        break;
+                    }
+                    let c = sp.count_above(mid).unwrap();
+                    evaluated.push((mid, c));
+                    if c >= j { lo = mid } else { hi = mid }
+                }
+                let one_by_one = 0.5 * (lo + hi);
+                assert_eq!(
+                    one_by_one.to_bits(),
+                    top[j - 1].to_bits(),
+                    "N = {n}, λ_{j}: {one_by_one:e} against {:e}",
+                    top[j - 1]
+                );
+            }
+        }
     }
 
     /// The polynomial half angles against `f64::sin_cos` (glibc's, within an ulp): every
