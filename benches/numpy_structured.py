@@ -8,17 +8,22 @@ W = [x, e], x = F^H(i a - s g), e = F^H e_{N-1}. The number of eigenvalues above
 #{k not in Z : d_k(s) > 0} + pi(S(s)) - 1 with the small capacitance matrix
 S = -Gamma^-1 - W^H D~^-1 W (Haynsworth inertia additivity; Z = the vanishing diagonal entries,
 k = 0 included, moved into the low-rank part). As in the Rust code:
-- count_above(s): the pair kernel of the Rust count, paired k <-> N - k: one reciprocal
-  t = 1/(h1 h2) per pair and three dot products, the sums of S following by exact identities
-  (--termwise-count: the previous count, four terms per mode formed one by one);
+- count_above(s): the pair kernel of the Rust count, paired k <-> N - k: with rho = |i v/m|,
+  w = 1/m, c = Re(e)/m stored, one reciprocal y = 1/((rho - |s|)(rho + |s|)) per pair and
+  three dot products, the sums of S following by exact identities, and c y summed as
+  A w y + B y where c = A w + B is well conditioned (--termwise-count: the previous count, four
+  terms per mode formed one by one); the diagonal d_k = m_k (r_k - s) everywhere, as in Rust;
 - bisection on the count for the top two eigenvalues (an upper bound doubled from the periodic
-  estimate, brackets shared between the two bisections, stop at 2 eps relative);
+  estimate, brackets shared between the two bisections, stop at 2 eps relative): the shifts of
+  the Rust solver, which runs the two bisections together, two counts per pass over the modes;
 - eigenvector from the kernel of S(lambda) and one inverse FFT, e = J u, e^H G e = 1 (one
   addition: the kernel vector of LAPACK's eigh is refined by two steps of inverse iteration on
   the small S, see StructuredPencil.eigenvector; --plain-kernel leaves it out);
 - the Rayleigh quotient of z in Fourier coordinates (diagonal plus the rank-2 edge terms) as
   lambda, and the residual |iVe - lambda Ge| / (|V|_F |e|) with O(N) prefix-sum products;
-- the gait of the eigenvector (moduli, phases, IPD fit), as GaitProblem::solve_with does.
+- the gait of the eigenvector (moduli, phases, IPD fit), as GaitProblem::solve_with does (the
+  IPD error from a_n conj(a_1)/|a_1|; NumPy's vectorised np.angle and np.exp where Rust has its
+  own vectorised atan2 and tables of phasors).
 
 Timed (best of several runs, one core) at N = 1e3, 1e4, 1e5, 1e6; prints
 `numpy_structured_n{N} seconds lambda ...` (the gait), then `numpy_pencil_n{N} seconds` (the

@@ -44,9 +44,13 @@
 //! so a count is three dot products of `t` with σ-free factors, `Σ t m̂`, `Σ t (Im ê)²`,
 //! `Σ t Re ê m̂` (`CountShift::assemble` applies the coefficients). With `h₁h₂ = m̂²x`,
 //! `x = (ρ − |σ|)(ρ + |σ|)`, `ρ = |r|`, and `y = 1/x`: `t m̂ = w y`, `t (Im ê)² = ρ² y/C²`,
-//! `t Re ê m̂ = c y` with the stored factors `ρ`, `w = 1/m̂`, `c = Re ê/m̂` (`PairFactors`: 24
-//! bytes per pair), so the kernel is one subtraction, one addition, one product, one
-//! reciprocal and three multiply-adds per pair (`KernelSums`). The signs come from `x` alone
+//! `t Re ê m̂ = c y` with the stored factors `ρ`, `w = 1/m̂`, `c = Re ê/m̂` (`PairFactors`), so
+//! the kernel is one subtraction, one addition, one product, one reciprocal and three
+//! multiply-adds per pair (`KernelSums`). Both costs have `m̂ = c₀ + c₁ sin²(θ/2)` and
+//! `√N Re ê = 1 − 2 sin²(θ/2)`, so `c = A w + B` (`A = (1 + 2c₀/c₁)/√N`, `B = −2/(c₁√N)`) and
+//! `Σ c y = A Σ w y + B Σ y`: the pass streams 16 bytes a pair instead of 24, what bounds it at
+//! N = 10⁶. Where that form is ill conditioned (`c₁` near 0, `m̂` nearly constant: `|A|w + |B|`
+//! more than 8 times `w/√N`) `c` is stored and streamed (tested with `c₁ = 0`). The signs come from `x` alone
 //! (`h₂ − h₁ = 2σm̂`: for `σ ≥ 0` a pair with `x > 0` has one positive `d`, with `x < 0`
 //! none; for `σ < 0` one and two), and the smaller of `|h₁|`, `|h₂|` is `m̂|ρ − |σ||`, so a zero
 //! of the diagonal (`|d| ≤ tol`) is `|ρ − |σ|| − tol·w ≤ 0`, tracked in the loop; such a rare
@@ -76,9 +80,16 @@
 //!   operations. The result is within a few ulps of the others (unit test, with the same
 //!   counts and the same zero test); on one machine it is the same bits at any thread count.
 //!
-//! It runs at ~0.45 ns per pair with AVX-512 at N = 10⁴–10⁵; the AVX2 division kernel of the
-//! previous layout took 0.63–0.69 ns and the term-by-term loop 1.6–1.8 ns. At N = 10⁶, where
-//! the 12 MB it streams leave the cache, it takes 0.86 ns either way (`benches/README.md`).
+//! It runs at 0.39–0.45 ns per pair with AVX-512 at N = 10⁴–10⁵, and at 0.56 ns at N = 10⁶,
+//! where the 8 MB it streams leave the cache; the AVX2 division kernel of the previous layout
+//! took 0.63–0.69 ns and 0.85 ns, the term-by-term loop 1.6–1.8 ns (`benches/README.md`).
+//!
+//! **Bisection.** The top `K` eigenvalues are bisected together
+//! ([`StructuredPencil::largest_eigenvalues`]): each round takes the midpoints of the open
+//! brackets (one count while brackets coincide), two at a time in one pass over the modes
+//! ([`StructuredPencil::count_above_two`]), and every count narrows every bracket it falls in.
+//! These are the shifts of bisecting one eigenvalue after the other, so the results are the
+//! same bits (unit test); at N = 10⁶ the ~28 counts after λ₁ and λ₂ separate take 14 passes.
 //!
 //! **Inertia of the capacitance matrix.** `π(S)` comes from a Bunch–Kaufman LDL^H factorisation
 //! of `S` equilibrated by powers of two (exact; `S` is strongly graded, diagonal ~5 and ~5·10⁹
@@ -88,15 +99,16 @@
 //! as it did for every count before. That removed most of the ~1.2 µs per count that the
 //! eigensolver cost (the solver's floor at small N).
 //!
-//! **Eigenpairs.** Bisection on the count gives the largest eigenvalues (the counts of earlier
-//! bisections bracket the later ones); the eigenvalue returned is the Rayleigh quotient of the
-//! eigenvector computed there ([`StructuredPencil::refine`]), accurate to rounding (its sums
-//! are compensated). At an eigenvalue `λ` the kernel of
+//! **Eigenpairs.** Bisection on the count gives the largest eigenvalues; the eigenvalue
+//! returned is the Rayleigh quotient of the eigenvector computed there
+//! ([`StructuredPencil::refine`]), accurate to rounding (its sums are compensated). At an eigenvalue `λ` the kernel of
 //! `D̃ + WΓW^H` is `z = −D̃⁻¹ W y` with `S(λ) y = 0` (derivation: `z = −D̃⁻¹WΓW^H z`, so
 //! `y = ΓW^H z` satisfies `Γ⁻¹y = −W^H D̃⁻¹ W y`); `u = F z` by one inverse FFT and `e = J u`.
 //! The residual `‖iVe − λMe‖ / (‖V‖_F ‖e‖)` is evaluated with O(N) products by `V` (Toeplitz
 //! with linear entries: prefix sums) and `G` (semiseparable `f(min) h(max)` off the diagonal:
-//! prefix sums). **Accuracy of the eigenvector:** by the Davis–Kahan theorem the angle to the
+//! prefix sums; `residual_sums` runs them in eight consecutive ranges at once, each range
+//! started from the totals of the ranges before it, so the sweep is a vector loop).
+//! **Accuracy of the eigenvector:** by the Davis–Kahan theorem the angle to the
 //! exact eigenvector is at most `‖r‖ / (gap·λ_min(M))`-ish; in the `M`-inner product,
 //! `sin∠ ≤ ‖M^{-1/2} r‖ / (λ₁ − λ₂)` with `r = iVe − λ₁Me`, `e^H M e = 1`.
 //! With the cost `G` the residual stays at rounding (1e-15 to 2e-13 up to N = 10⁶). **With the
