@@ -54,7 +54,8 @@
 //! (`h₂ − h₁ = 2σm̂`: for `σ ≥ 0` a pair with `x > 0` has one positive `d`, with `x < 0`
 //! none; for `σ < 0` one and two), and the smaller of `|h₁|`, `|h₂|` is `m̂|ρ − |σ||`, so a zero
 //! of the diagonal (`|d| ≤ tol`) is `|ρ − |σ|| − tol·w ≤ 0`, tracked in the loop; such a rare
-//! shift is recounted by a general pass that moves those modes into `Z`.
+//! shift is recounted with those modes in `Z` (the kernel over the other pairs, the flagged
+//! ones term by term).
 //!
 //! **One diagonal everywhere.** Every count, capacitance matrix and eigenvector takes the
 //! diagonal in the same form, `d_k = m̂_k(r_k − σ)` from the stored `r_k` (`diag`). This is
@@ -703,9 +704,8 @@ impl CountShift {
     /// `Σ t m̂ = Σ w y`, `Σ t (Im ê)² = Σ r² y/(cv²N)`, `Σ t Re ê m̂ = Σ c y`. The signs: `h₂ − h₁
     /// = 2σm̂`, so for `σ ≥ 0` a pair with `x > 0` has one positive `d` and one with `x < 0`
     /// none; for `σ < 0`, one and two.
-    fn assemble(&self, k: KernelSums, n: usize, f: &PairFactors) -> PairSums {
+    fn assemble(&self, k: KernelSums, n: usize, f: &PairFactors, pairs: usize) -> PairSums {
         let (sigma, c, a, g0, g1) = (self.sigma, self.cvsq, self.a_c, self.g0r, self.g1r);
-        let pairs = f.rho.len();
         let nf = n as f64;
         let s2 = self.s2;
         // Σ c y, or A Σ w y + B Σ y in the affine form
@@ -741,6 +741,41 @@ impl CountShift {
             self.sums_of::<false>(f)
         } else {
             self.sums_of::<true>(f)
+        }
+    }
+
+    /// [`sums`](Self::sums) over the pairs `range` only.
+    fn sums_range(&self, f: &PairFactors, range: std::ops::Range<usize>) -> KernelSums {
+        let (rho, w) = (&f.rho[range.clone()], &f.w[range.clone()]);
+        let third = f.affine.is_none();
+        let c: &[f64] = if third { &f.c[range] } else { &[] };
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked just above).
+                return unsafe {
+                    if third {
+                        self.sums_avx512::<true>(rho, w, c)
+                    } else {
+                        self.sums_avx512::<false>(rho, w, c)
+                    }
+                };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe {
+                    if third {
+                        self.sums_avx::<true>(rho, w, c)
+                    } else {
+                        self.sums_avx::<false>(rho, w, c)
+                    }
+                };
+            }
+        }
+        if third {
+            self.sums_lanes::<true>(rho, w, c)
+        } else {
+            self.sums_lanes::<false>(rho, w, c)
         }
     }
 
@@ -1383,7 +1418,7 @@ impl StructuredPencil {
         if !(k.min_gap > 0.0 && k.w.is_finite() && k.q.is_finite() && k.c.is_finite()) {
             return None;
         }
-        let t = shift.assemble(k, n, f);
+        let t = shift.assemble(k, n, f, f.rho.len());
         // k = 0 is in Z: D̃ = δ
         let x0 = self.x_hat(0, sigma);
         let inv0 = 1.0 / delta;
@@ -1455,18 +1490,62 @@ impl StructuredPencil {
     }
 
     /// The count of [`count_above`](Self::count_above) for any shift, including shifts on
-    /// zeros of the diagonal (the modes `k ≠ 0` with `|d_k| ≤ 1e-13·scale` join `Z`): the same
-    /// pass over the pairs, one term at a time.
+    /// zeros of the diagonal (the modes `k ≠ 0` with `|d_k| ≤ 1e-13·scale` join `Z`): the
+    /// kernel over the ranges of pairs between the few flagged ones, and those pairs (or, at
+    /// an extreme scale or with more than 16 flagged, all pairs) one term at a time. About one
+    /// shift per solve lands here (within 1e-13 of a mode eigenvalue next to λ₁).
     fn count_with_zeros(&self, sigma: f64) -> Result<usize, OptimError> {
         let n = self.n;
         let (delta, tol) = self.delta_tol(sigma);
         let (a_c, g0r, g1r) = (self.a_c, self.g_c0, self.g_c1);
+        // the pairs by the kernel, but for the few whose smaller diagonal entry is within `tol`
+        // of zero (the kernel's own test, the same bits), which are taken one mode at a time
+        // below; all pairs that way if there are many or the shift is of an extreme scale
+        let bulk = self.fast_shift(sigma).and_then(|shift| {
+            let f = &self.pairs;
+            let len = f.rho.len();
+            let flagged: Vec<usize> = (0..len)
+                .filter(|&i| !((f.rho[i] - shift.sabs).abs() - shift.tol * f.w[i] > 0.0))
+                .collect();
+            if flagged.len() > 16 {
+                return None;
+            }
+            let mut total = KernelSums {
+                w: 0.0,
+                q: 0.0,
+                c: 0.0,
+                neg: 0,
+                min_gap: f64::INFINITY,
+            };
+            let mut start = 0;
+            for &end in flagged.iter().chain(std::iter::once(&len)) {
+                if end > start {
+                    let k = shift.sums_range(f, start..end);
+                    total.w += k.w;
+                    total.q += k.q;
+                    total.c += k.c;
+                    total.neg += k.neg;
+                }
+                start = end + 1;
+            }
+            (total.w.is_finite() && total.q.is_finite() && total.c.is_finite()).then(|| {
+                let sums = shift.assemble(total, n, f, len - flagged.len());
+                (sums, flagged)
+            })
+        });
         // k = 0 is in Z: D̃ = δ
         let x0 = self.x_hat(0, sigma);
         let inv0 = 1.0 / delta;
         let c0 = x0.conj() * self.e_hat(0) * inv0;
         let (mut q11, mut q12r, mut q12i, mut inv_sum) = (x0.norm_sqr() * inv0, c0.re, c0.im, inv0);
         let mut pos = 0usize;
+        if let Some((t, _)) = &bulk {
+            q11 += t.q11;
+            q12r += t.q12r;
+            q12i += t.q12i;
+            inv_sum += t.inv;
+            pos += t.pos as usize;
+        }
         let mut z: Vec<usize> = vec![0];
         let mut term = |k: usize, er: f64, ei: f64, d: f64| {
             let dd = if d.abs() <= tol {
@@ -1489,7 +1568,11 @@ impl StructuredPencil {
             inv_sum += inv;
         };
         let half = (n - 1) / 2;
-        for k in 1..=half {
+        let one_by_one: Vec<usize> = match &bulk {
+            Some((_, flagged)) => flagged.iter().map(|i| i + 1).collect(),
+            None => (1..=half).collect(),
+        };
+        for k in one_by_one {
             let (er, ei) = (self.er[k], self.ei[k]);
             term(k, er, ei, self.diag(k, sigma));
             term(n - k, er, -ei, self.diag(n - k, sigma));
@@ -2108,7 +2191,7 @@ mod tests {
                 ] {
                     let half = (n - 1) / 2;
                     let shift = sp.shift(sigma);
-                    let fast = shift.assemble(shift.sums(&sp.pairs), n, &sp.pairs);
+                    let fast = shift.assemble(shift.sums(&sp.pairs), n, &sp.pairs, half);
                     let mut want = [Compensated::default(); 4];
                     let mut size = [0.0f64; 4];
                     let (mut pos, mut min_abs) = (0u64, f64::INFINITY);
