@@ -658,6 +658,31 @@ struct KernelSums {
     min_gap: f64,
 }
 
+impl KernelSums {
+    /// The sums over no pair.
+    const EMPTY: KernelSums = KernelSums {
+        w: 0.0,
+        q: 0.0,
+        c: 0.0,
+        neg: 0,
+        min_gap: f64::INFINITY,
+    };
+
+    /// Adds the sums of more pairs (`a < b ? a : b` for the minimum, as in the lanes).
+    #[inline(always)]
+    fn add(&mut self, t: KernelSums) {
+        self.w += t.w;
+        self.q += t.q;
+        self.c += t.c;
+        self.neg += t.neg;
+        self.min_gap = if t.min_gap < self.min_gap {
+            t.min_gap
+        } else {
+            self.min_gap
+        };
+    }
+}
+
 /// The sums over the pairs that enter `S(σ)` (`q11 = Σ|x̂_k|²/d_k`, `q12 = Σ conj(x̂_k) ê_k/d_k`,
 /// `Σ 1/d_k`) and the number of positive `d_k`.
 #[derive(Clone, Copy)]
@@ -737,45 +762,16 @@ impl CountShift {
     /// integer counts), else for the baseline target (SSE2 on x86-64). The choice depends only
     /// on the CPU, so one machine gives the same bits at any thread count.
     fn sums(&self, f: &PairFactors) -> KernelSums {
-        if f.affine.is_some() {
-            self.sums_of::<false>(f)
-        } else {
-            self.sums_of::<true>(f)
-        }
+        self.sums_range(f, 0..f.rho.len())
     }
 
     /// [`sums`](Self::sums) over the pairs `range` only.
     fn sums_range(&self, f: &PairFactors, range: std::ops::Range<usize>) -> KernelSums {
         let (rho, w) = (&f.rho[range.clone()], &f.w[range.clone()]);
-        let third = f.affine.is_none();
-        let c: &[f64] = if third { &f.c[range] } else { &[] };
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked just above).
-                return unsafe {
-                    if third {
-                        self.sums_avx512::<true>(rho, w, c)
-                    } else {
-                        self.sums_avx512::<false>(rho, w, c)
-                    }
-                };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
-                return unsafe {
-                    if third {
-                        self.sums_avx::<true>(rho, w, c)
-                    } else {
-                        self.sums_avx::<false>(rho, w, c)
-                    }
-                };
-            }
-        }
-        if third {
-            self.sums_lanes::<true>(rho, w, c)
+        if f.affine.is_some() {
+            self.sums_of::<false>(rho, w, &[])
         } else {
-            self.sums_lanes::<false>(rho, w, c)
+            self.sums_of::<true>(rho, w, &f.c[range])
         }
     }
 
@@ -796,21 +792,22 @@ impl CountShift {
         (a.sums(f), b.sums(f))
     }
 
-    /// [`sums`](Self::sums) with `c_k` streamed (`THIRD`) or `Σ y` in its place (the affine
-    /// form: 16 bytes a pair instead of 24, what bounds the pass at N = 10⁶).
-    fn sums_of<const THIRD: bool>(&self, f: &PairFactors) -> KernelSums {
+    /// The kernel's sums over the pairs of these slices, with `c_k` streamed (`THIRD`) or `Σ y`
+    /// in its place (the affine form: 16 bytes a pair instead of 24, what bounds the pass at
+    /// N = 10⁶): AVX-512, AVX2 or the portable build, as the CPU has them.
+    fn sums_of<const THIRD: bool>(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports AVX-512F (checked just above).
-                return unsafe { self.sums_avx512::<THIRD>(&f.rho, &f.w, &f.c) };
+                return unsafe { self.sums_avx512::<THIRD>(rho, w, c) };
             }
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2 (checked just above).
-                return unsafe { self.sums_avx::<THIRD>(&f.rho, &f.w, &f.c) };
+                return unsafe { self.sums_avx::<THIRD>(rho, w, c) };
             }
         }
-        self.sums_lanes::<THIRD>(&f.rho, &f.w, &f.c)
+        self.sums_lanes::<THIRD>(rho, w, c)
     }
 
     /// The kernel with AVX-512, eight pairs per step: `y = 1/x` from the 14-bit estimate
@@ -917,34 +914,11 @@ impl CountShift {
                     .iter()
                     .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
             };
-            let mut rest = KernelSums {
-                w: 0.0,
-                q: 0.0,
-                c: 0.0,
-                neg: 0,
-                min_gap: f64::INFINITY,
-            };
+            let mut rest = KernelSums::EMPTY;
             for j in main..len {
-                let t = shifts[i].pair(rho[j], w[j], if THIRD { c[j] } else { 1.0 });
-                rest.w += t.w;
-                rest.q += t.q;
-                rest.c += t.c;
-                rest.neg += t.neg;
-                rest.min_gap = if t.min_gap < rest.min_gap {
-                    t.min_gap
-                } else {
-                    rest.min_gap
-                };
+                rest.add(shifts[i].pair(rho[j], w[j], if THIRD { c[j] } else { 1.0 }));
             }
-            s.w += rest.w;
-            s.q += rest.q;
-            s.c += rest.c;
-            s.neg += rest.neg;
-            s.min_gap = if rest.min_gap < s.min_gap {
-                rest.min_gap
-            } else {
-                s.min_gap
-            };
+            s.add(rest);
             s
         })
     }
@@ -1510,21 +1484,11 @@ impl StructuredPencil {
             if flagged.len() > 16 {
                 return None;
             }
-            let mut total = KernelSums {
-                w: 0.0,
-                q: 0.0,
-                c: 0.0,
-                neg: 0,
-                min_gap: f64::INFINITY,
-            };
+            let mut total = KernelSums::EMPTY;
             let mut start = 0;
             for &end in flagged.iter().chain(std::iter::once(&len)) {
                 if end > start {
-                    let k = shift.sums_range(f, start..end);
-                    total.w += k.w;
-                    total.q += k.q;
-                    total.c += k.c;
-                    total.neg += k.neg;
+                    total.add(shift.sums_range(f, start..end));
                 }
                 start = end + 1;
             }
