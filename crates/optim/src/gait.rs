@@ -691,13 +691,7 @@ mod tests {
     /// the diagonals, the reduction point `tan(π/8)`, tiny and huge ratios, signed zeros).
     #[test]
     fn branchless_atan2_is_within_two_ulps() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::uniform(0x9e37_79b9_7f4a_7c15);
         let mut points = vec![
             (0.0, 1.0),
             (-0.0, 1.0),

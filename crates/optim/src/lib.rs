@@ -91,3 +91,16 @@ pub enum OptimError {
     #[error(transparent)]
     Friction(#[from] FrictionError),
 }
+
+/// Pseudo-random numbers in `[0, 1)` for the unit tests (xorshift64, 53-bit mantissas): the
+/// same sequence for a seed on every machine.
+#[cfg(test)]
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -584,6 +584,8 @@ struct CountShift {
     /// `|σ|` and the tolerance of a zero of the diagonal: what the kernel depends on.
     sabs: f64,
     tol: f64,
+    /// `δ`, the diagonal's scale ([`StructuredPencil::delta_tol`]).
+    delta: f64,
     /// `cv √N`: `i v̂_k = cv √N Im ê_k`.
     cvsq: f64,
     a_c: f64,
@@ -1342,7 +1344,7 @@ impl StructuredPencil {
     fn fast_capacitance(&self, sigma: f64) -> Option<FastCapacitance> {
         let shift = self.fast_shift(sigma)?;
         let k = shift.sums(&self.pairs);
-        self.fast_capacitance_from(sigma, &shift, k)
+        self.fast_capacitance_from(&shift, k)
     }
 
     /// The kernel's constants at `σ`, or `None` where the count takes the general pass (`σ` not
@@ -1351,13 +1353,10 @@ impl StructuredPencil {
         if !sigma.is_finite() {
             return None;
         }
-        let delta = self.delta_tol(sigma).0;
+        let shift = self.shift(sigma);
         // the kernel's products d₁d₂ lie in (tol², δ²] = (1e-26 δ², δ²]: normal numbers (no
         // underflow, no overflow) when δ is within 1e±100; other scales take the general pass
-        if !(delta > 1e-100 && delta < 1e100) {
-            return None;
-        }
-        Some(self.shift(sigma))
+        (shift.delta > 1e-100 && shift.delta < 1e100).then_some(shift)
     }
 
     /// The counts at two shifts (what a bisection of two separated eigenvalues needs at each
@@ -1370,7 +1369,7 @@ impl StructuredPencil {
         };
         let (ka, kb) = CountShift::sums_two(&sa, &sb, &self.pairs);
         let count = |sigma: f64, shift: &CountShift, k: KernelSums| match self
-            .fast_capacitance_from(sigma, shift, k)
+            .fast_capacitance_from(shift, k)
         {
             Some(c) => self.combine(sigma, c.pos, positive(&c.s, c.m)?),
             None => self.count_with_zeros(sigma),
@@ -1379,14 +1378,9 @@ impl StructuredPencil {
     }
 
     /// The rest of the count's pass from the kernel's sums at `σ`.
-    fn fast_capacitance_from(
-        &self,
-        sigma: f64,
-        shift: &CountShift,
-        k: KernelSums,
-    ) -> Option<FastCapacitance> {
+    fn fast_capacitance_from(&self, shift: &CountShift, k: KernelSums) -> Option<FastCapacitance> {
         let n = self.n;
-        let (delta, tol) = self.delta_tol(sigma);
+        let (sigma, delta, tol) = (shift.sigma, shift.delta, shift.tol);
         let f = &self.pairs;
         // a diagonal entry within `tol` of zero (or sums that are not finite)
         if !(k.min_gap > 0.0 && k.w.is_finite() && k.q.is_finite() && k.c.is_finite()) {
@@ -1441,11 +1435,13 @@ impl StructuredPencil {
 
     /// The constants of the count kernel at the shift `σ`.
     fn shift(&self, sigma: f64) -> CountShift {
+        let (delta, tol) = self.delta_tol(sigma);
         CountShift {
             sigma,
             s2: sigma * sigma,
             sabs: sigma.abs(),
-            tol: self.delta_tol(sigma).1,
+            tol,
+            delta,
             cvsq: self.cv * (self.n as f64).sqrt(),
             a_c: self.a_c,
             g0r: self.g_c0,
@@ -2325,13 +2321,8 @@ mod tests {
     /// pseudo-random factors of every length up to a few steps past a multiple of eight.
     #[test]
     fn simd_sums_match_the_baseline() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = crate::uniform(0x2545_f491_4f6c_dd1d);
+        let mut next = move || uniform() - 0.5;
         let mut worst = 0.0f64;
         for len in (0..40).chain([1000, 4099]) {
             let rho: Vec<f64> = (0..len).map(|_| 2.0 * next().abs()).collect();
@@ -2343,6 +2334,7 @@ mod tests {
                 s2: sigma * sigma,
                 sabs: sigma.abs(),
                 tol: 1e-3 * next().abs(),
+                delta: 1.0,
                 cvsq: -2.0 + next(),
                 a_c: next(),
                 g0r: next(),
