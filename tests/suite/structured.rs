@@ -265,17 +265,22 @@ fn the_fused_residual_is_the_residual_of_the_eigenvector() {
                     shift
                 };
                 let (e, r) = sp.strains_and_residual(z, lambda).unwrap();
-                let want = sp.eigenvector(shift).unwrap();
-                let diff: f64 = e.iter().zip(&want).map(|(a, b)| (a - b).norm_sqr()).sum();
-                let size: f64 = want.iter().map(|b| b.norm_sqr()).sum();
-                assert!(
-                    diff.sqrt() <= 1e-13 * size.sqrt(),
-                    "N={n} p={p} {cost:?}: vectors differ by {:.1e}",
-                    (diff / size).sqrt()
-                );
-                let r_want = sp.residual(lambda, &want);
-                // (with the identity cost the residual grows like N²ε: 4e-11 at N = 1000,
-                // 5e-10 at 2000; module docs of `structured`, "Accuracy of the eigenvector")
+                // `eigenvector` takes this pass for the cost G; for the identity cost it takes
+                // the skew-circulant form (`identity_cost_eigenpairs_stay_at_rounding`)
+                if !matches!(cost, Cost::Identity) {
+                    let want = sp.eigenvector(shift).unwrap();
+                    let diff: f64 = e.iter().zip(&want).map(|(a, b)| (a - b).norm_sqr()).sum();
+                    let size: f64 = want.iter().map(|b| b.norm_sqr()).sum();
+                    assert!(
+                        diff.sqrt() <= 1e-13 * size.sqrt(),
+                        "N={n} p={p} {cost:?}: vectors differ by {:.1e}",
+                        (diff / size).sqrt()
+                    );
+                }
+                let r_want = sp.residual(lambda, &e);
+                // (with the identity cost the u-form's residual grows like N²ε: 4e-11 at
+                // N = 1000, 5e-10 at 2000; module docs of `structured`, "Accuracy of the
+                // eigenvector", which is why the solver does not use it there)
                 let bounded = n <= 1000 || !matches!(cost, Cost::Identity);
                 if shift == top && n <= 2000 && bounded {
                     assert!(
@@ -300,6 +305,80 @@ fn the_fused_residual_is_the_residual_of_the_eigenvector() {
             }
         }
     }
+}
+
+/// The identity cost (`M = I`) by the skew-circulant form of `iV` (`structured::skew`): the
+/// top eigenvalues against the dense solver, every residual of the band at rounding up to
+/// N = 10⁶ (the u-form gave 1.5e-9 at 2·10⁴ and an inconsistent eigenpair at 10⁵), and the
+/// top eigenvalue against its continuum limit `(p − 1)L/(2u*)`, `tan u* = −u*/3`, computed
+/// here by bisection: the relative distance to it falls like `C/N²` with one `C` at
+/// N = 2000 and 20 000 (a wrong count or eigenvalue at either N would change `C`).
+#[test]
+fn identity_cost_eigenpairs_stay_at_rounding() {
+    // u* in (π/2, π): tan u + u/3 increases from −∞ to π/3 there
+    let (mut lo, mut hi) = (std::f64::consts::FRAC_PI_2 + 1e-9, std::f64::consts::PI);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid.tan() + mid / 3.0 < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let u = 0.5 * (lo + hi);
+    let mut coefficients = Vec::new();
+    for (n, p, l) in [
+        (7usize, 100.0, 1.0),
+        (40, 0.3, 0.7),
+        (333, 5.0, 1.3),
+        (2000, 100.0, 1.0),
+        (20_000, 100.0, 1.0),
+        (1_000_000, 100.0, 1.0),
+    ] {
+        let sp = StructuredPencil::new(n, l, pmodel(p), Cost::Identity).unwrap();
+        let top = sp.largest_eigenpair().unwrap();
+        let bound = 1e-15 * (n as f64).sqrt().max(10.0);
+        assert!(
+            top.residual <= bound,
+            "N={n} p={p}: residual {:.1e}",
+            top.residual
+        );
+        // the returned vector is normalised, and the separate residual sweep is at rounding too
+        let norm: f64 = top.vector.iter().map(|z| z.norm_sqr()).sum();
+        assert!((norm - 1.0).abs() <= 1e-12, "N={n}: e^H e = {norm}");
+        let r = sp.residual(top.lambda, &top.vector);
+        assert!(r <= bound, "N={n}: residual sweep {r:e}");
+        for lambda in sp.largest_eigenvalues(3.min(n / 2)).unwrap() {
+            let (_, _, residual) = sp.refine(lambda).unwrap();
+            assert!(
+                residual <= bound,
+                "N={n} λ={lambda}: residual {residual:.1e}"
+            );
+        }
+        if n <= 2000 {
+            let v = v_matrix(n, l, pmodel(p)).unwrap();
+            let d = largest_eigenpair(&v, &Mat::identity(n, n), "I").unwrap();
+            let rel = (top.lambda - d.lambda).abs() / d.lambda;
+            assert!(
+                rel <= 1e-13,
+                "N={n} p={p}: λ {} vs {}",
+                top.lambda,
+                d.lambda
+            );
+        }
+        if p == 100.0 && n >= 2000 {
+            let limit = (p - 1.0) * l / (2.0 * u);
+            coefficients.push((n, (limit - top.lambda) / limit * (n * n) as f64));
+        }
+    }
+    let (c0, c1) = (coefficients[0].1, coefficients[1].1);
+    assert!(
+        c0 > 0.0 && (c1 - c0).abs() <= 1e-5 * c0,
+        "C(N): {coefficients:?}"
+    );
+    // at N = 10⁶ the distance (1.7e-12) is near rounding: C within 1e-3
+    let c2 = coefficients[2].1;
+    assert!((c2 - c0).abs() <= 1e-3 * c0, "C(N): {coefficients:?}");
 }
 
 /// The optimal gait of every (A, B) combination is the same with either solver: eigenvalue,

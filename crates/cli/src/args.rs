@@ -341,8 +341,8 @@ pub struct GaitArgs {
     #[serde(default)]
     pub periodic: bool,
     /// Eigensolver: dense (O(N³)), structured (Fourier modes + rank-2 edge correction,
-    /// O(N log N)) or auto (structured from N ≥ 24 segments)
-    #[arg(long, value_enum, default_value_t = SolverArg::Auto)]
+    /// O(N log N)) or auto (structured from `AUTO_THRESHOLD` segments on)
+    #[arg(long, value_enum, default_value_t = SolverArg::Auto, help = solver_help())]
     #[serde(default)]
     pub solver: SolverArg,
     /// Also report the K best gaits (the near-optimal band) and the gap after them (a = zero)
@@ -571,4 +571,13 @@ pub struct LoadCurveArgs {
 
 fn default_points() -> usize {
     21
+}
+
+/// The help of `--solver`, with the measured threshold of `Solver::Auto`.
+fn solver_help() -> String {
+    format!(
+        "Eigensolver: dense (O(N³)), structured (Fourier modes + rank-2 edge correction, \
+         O(N log N)) or auto (structured from N ≥ {} segments)",
+        peristalsis_optim::AUTO_THRESHOLD
+    )
 }

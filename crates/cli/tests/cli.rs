@@ -2,7 +2,7 @@
 //! files, and bad input (clear message, non-zero exit, nothing written).
 
 mod common;
-use common::{fails_with, json, num, root, run};
+use common::{fails_with, json, num, ok, root, run};
 
 use serde_json::Value;
 
@@ -613,6 +613,35 @@ fn gait_solvers_band_and_summary() {
         &["--band", "periodic"],
     );
     fails_with(&[&base[..], &["--solver", "fast"]].concat(), &["fast"]);
+    // the help states the threshold that `auto` uses
+    let help = String::from_utf8(ok(&["gait", "--help"]).stdout).unwrap();
+    let threshold = format!("N ≥ {} segments", peristalsis_optim::AUTO_THRESHOLD);
+    assert!(help.contains(&threshold), "{help}");
+    // the identity cost at N = 10⁵ (an inconsistent eigenpair by the u-form before the
+    // skew-circulant form): residual at rounding, λ within 2/N² of the continuum limit
+    // (p − 1)L/(2u*), tan u* = −u*/3 (u* = 2.455643862879440; suite test for the rate)
+    let n = 100_000;
+    let id = json(&[
+        "gait",
+        "--segments",
+        &n.to_string(),
+        "--length",
+        "1",
+        "--p",
+        "100",
+        "--w",
+        "1",
+        "--b",
+        "identity",
+        "--summary",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(id["solver"], "structured");
+    assert!(num(&id, "residual") <= 1e-13, "{}", id["residual"]);
+    let limit = 99.0 / (2.0 * 2.455_643_862_879_44);
+    let rel = (limit - num(&id, "eigenvalue")) / limit;
+    assert!(rel > 0.0 && rel <= 2.0 / (n * n) as f64, "{rel:e}");
 }
 
 #[test]

@@ -112,18 +112,27 @@
 //! **Accuracy of the eigenvector:** by the Davis–Kahan theorem the angle to the
 //! exact eigenvector is at most `‖r‖ / (gap·λ_min(M))`-ish; in the `M`-inner product,
 //! `sin∠ ≤ ‖M^{-1/2} r‖ / (λ₁ − λ₂)` with `r = iVe − λ₁Me`, `e^H M e = 1`.
-//! With the cost `G` the residual stays at rounding (1e-15 to 2e-13 up to N = 10⁶). **With the
-//! identity cost it grows like N²ε** (4e-11 at N = 1000, 5e-10 at 2000, 3e-9 at 2·10⁴; a dense
-//! product gives the same residual, so it is the vector's, not the sweep's). That optimum is
-//! a near-uniform contraction (`e_i` ≈ 0.017–0.026 at N = 2000, a smooth residual of the same
-//! shape): `u` is a ramp, and its Fourier coefficients are dominated by the constant mode and
-//! decay like `1/k` (`|z_0|`, `|z_{N−1}|`, `|z_1|` = 0.79, 0.54, 0.15 of `‖z‖`), so `e = J F z`
-//! is a small difference of large parts (at N = 2000 the vector is within an angle of ~4e-8
-//! of the dense eigenvector; computing it at the dense λ instead of the bisected one changes
-//! its residual only between 1.5e-10 and 3.3e-10). Not cures, measured: differencing in Fourier space,
-//! two steps of inverse iteration on `S`, moving the modes with small `|d_k|` into `Z`. The
-//! eigenvalue (a Rayleigh quotient, error quadratic in the vector's) still agrees with the dense
-//! one to ~1e-13; the residual is reported with every eigenpair.
+//! With the cost `G` the residual stays at rounding (1e-15 to 2e-13 up to N = 10⁶).
+//!
+//! **The identity cost takes another form** ([`skew`]). In the u-form its residual grows like
+//! N²ε (4e-11 at N = 1000, 5e-10 at 2000, 1.5e-9 at 2·10⁴; a dense product gives the same
+//! residual, so it is the vector's), and at N = 10⁵ the count's capacitance sums cancel so far
+//! that the bisected λ and the Rayleigh quotient of its eigenvector differ by 1.5e-8
+//! (`refine` reported it as an error). The congruence by `J` (condition number ~N) is the
+//! cause: the optimum is a near-uniform contraction, `u` a ramp, and `e = J F z` a small
+//! difference of large parts; differencing in Fourier space, inverse iteration on `S` and
+//! moving small `|d_k|` into `Z` did not cure it (measured). With `M = I` no congruence is
+//! needed: `iV` is a skew-circulant plus rank 2, its eigenvalues are the roots of the scalar
+//! secular equation `3σ f(σ) = N` and its eigenvectors are closed forms summed by one FFT
+//! ([`skew`]). Residuals there are 3e-16 to 1.2e-14 up to N = 10⁶, and the top eigenvalue
+//! converges to the continuum limit `(p − 1)L/(2u*)`, `tan u* = −u*/3`, like `1.6756/N²`
+//! (relative; suite test `identity_cost_eigenpairs_stay_at_rounding`). The u-form functions
+//! ([`fourier_eigenvector`](StructuredPencil::fourier_eigenvector),
+//! [`strains_and_residual`](StructuredPencil::strains_and_residual)) still accept the
+//! identity cost; the solver ([`refine`](StructuredPencil::refine), the counts,
+//! [`eigenvector`](StructuredPencil::eigenvector)) does not use them for it.
+
+pub mod skew;
 
 use crate::OptimError;
 use crate::eigen::Eigenpair;
@@ -185,6 +194,10 @@ pub struct StructuredPencil {
     g_c1: f64,
     g_k0: f64,
     cv: f64,
+    /// For the identity cost: the twisted Fourier modes of `iV` itself ([`skew`]), which the
+    /// counts, eigenvectors and Rayleigh quotients use instead of the u-form (whose congruence
+    /// by `J` costs ~N²ε there).
+    skew: Option<skew::SkewModes>,
 }
 
 thread_local! {
@@ -1169,6 +1182,7 @@ impl StructuredPencil {
             g_c1: glast - beta,
             g_k0: beta * sq,
             cv: -(p - 1.0) / (nf * l),
+            skew: identity.then(|| skew::SkewModes::new(n, s_v)),
         })
     }
 
@@ -1333,6 +1347,9 @@ impl StructuredPencil {
     /// with a diagonal entry in `Z` other than `k = 0` and the middle mode `N/2` is counted by
     /// the general pass (`count_with_zeros`).
     pub fn count_above(&self, sigma: f64) -> Result<usize, OptimError> {
+        if let Some(sk) = &self.skew {
+            return sk.count_above(sigma);
+        }
         match self.fast_capacitance(sigma) {
             Some(c) => self.combine(sigma, c.pos, positive(&c.s, c.m)?),
             None => self.count_with_zeros(sigma),
@@ -1364,6 +1381,9 @@ impl StructuredPencil {
     /// pass over the modes for both where the AVX-512 kernel runs (the pass is bound by its
     /// loads at large N).
     pub fn count_above_two(&self, a: f64, b: f64) -> Result<(usize, usize), OptimError> {
+        if let Some(sk) = &self.skew {
+            return Ok((sk.count_above(a)?, sk.count_above(b)?));
+        }
         let (Some(sa), Some(sb)) = (self.fast_shift(a), self.fast_shift(b)) else {
             return Ok((self.count_above(a)?, self.count_above(b)?));
         };
@@ -1552,11 +1572,17 @@ impl StructuredPencil {
 
     /// The eigenvector for the eigenvalue `lambda` (ε-coordinates, `e^H M e = 1`).
     pub fn eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
+        if let Some(sk) = &self.skew {
+            return Ok(self
+                .normalised_with_residual(sk.eigenvector(lambda)?, lambda)?
+                .0);
+        }
         let z = self.fourier_eigenvector(lambda)?;
         Ok(self.strains_and_residual(z, lambda)?.0)
     }
 
-    /// The eigenvector in Fourier coordinates of `u` (`u = F z`): `z = −D̃⁻¹ W y`, `S(λ) y = 0`.
+    /// The eigenvector in Fourier coordinates of `u` (`u = F z`): `z = −D̃⁻¹ W y`, `S(λ) y = 0`
+    /// (the u-form, for either cost; the solver's path for the cost `G`).
     pub fn fourier_eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
         // S(λ) as the count formed it (its pass over the pairs), or with all modes if a
         // diagonal entry other than k = 0, N/2 vanishes at λ
@@ -1711,22 +1737,35 @@ impl StructuredPencil {
     }
 
     /// The eigenvector at a bisected eigenvalue and the eigenvalue refined as its Rayleigh
-    /// quotient (error quadratic in the eigenvector's, evaluated in Fourier coordinates): the
-    /// count's zero crossing can be off by ~1e-12 relative when the capacitance sums cancel
-    /// (identity cost at large N), the Rayleigh quotient is not. A refinement that moves the eigenvalue by more than 1e-8 relative means
-    /// the two disagree, and is reported.
+    /// quotient (error quadratic in the eigenvector's, evaluated in Fourier coordinates). A
+    /// refinement that moves the eigenvalue by more than 1e-8 relative means the count and the
+    /// eigenvector disagree, and is reported.
     ///
     /// Returns the quotient, the eigenvector (`e^H M e = 1`) and its residual
     /// ([`residual`](Self::residual) at the quotient), the last two from the same two passes
     /// over the strains ([`strains_and_residual`](Self::strains_and_residual)).
+    ///
+    /// With the identity cost the eigenvector is the closed form of [`skew`] at `lambda` and the
+    /// quotient its own, in the twisted Fourier coordinates.
     pub fn refine(&self, lambda: f64) -> Result<(f64, Vec<c64>, f64), OptimError> {
+        let check = |rq: f64| {
+            if (rq - lambda).abs() <= 1e-8 * lambda.abs() {
+                Ok(())
+            } else {
+                Err(OptimError::EigenSolver(format!(
+                    "structured solver: bisection gives λ = {lambda}, the Rayleigh quotient of its eigenvector {rq}"
+                )))
+            }
+        };
+        if let Some(sk) = &self.skew {
+            let rq = sk.rayleigh_quotient(lambda);
+            check(rq)?;
+            let (e, residual) = self.normalised_with_residual(sk.eigenvector(lambda)?, rq)?;
+            return Ok((rq, e, residual));
+        }
         let z = self.fourier_eigenvector(lambda)?;
         let rq = self.fourier_rayleigh_quotient(&z);
-        if !((rq - lambda).abs() <= 1e-8 * lambda.abs()) {
-            return Err(OptimError::EigenSolver(format!(
-                "structured solver: bisection gives λ = {lambda}, the Rayleigh quotient of its eigenvector {rq}"
-            )));
-        }
+        check(rq)?;
         let (e, residual) = self.strains_and_residual(z, rq)?;
         Ok((rq, e, residual))
     }
@@ -1749,6 +1788,16 @@ impl StructuredPencil {
             *v = u - prev;
             prev = u;
         }
+        self.normalised_with_residual(e, lambda)
+    }
+
+    /// `e` normalised `e^H M e = 1` and its [`residual`](Self::residual) at `lambda`, from one
+    /// sweep of both products ([`residual_sums`](Self::residual_sums)).
+    fn normalised_with_residual(
+        &self,
+        mut e: Vec<c64>,
+        lambda: f64,
+    ) -> Result<(Vec<c64>, f64), OptimError> {
         let (norm, r2, en2) = self.residual_sums(&e, lambda);
         if !(norm > 0.0 && norm.is_finite()) {
             return Err(OptimError::EigenSolver(
