@@ -219,9 +219,14 @@ impl GaitProblem {
                 let e = StructuredPencil::new(self.segments, self.length, self.friction, cost)?
                     .largest_eigenpair()?;
                 let r = scale.sqrt();
+                // in place (the same divisions, no second vector of 16 N bytes)
+                let mut vector = e.vector;
+                for z in &mut vector {
+                    *z /= r;
+                }
                 Ok(Eigenpair {
                     lambda: e.lambda / scale,
-                    vector: e.vector.iter().map(|z| z / r).collect(),
+                    vector,
                     second: e.second / scale,
                     relative_gap: e.relative_gap,
                     residual: e.residual,
