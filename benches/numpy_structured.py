@@ -258,24 +258,52 @@ class StructuredPencil:
             raise ArithmeticError(f"inconsistent inertia at sigma = {sigma}")
         return pos + p - 1
 
+    def initial_counts(self, k, positive):
+        """The counts the bisections start from, as StructuredPencil::initial_counts: the
+        shifts r_(k+2) (a lower bound for the k eigenvalues) and r_(1), the largest distinct
+        positive periodic mode eigenvalues of the stored pairs k = 1..N/2, then
+        r_(1)(1 + 2^-40 16^j) until nothing lies above."""
+        evaluated = [(0.0, positive)]
+        want = k + 2
+        half = self.n // 2
+        r = np.abs(self.r[1:half + 1])
+        r = r[r > 0.0]
+        top = []
+        if want <= 16 and r.size > 0:
+            m = min(r.size, 4 * want)
+            cand = np.partition(r, r.size - m)[r.size - m:]
+            top = list(np.unique(cand)[::-1][:want])
+        if top:
+            r1 = float(top[0])
+            if len(top) == want:
+                lower = float(top[-1])
+                evaluated.append((lower, self.count_above(lower)))
+            evaluated.append((r1, self.count_above(r1)))
+            offset = r1 * 2.0 ** -40
+            for _ in range(400):
+                hi = r1 + offset
+                c = self.count_above(hi)
+                evaluated.append((hi, c))
+                if c == 0:
+                    return evaluated
+                offset *= 16.0
+            raise OverflowError("the eigenvalue bracket")
+        ok = self.dm[1:] > 0.0
+        hi = max(float(np.abs(self.dv[1:][ok] / self.dm[1:][ok]).max(initial=0.0)), TINY)
+        for _ in range(2000):
+            c = self.count_above(hi)
+            evaluated.append((hi, c))
+            if c == 0:
+                return evaluated
+            hi *= 2.0
+        raise OverflowError("the eigenvalue bracket")
+
     def largest_eigenvalues(self, k):
         """The k largest eigenvalues by bisection on count_above, as in the Rust code."""
         positive = self.count_above(0.0)
         if positive < k:
             raise ValueError("fewer positive eigenvalues than asked")
-        ok = self.dm[1:] > 0.0
-        hi = max(float(np.abs(self.dv[1:][ok] / self.dm[1:][ok]).max(initial=0.0)), TINY)
-        evaluated = [(0.0, positive)]
-        tries = 0
-        while True:
-            c = self.count_above(hi)
-            evaluated.append((hi, c))
-            if c == 0:
-                break
-            hi *= 2.0
-            tries += 1
-            if tries > 2000:
-                raise OverflowError("the eigenvalue bracket")
+        evaluated = self.initial_counts(k, positive)
         out = []
         for j in range(1, k + 1):
             lo = max((s for s, c in evaluated if c >= j), default=-np.inf)

@@ -607,13 +607,22 @@ pub fn ipd_fit_amplitudes(amplitudes: &[c64], moduli: &[f64], phase_steps: &[f64
                 .copied()
                 .unwrap_or(1.0)
                 .max(f64::MIN_POSITIVE));
-    let relative_errors: Vec<f64> = (0..n)
-        .map(|i| {
-            let j = i + 1;
-            let d = amplitudes[i] * u - hi[j / b] * lo[j % b];
-            (d.re * d.re + d.im * d.im).sqrt() / moduli[i].max(f64::MIN_POSITIVE)
-        })
-        .collect();
+    // segment j = i + 1 = m b + l: block by block, so that no index is divided (an integer
+    // division per segment cost ~7 % of a solve at N = 10⁶)
+    let mut relative_errors: Vec<f64> = Vec::with_capacity(n);
+    for (m, &h) in hi.iter().enumerate() {
+        let (start, end) = ((m * b).max(1), ((m + 1) * b).min(n + 1));
+        if start >= end {
+            continue;
+        }
+        let (a, r) = (&amplitudes[start - 1..end - 1], &moduli[start - 1..end - 1]);
+        let l = &lo[start - m * b..end - m * b];
+        relative_errors.extend(a.iter().zip(r).zip(l).map(|((&a, &r), &l)| {
+            let d = a * u - h * l;
+            (d.re * d.re + d.im * d.im).sqrt() / r.max(f64::MIN_POSITIVE)
+        }));
+    }
+    debug_assert_eq!(relative_errors.len(), n);
     IpdFit::new(rho, step, theta0, relative_errors)
 }
 

@@ -2020,6 +2020,76 @@ impl StructuredPencil {
         r / (self.v_frobenius() * en).max(f64::MIN_POSITIVE)
     }
 
+    /// The counts the bisections of the `k` largest eigenvalues start from: `(0, positive)`,
+    /// then shifts that bracket the top of the spectrum.
+    ///
+    /// For the cost `G` the top eigenvalues lie just above the largest periodic mode
+    /// eigenvalues `r_(1) > r_(2) > …` (the distinct positive `r_k`): λ₁ is above `r_(1)` by
+    /// 5e-12 (relative) at N = 10⁶ and 10⁵, 6e-8 at 10⁴, 5e-6 at 10³ (p = 100, w = 1), where a
+    /// bracket `[r_(1), 2r_(1)]` would cost ~50 bisection steps. So the counts are taken at
+    /// `r_(k+2)` (by `#{λ > σ} ≥ #{d_k(σ) > 0} − 1` at least `k` eigenvalues lie above it, a
+    /// lower bound for all `k`), at `r_(1)`, and at `r_(1)(1 + 2⁻⁴⁰·16ʲ)`, `j = 0, 1, …`, until
+    /// nothing lies above (an upper bound within a factor 16 of the distance). Any shift with
+    /// its count is a valid bracket end, so these only shorten the bisections. The identity
+    /// cost (its own counts, λ₁ far from the u-form's `r_k`) and a pencil without a positive
+    /// `r_k` take the former start: an upper bound doubled from `r_(1)`.
+    fn initial_counts(&self, k: usize, positive: usize) -> Result<Vec<(f64, usize)>, OptimError> {
+        let mut evaluated: Vec<(f64, usize)> = vec![(0.0, positive)];
+        // the k + 2 largest distinct positive r_k, descending (k is small: the band)
+        let want = k + 2;
+        let mut top: Vec<f64> = Vec::with_capacity(want + 1);
+        if self.skew.is_none() && want <= 16 {
+            for &r in &self.r[1..] {
+                let r = r.abs();
+                if r > 0.0 && (top.len() < want || r > top[top.len() - 1]) && !top.contains(&r) {
+                    let at = top.partition_point(|&t| t > r);
+                    top.insert(at, r);
+                    top.truncate(want);
+                }
+            }
+        }
+        let r1 = top.first().copied().unwrap_or(0.0);
+        let overflow = || OptimError::Overflow {
+            what: "the eigenvalue bracket",
+        };
+        if r1 > 0.0 && r1.is_finite() {
+            if top.len() == want {
+                let lower = top[want - 1];
+                let (cl, c1) = self.count_above_two(lower, r1)?;
+                evaluated.push((lower, cl));
+                evaluated.push((r1, c1));
+            } else {
+                evaluated.push((r1, self.count_above(r1)?));
+            }
+            let mut offset = r1 * 2f64.powi(-40);
+            for _ in 0..400 {
+                let hi = r1 + offset;
+                let c = self.count_above(hi)?;
+                evaluated.push((hi, c));
+                if c == 0 {
+                    return Ok(evaluated);
+                }
+                offset *= 16.0;
+            }
+            return Err(overflow());
+        }
+        // the former start: double a periodic estimate until nothing lies above it
+        let mut hi = (1..self.dm.len())
+            .filter(|&j| self.dm[j] > 0.0)
+            .map(|j| (self.dv[j] / self.dm[j]).abs())
+            .fold(0.0f64, f64::max)
+            .max(f64::MIN_POSITIVE);
+        for _ in 0..2000 {
+            let c = self.count_above(hi)?;
+            evaluated.push((hi, c));
+            if c == 0 {
+                return Ok(evaluated);
+            }
+            hi *= 2.0;
+        }
+        Err(overflow())
+    }
+
     /// The `k` largest eigenvalues, descending, each to machine precision by bisection on
     /// [`count_above`](Self::count_above). Errors if the pencil has fewer than `k` positive
     /// eigenvalues.
@@ -2035,28 +2105,7 @@ impl StructuredPencil {
                 allowed: "at most the number of positive eigenvalues, ⌊N/2⌋",
             });
         }
-        // upper bound: double a periodic estimate until nothing lies above it
-        let mut hi = (1..self.dm.len())
-            .filter(|&j| self.dm[j] > 0.0)
-            .map(|j| (self.dv[j] / self.dm[j]).abs())
-            .fold(0.0f64, f64::max)
-            .max(f64::MIN_POSITIVE);
-        let mut evaluated: Vec<(f64, usize)> = vec![(0.0, positive)];
-        let mut tries = 0;
-        loop {
-            let c = self.count_above(hi)?;
-            evaluated.push((hi, c));
-            if c == 0 {
-                break;
-            }
-            hi *= 2.0;
-            tries += 1;
-            if tries > 2000 {
-                return Err(OptimError::Overflow {
-                    what: "the eigenvalue bracket",
-                });
-            }
-        }
+        let mut evaluated = self.initial_counts(k, positive)?;
         // all k bisections at once: bracket j from all counts so far, count(lo) ≥ j > count(hi);
         // each round evaluates the midpoints of the open brackets (one count for brackets that
         // coincide, as they do until the eigenvalues separate), two at a time in one pass over
@@ -2292,22 +2341,10 @@ mod tests {
                 }
             }
             // one after the other, as before the bisections ran together: the same start
-            // (the count at 0 and the doubled upper bound), then eigenvalue j from all counts
+            // (`initial_counts`), then eigenvalue j from all counts
             let k = top.len();
-            let mut evaluated = vec![(0.0, sp.count_above(0.0).unwrap())];
-            let mut h = (1..sp.dm.len())
-                .filter(|&j| sp.dm[j] > 0.0)
-                .map(|j| (sp.dv[j] / sp.dm[j]).abs())
-                .fold(0.0f64, f64::max)
-                .max(f64::MIN_POSITIVE);
-            loop {
-                let c = sp.count_above(h).unwrap();
-                evaluated.push((h, c));
-                if c == 0 {
-                    break;
-                }
-                h *= 2.0;
-            }
+            let positive = sp.count_above(0.0).unwrap();
+            let mut evaluated = sp.initial_counts(k, positive).unwrap();
             for j in 1..=k {
                 let mut lo = evaluated
                     .iter()
