@@ -10,7 +10,7 @@
 //!   `largest_eigenpair`); `structured/N` minus it is the gait built from the eigenvector
 //!   (moduli, phases, IPD fit in `crates/optim/src/gait.rs`);
 //! - `count/N`, N = 10³..10⁶: one eigenvalue count (`StructuredPencil::count_above`) at a shift
-//!   just above the top eigenvalue, the kernel a solve runs ~107 times.
+//!   just above the top eigenvalue, the kernel a solve runs 38–83 times (N = 10⁶ … 10³).
 //!
 //! Before timing, λ of both solvers are checked against each other at the crossover sizes, and
 //! λ of every large case (the Rayleigh quotient the solver returns, and the bisected value

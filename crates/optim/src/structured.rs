@@ -28,8 +28,8 @@
 //!
 //! **`#{λ > σ} = #{k ∉ Z : d_k(σ) > 0} + π(S(σ)) − 1`**, in O(N) per shift.
 //!
-//! **The count kernel.** A solve takes ~107 counts, and a count is a pass over the modes, so
-//! this loop is most of the solver's time ([`StructuredPencil::count_above`]). The modes `k`
+//! **The count kernel.** A solve takes 38–83 counts (N = 10⁶ … 10³), and a count is a pass
+//! over the modes, so this loop is a large part of the solver's time ([`StructuredPencil::count_above`]). The modes `k`
 //! and `N − k` share `Re ê_k` and `m̂_k` (`ê_{N−k} = conj ê_k`, `i v̂_{N−k} = −i v̂_k`), so one
 //! step handles a pair. Write `v = i v̂_k = C Im ê_k` (`C = cv√N`), `r = v/m̂`,
 //! `h₁ = v − σm̂ = d_k`, `h₂ = v + σm̂ = −d_{N−k}` and `t = 1/(h₁h₂)`, so that
@@ -90,7 +90,10 @@
 //! brackets (one count while brackets coincide), two at a time in one pass over the modes
 //! ([`StructuredPencil::count_above_two`]), and every count narrows every bracket it falls in.
 //! These are the shifts of bisecting one eigenvalue after the other, so the results are the
-//! same bits (unit test); at N = 10⁶ the ~28 counts after λ₁ and λ₂ separate take 14 passes.
+//! same bits (unit test). The brackets start from counts at the top periodic mode eigenvalues,
+//! which λ₁ lies just above (5e-12 relative at N = 10⁶, `initial_counts`): at N = 10⁶ a solve
+//! takes 5 counts to start and 33 in 18 passes to bisect λ₁ and λ₂ (from `[0, 2r_(1)]` it took
+//! 105 counts in 54 passes).
 //!
 //! **Inertia of the capacitance matrix.** `π(S)` comes from a Bunch–Kaufman LDL^H factorisation
 //! of `S` equilibrated by powers of two (exact; `S` is strongly graded, diagonal ~5 and ~5·10⁹
