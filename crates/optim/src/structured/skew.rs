@@ -48,8 +48,11 @@
 //! `Σ_k 1/((2k + 1)² − x²) = (π/(4x)) tan(πx/2)` to `tan u = −u/3`, `u = π/(2τ)`: the top
 //! eigenvalue tends to `(p − 1)L/(2u*)`, `u*` the root in `(π/2, π)` (tested).
 //!
-//! Measured (unit and suite tests): counts equal dense eigenvalue counts at every shift tried,
-//! residuals stay at rounding (≤ 3e-14 up to N = 10⁶, against 1.5e-9 at 2·10⁴ by the u-form).
+//! Measured (unit and suite tests, and `peristalsis gait --b identity`): counts equal dense
+//! eigenvalue counts at every shift tried, including shifts on the `μ_k`; residuals stay at
+//! rounding (3e-16 at N = 50, 1.5e-15 at 2·10⁴, 1.2e-14 at 10⁶, against 1.5e-9 at 2·10⁴ by the
+//! u-form); eigenvalues agree with the dense solver's to ~1e-15 (N ≤ 5000, p = 0 … 100, and
+//! `L` from 1e-5 to 1e5); N = 10⁶ takes 0.22–0.53 s end to end in the CLI (133 MB).
 
 use super::{CompensatedLanes, LANES, half_angles, inverse_fft, positive};
 use crate::OptimError;
