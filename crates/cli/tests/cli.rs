@@ -620,7 +620,7 @@ fn gait_solvers_band_and_summary() {
     // the identity cost at N = 10⁵ (an inconsistent eigenpair by the u-form before the
     // skew-circulant form): residual at rounding, λ within 2/N² of the continuum limit
     // (p − 1)L/(2u*), tan u* = −u*/3 (u* = 2.455643862879440; suite test for the rate)
-    let n = 100_000;
+    let n: u64 = 100_000;
     let id = json(&[
         "gait",
         "--segments",
