@@ -514,6 +514,45 @@ fn unitary(m: usize, re: &[f64], im: &[f64]) -> Option<Mat<c64>> {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// The identity cost (skew-circulant form) at random N, p, L: the count at random shifts
+    /// (and at the shifts on the top eigenvalues' midpoints) equals the dense count, and the top
+    /// eigenpair has the dense eigenvalue and a residual at rounding.
+    #[test]
+    fn identity_counts_and_eigenpairs_match_dense(
+        n in 2usize..90,
+        p in prop_oneof![0.0f64..0.95, 1.05f64..300.0],
+        log_l in -2.0f64..2.0,
+        fractions in prop::collection::vec(-1.3f64..1.3, 12),
+    ) {
+        let l = 10f64.powf(log_l);
+        let sp = StructuredPencil::new(n, l, pmodel(p), Cost::Identity).unwrap();
+        let v = v_matrix(n, l, pmodel(p)).unwrap();
+        let ev = dense_eigenvalues(&v, &Mat::identity(n, n));
+        let top = ev[n - 1].abs().max(ev[0].abs());
+        let mut shifts: Vec<f64> = fractions.iter().map(|f| f * top).collect();
+        shifts.extend(ev.windows(2).rev().take(4).map(|w| 0.5 * (w[0] + w[1])));
+        for s in shifts {
+            if ev.iter().any(|&e| (e - s).abs() <= 1e-9 * top) {
+                continue;
+            }
+            let expected = ev.iter().filter(|&&e| e > s).count();
+            prop_assert_eq!(sp.count_above(s).unwrap(), expected, "N={} p={} L={} σ={}", n, p, l, s);
+        }
+        let pair = sp.largest_eigenpair();
+        // a degenerate top pair (the dense spectrum tells) is reported, not hidden
+        if ev.len() >= 2 && (ev[n - 1] - ev[n - 2]) / ev[n - 1] <= 1e-12 {
+            prop_assert!(pair.is_err());
+        } else {
+            let pair = pair.unwrap();
+            prop_assert!((pair.lambda - ev[n - 1]).abs() <= 1e-12 * top, "λ {} vs {}", pair.lambda, ev[n - 1]);
+            prop_assert!(pair.residual <= 1e-14, "residual {:e}", pair.residual);
+        }
+    }
+}
+
+proptest! {
     #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
 
     /// The LDL^H inertia of the count's capacitance matrices (`ldl_inertia`) on random Hermitian
