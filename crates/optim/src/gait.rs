@@ -361,13 +361,8 @@ impl GaitProblem {
         let predicted = TAU * harmonic as f64 * lambda_m * c / t;
         // amplitudes and moduli (|z| without hypot's overflow guard: the amplitudes are O(√c),
         // far from overflow); the phases relative to segment 1, ϑ_n = arg(a_n conj(a_1)), by
-        // the vectorised `atan2` of `phases_of`, and their steps
-        let amplitudes: Vec<c64> = eigen.vector.iter().map(|z| z.conj() * alpha).collect();
-        let moduli: Vec<f64> = amplitudes
-            .iter()
-            .map(|a| (a.re * a.re + a.im * a.im).sqrt())
-            .collect();
-        let phases = phases_of(&amplitudes);
+        // the vectorised `atan2`, in one pass (`amplitudes_moduli_phases`), and their steps
+        let (amplitudes, moduli, phases) = amplitudes_moduli_phases(&eigen.vector, alpha);
         let phase_steps: Vec<f64> = phases
             .windows(2)
             .map(|w| wrap_difference(w[1] - w[0]))
@@ -525,44 +520,67 @@ fn atan2_branchless(y: f64, x: f64) -> f64 {
     r.copysign(y)
 }
 
-/// `arg(w_n conj(w_0))` for all `n` ([`atan2_branchless`]; compiled for AVX-512 or AVX2 when
-/// the CPU has them, the same bits).
-fn phases_of(w: &[c64]) -> Vec<f64> {
+/// The amplitudes `a_n = conj(e_n)·α`, their moduli `|a_n|` and their phases relative to
+/// segment 1, `arg(a_n conj(a_1))` ([`atan2_branchless`]), in one pass over the segments
+/// instead of three (at N = 10⁶ the passes are bound by memory; 5 % of a solve), into
+/// uninitialised buffers; compiled for AVX-512 or AVX2 when the CPU has them, with the same
+/// operations, hence the same bits, on every path (unit test).
+fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
     #[inline(always)]
-    fn run(w: &[c64]) -> Vec<f64> {
-        let Some(&w0) = w.first() else {
-            return Vec::new();
+    fn run(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+        let n = e.len();
+        let Some(&e0) = e.first() else {
+            return (Vec::new(), Vec::new(), Vec::new());
         };
-        let r = w0.conj();
-        // a plain loop into a zeroed buffer: an iterator chain's closures are not inlined into
-        // the target-feature function, and the loop then stays scalar
-        let mut out = vec![0.0; w.len()];
-        for (o, z) in out.iter_mut().zip(w) {
-            let v = *z * r;
-            *o = atan2_branchless(v.im, v.re);
+        let r = (e0.conj() * alpha).conj();
+        let (mut amp, mut modulus, mut phase) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        // a plain loop (an iterator chain's closures are not inlined into the target-feature
+        // function)
+        for (((a, m), p), z) in amp.spare_capacity_mut()[..n]
+            .iter_mut()
+            .zip(&mut modulus.spare_capacity_mut()[..n])
+            .zip(&mut phase.spare_capacity_mut()[..n])
+            .zip(e)
+        {
+            let x = z.conj() * alpha;
+            a.write(x);
+            m.write((x.re * x.re + x.im * x.im).sqrt());
+            let v = x * r;
+            p.write(atan2_branchless(v.im, v.re));
         }
-        out
+        // SAFETY: the capacities are at least `n` and the loop wrote the first `n` slots of
+        // each vector (it runs over `e`, of length `n`).
+        unsafe {
+            amp.set_len(n);
+            modulus.set_len(n);
+            phase.set_len(n);
+        }
+        (amp, modulus, phase)
     }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f")]
-        fn wide(w: &[c64]) -> Vec<f64> {
-            run(w)
+        fn wide(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+            run(e, alpha)
         }
         #[target_feature(enable = "avx2")]
-        fn avx2(w: &[c64]) -> Vec<f64> {
-            run(w)
+        fn avx2(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+            run(e, alpha)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { wide(w) };
+            return unsafe { wide(e, alpha) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { avx2(w) };
+            return unsafe { avx2(e, alpha) };
         }
     }
-    run(w)
+    run(e, alpha)
 }
 
 /// Least-squares IPD fit `ρ_n ≈ ρ̄`, `ϑ_n ≈ nϑ* + ϑ₀` of a gait given by its moduli and phase
@@ -746,18 +764,29 @@ mod tests {
     /// The dispatched phase loop gives the bits of the baseline loop.
     #[test]
     fn phases_are_the_same_bits_on_every_path() {
-        let w: Vec<c64> = (0..1037)
+        let e: Vec<c64> = (0..1037)
             .map(|j| c64::from_polar(1.0 + 0.1 * (j as f64).sin(), 0.37 * j as f64))
             .collect();
-        let got = phases_of(&w);
-        let r = w[0].conj();
-        for (j, z) in w.iter().enumerate() {
-            let v = *z * r;
+        let alpha = 0.73;
+        let (amp, modulus, phase) = amplitudes_moduli_phases(&e, alpha);
+        let r = (e[0].conj() * alpha).conj();
+        for (j, z) in e.iter().enumerate() {
+            let a = z.conj() * alpha;
+            let v = a * r;
             assert_eq!(
-                got[j].to_bits(),
+                (amp[j].re.to_bits(), amp[j].im.to_bits()),
+                (a.re.to_bits(), a.im.to_bits())
+            );
+            assert_eq!(
+                modulus[j].to_bits(),
+                (a.re * a.re + a.im * a.im).sqrt().to_bits()
+            );
+            assert_eq!(
+                phase[j].to_bits(),
                 atan2_branchless(v.im, v.re).to_bits(),
                 "{j}"
             );
         }
+        assert_eq!(amplitudes_moduli_phases(&[], alpha).0.len(), 0);
     }
 }
