@@ -159,7 +159,7 @@ impl SkewModes {
     pub(super) fn count_above(&self, sigma: f64) -> Result<usize, OptimError> {
         if !sigma.is_finite() {
             return Err(OptimError::EigenSolver(format!(
-                "eigenvalue count at σ = {sigma}"
+                "eigenvalue count at a shift that is not finite (σ = {sigma})"
             )));
         }
         let (t, tol, nf) = (sigma.abs(), self.tol(), self.n as f64);
@@ -325,6 +325,18 @@ impl SkewModes {
 mod tests {
     use super::*;
 
+    /// `V_ij = s(N + i − j)` for `i < j`, antisymmetric (eq. 23 with its scale `s`).
+    fn v_entry(n: usize, s: f64, i: usize, j: usize) -> f64 {
+        let nf = n as f64;
+        if i < j {
+            s * (nf + i as f64 - j as f64)
+        } else if i > j {
+            -s * (nf + j as f64 - i as f64)
+        } else {
+            0.0
+        }
+    }
+
     /// The twisted transforms of `1` and of the centred ramp in closed form against the sums
     /// that define them, the mode eigenvalues against `cot`, and the two exact sums the
     /// reduction to `f` uses.
@@ -397,13 +409,7 @@ mod tests {
                             h += uw[i][p] * g * uw[j][q].conj();
                         }
                     }
-                    let v = if i < j {
-                        s * (nf + i as f64 - j as f64)
-                    } else if i > j {
-                        -s * (nf + j as f64 - i as f64)
-                    } else {
-                        0.0
-                    };
+                    let v = v_entry(n, s, i, j);
                     assert!(
                         (h - c64::new(0.0, v)).norm() <= 1e-12 * s.abs() * nf,
                         "N={n} ({i},{j}): {h} vs i·{v}"
@@ -422,17 +428,7 @@ mod tests {
         for n in [2usize, 3, 4, 9, 30, 61] {
             for s in [0.37, -0.8] {
                 let m = SkewModes::new(n, s);
-                let nf = n as f64;
-                let h = Mat::<c64>::from_fn(n, n, |i, j| {
-                    let v = if i < j {
-                        s * (nf + i as f64 - j as f64)
-                    } else if i > j {
-                        -s * (nf + j as f64 - i as f64)
-                    } else {
-                        0.0
-                    };
-                    c64::new(0.0, v)
-                });
+                let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, v_entry(n, s, i, j)));
                 let ev = h.self_adjoint_eigenvalues(Side::Lower).unwrap();
                 let scale = ev.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
                 let mut shifts: Vec<f64> = (0..n).map(|k| m.mode(k).0).collect();
