@@ -325,16 +325,18 @@ impl SkewModes {
 mod tests {
     use super::*;
 
-    /// `V_ij = s(N + i − j)` for `i < j`, antisymmetric (eq. 23 with its scale `s`).
-    fn v_entry(n: usize, s: f64, i: usize, j: usize) -> f64 {
+    /// The crate's closed-form `V` ([`crate::matrices::v_entries`]) with the scale `s`
+    /// (`s = L(p − 1)/(2N²)`: `p = 2` for `s > 0`, `p = 0` for `s < 0`), and that scale as
+    /// the pencil computes it.
+    fn v_with_scale(n: usize, s: f64) -> (impl Fn(usize, usize) -> f64, f64) {
         let nf = n as f64;
-        if i < j {
-            s * (nf + i as f64 - j as f64)
-        } else if i > j {
-            -s * (nf + j as f64 - i as f64)
+        let (p, l) = if s > 0.0 {
+            (2.0, 2.0 * nf * nf * s)
         } else {
-            0.0
-        }
+            (0.0, -2.0 * nf * nf * s)
+        };
+        let v = crate::matrices::v_entries(n, l, peristalsis_friction::PModel::new(p).unwrap());
+        (v.unwrap(), l * (p - 1.0) / (2.0 * nf * nf))
     }
 
     /// The twisted transforms of `1` and of the centred ramp in closed form against the sums
@@ -377,7 +379,7 @@ mod tests {
     #[test]
     fn decomposition_rebuilds_iv() {
         for n in [2usize, 5, 12, 33] {
-            let s = -0.8;
+            let (v_entry, s) = v_with_scale(n, -0.8);
             let m = SkewModes::new(n, s);
             let nf = n as f64;
             let u = |j: usize, k: usize| {
@@ -409,7 +411,7 @@ mod tests {
                             h += uw[i][p] * g * uw[j][q].conj();
                         }
                     }
-                    let v = v_entry(n, s, i, j);
+                    let v = v_entry(i, j);
                     assert!(
                         (h - c64::new(0.0, v)).norm() <= 1e-12 * s.abs() * nf,
                         "N={n} ({i},{j}): {h} vs i·{v}"
@@ -427,8 +429,9 @@ mod tests {
         use faer::{Mat, Side};
         for n in [2usize, 3, 4, 9, 30, 61] {
             for s in [0.37, -0.8] {
+                let (v_entry, s) = v_with_scale(n, s);
                 let m = SkewModes::new(n, s);
-                let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, v_entry(n, s, i, j)));
+                let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, v_entry(i, j)));
                 let ev = h.self_adjoint_eigenvalues(Side::Lower).unwrap();
                 let scale = ev.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
                 let mut shifts: Vec<f64> = (0..n).map(|k| m.mode(k).0).collect();
