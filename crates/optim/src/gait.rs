@@ -129,7 +129,7 @@ pub fn wrap_angle(x: f64) -> f64 {
 
 /// [`wrap_angle`] for a difference of two angles in `(−π, π]`, i.e. `x ∈ (−2π, 2π)`: one
 /// comparison instead of a floating-point remainder.
-#[inline]
+#[inline(always)]
 fn wrap_difference(x: f64) -> f64 {
     if x > PI {
         x - TAU
@@ -219,10 +219,13 @@ impl GaitProblem {
                 let e = StructuredPencil::new(self.segments, self.length, self.friction, cost)?
                     .largest_eigenpair()?;
                 let r = scale.sqrt();
-                // in place (the same divisions, no second vector of 16 N bytes)
+                // in place (the same divisions, no second vector of 16 N bytes), and not at all
+                // for the scale 1 of a single cost matrix (a division by 1 is exact)
                 let mut vector = e.vector;
-                for z in &mut vector {
-                    *z /= r;
+                if r != 1.0 {
+                    for z in &mut vector {
+                        *z /= r;
+                    }
                 }
                 Ok(Eigenpair {
                     lambda: e.lambda / scale,
@@ -362,12 +365,18 @@ impl GaitProblem {
         // amplitudes and moduli (|z| without hypot's overflow guard: the amplitudes are O(√c),
         // far from overflow); the phases relative to segment 1, ϑ_n = arg(a_n conj(a_1)), by
         // the vectorised `atan2`, in one pass (`amplitudes_moduli_phases`), and their steps
-        let (amplitudes, moduli, phases) = amplitudes_moduli_phases(&eigen.vector, alpha);
-        let phase_steps: Vec<f64> = phases
-            .windows(2)
-            .map(|w| wrap_difference(w[1] - w[0]))
-            .collect();
-        let ipd = ipd_fit_amplitudes(&amplitudes, &moduli, &phase_steps);
+        let GaitArrays {
+            amplitudes,
+            moduli,
+            phases,
+            steps: phase_steps,
+            sums,
+        } = amplitudes_moduli_phases(&eigen.vector, alpha);
+        let ipd = ipd_fit_amplitudes_with(
+            &amplitudes,
+            &moduli,
+            regression_from_sums(moduli.len(), sums),
+        );
         OptimalGait {
             eigen,
             harmonic,
@@ -406,9 +415,11 @@ impl GaitProblem {
             Solver::Structured => {
                 let sp = StructuredPencil::new(n, self.length, self.friction, cost)?;
                 let positive = sp.count_above(0.0)?;
-                let lams = sp.largest_eigenvalues(k.min(positive))?;
+                // the band and the eigenvalue after it in one joint bisection
+                let mut lams =
+                    sp.largest_eigenvalues_above_zero((k + 1).min(positive), positive)?;
                 let next = if positive > k {
-                    sp.largest_eigenvalues(k + 1)?[k]
+                    lams.pop().unwrap_or(0.0)
                 } else {
                     0.0
                 };
@@ -520,55 +531,133 @@ fn atan2_branchless(y: f64, x: f64) -> f64 {
     r.copysign(y)
 }
 
-/// The amplitudes `a_n = conj(e_n)·α`, their moduli `|a_n|` and their phases relative to
-/// segment 1, `arg(a_n conj(a_1))` ([`atan2_branchless`]), in one pass over the segments
-/// instead of three (at N = 10⁶ the passes are bound by memory; 5 % of a solve), into
-/// uninitialised buffers; compiled for AVX-512 or AVX2 when the CPU has them, with the same
-/// operations, hence the same bits, on every path (unit test).
-fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+/// What [`amplitudes_moduli_phases`] computes in its pass.
+struct GaitArrays {
+    amplitudes: Vec<c64>,
+    moduli: Vec<f64>,
+    phases: Vec<f64>,
+    steps: Vec<f64>,
+    /// [`regression_sums`] of the moduli and steps (the same bits).
+    sums: (f64, f64, f64),
+}
+
+/// The amplitudes `a_n = conj(e_n)·α`, their moduli `|a_n|`, their phases relative to
+/// segment 1, `arg(a_n conj(a_1))` ([`atan2_branchless`]), and the phase steps
+/// `wrap(ϑ_{n+1} − ϑ_n)` ([`wrap_difference`]) with the sums of the IPD regression
+/// ([`RegressionLanes`], in its order), in one pass over the segments instead of five (at
+/// N = 10⁶ the passes are bound by memory; ~10 % of a solve), into uninitialised buffers;
+/// compiled for AVX-512 or AVX2 when the CPU has them, with the same operations, hence the same
+/// bits, on every path (unit test).
+fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> GaitArrays {
+    /// Segments per block (a multiple of the regression's lanes): the block's moduli and
+    /// phases stay in L1 for its steps and sums.
+    const BLOCK: usize = 512;
+    const W: usize = REGRESSION_LANES;
+    const _: () = assert!(BLOCK.is_multiple_of(W));
     #[inline(always)]
-    fn run(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+    fn run(e: &[c64], alpha: f64) -> GaitArrays {
         let n = e.len();
+        let mut lanes = RegressionLanes::new(n);
         let Some(&e0) = e.first() else {
-            return (Vec::new(), Vec::new(), Vec::new());
+            return GaitArrays {
+                amplitudes: Vec::new(),
+                moduli: Vec::new(),
+                phases: Vec::new(),
+                steps: Vec::new(),
+                sums: lanes.totals(),
+            };
         };
         let r = (e0.conj() * alpha).conj();
-        let (mut amp, mut modulus, mut phase) = (
+        let (mut amp, mut modulus, mut phase, mut steps) = (
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
+            Vec::with_capacity(n - 1),
         );
-        // a plain loop (an iterator chain's closures are not inlined into the target-feature
-        // function)
-        for (((a, m), p), z) in amp.spare_capacity_mut()[..n]
-            .iter_mut()
-            .zip(&mut modulus.spare_capacity_mut()[..n])
-            .zip(&mut phase.spare_capacity_mut()[..n])
-            .zip(e)
-        {
-            let x = z.conj() * alpha;
-            a.write(x);
-            m.write((x.re * x.re + x.im * x.im).sqrt());
-            let v = x * r;
-            p.write(atan2_branchless(v.im, v.re));
+        let (a_buf, m_buf, p_buf, s_buf) = (
+            &mut amp.spare_capacity_mut()[..n],
+            &mut modulus.spare_capacity_mut()[..n],
+            &mut phase.spare_capacity_mut()[..n],
+            &mut steps.spare_capacity_mut()[..n - 1],
+        );
+        let (mut ph, mut md, mut st) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
+        let mut last = 0.0;
+        let mut start = 0;
+        // plain loops (an iterator chain's closures are not inlined into the target-feature
+        // functions)
+        while start < n {
+            let len = BLOCK.min(n - start);
+            let (z, a, m) = (
+                &e[start..start + len],
+                &mut a_buf[start..start + len],
+                &mut m_buf[start..start + len],
+            );
+            for i in 0..len {
+                let x = z[i].conj() * alpha;
+                a[i].write(x);
+                md[i] = (x.re * x.re + x.im * x.im).sqrt();
+                let v = x * r;
+                ph[i] = atan2_branchless(v.im, v.re);
+            }
+            for (p, &x) in p_buf[start..start + len].iter_mut().zip(&ph[..len]) {
+                p.write(x);
+            }
+            for (p, &x) in m.iter_mut().zip(&md[..len]) {
+                p.write(x);
+            }
+            // the steps into the block's segments: from the previous block's last phase, then
+            // within the block (st[0] = 0 for segment 0, which has none)
+            st[0] = if start > 0 {
+                wrap_difference(ph[0] - last)
+            } else {
+                0.0
+            };
+            for i in 1..len {
+                st[i] = wrap_difference(ph[i] - ph[i - 1]);
+            }
+            let from = if start > 0 { 0 } else { 1 };
+            for (p, &x) in s_buf[start + from - 1..start + len - 1]
+                .iter_mut()
+                .zip(&st[from..len])
+            {
+                p.write(x);
+            }
+            // the regression's sums, chunk by chunk (start is a multiple of the lanes)
+            let chunks = len / W;
+            for c in 0..chunks {
+                lanes.add_chunk(start + W * c, &md[W * c..], &st[W * c..]);
+            }
+            for i in W * chunks..len {
+                lanes.add(i % W, (start + i) as f64, md[i], st[i]);
+            }
+            last = ph[len - 1];
+            start += len;
         }
-        // SAFETY: the capacities are at least `n` and the loop wrote the first `n` slots of
-        // each vector (it runs over `e`, of length `n`).
+        // SAFETY: the capacities are at least `n` (`n − 1` for the steps) and the blocks
+        // `start..start + len` cover 0..n, each writing those slots of the first three and the
+        // steps start − 1 (from the second block on) and start..start + len − 1: all of 0..n − 1.
         unsafe {
             amp.set_len(n);
             modulus.set_len(n);
             phase.set_len(n);
+            steps.set_len(n - 1);
         }
-        (amp, modulus, phase)
+        GaitArrays {
+            amplitudes: amp,
+            moduli: modulus,
+            phases: phase,
+            steps,
+            sums: lanes.totals(),
+        }
     }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f")]
-        fn wide(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+        fn wide(e: &[c64], alpha: f64) -> GaitArrays {
             run(e, alpha)
         }
         #[target_feature(enable = "avx2")]
-        fn avx2(e: &[c64], alpha: f64) -> (Vec<c64>, Vec<f64>, Vec<f64>) {
+        fn avx2(e: &[c64], alpha: f64) -> GaitArrays {
             run(e, alpha)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -606,8 +695,17 @@ pub fn ipd_fit(moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
 /// entry one `sin_cos` of an argument rounded once, as `nϑ* + ϑ₀` is in [`ipd_fit`]; the
 /// products add a few ulps).
 pub fn ipd_fit_amplitudes(amplitudes: &[c64], moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
-    let n = moduli.len();
     let (rho, step, theta0, _) = ipd_regression(moduli, phase_steps, false);
+    ipd_fit_amplitudes_with(amplitudes, moduli, (rho, step, theta0))
+}
+
+/// [`ipd_fit_amplitudes`] given its regression `(ρ̄, ϑ*, ϑ₀)`.
+fn ipd_fit_amplitudes_with(
+    amplitudes: &[c64],
+    moduli: &[f64],
+    (rho, step, theta0): (f64, f64, f64),
+) -> IpdFit {
+    let n = moduli.len();
     let b = ((n + 1) as f64).sqrt().ceil() as usize;
     let phasor = |x: f64| {
         let (s, c) = x.sin_cos();
@@ -625,23 +723,99 @@ pub fn ipd_fit_amplitudes(amplitudes: &[c64], moduli: &[f64], phase_steps: &[f64
                 .copied()
                 .unwrap_or(1.0)
                 .max(f64::MIN_POSITIVE));
-    // segment j = i + 1 = m b + l: block by block, so that no index is divided (an integer
-    // division per segment cost ~7 % of a solve at N = 10⁶)
-    let mut relative_errors: Vec<f64> = Vec::with_capacity(n);
-    for (m, &h) in hi.iter().enumerate() {
-        let (start, end) = ((m * b).max(1), ((m + 1) * b).min(n + 1));
-        if start >= end {
-            continue;
-        }
-        let (a, r) = (&amplitudes[start - 1..end - 1], &moduli[start - 1..end - 1]);
-        let l = &lo[start - m * b..end - m * b];
-        relative_errors.extend(a.iter().zip(r).zip(l).map(|((&a, &r), &l)| {
-            let d = a * u - h * l;
-            (d.re * d.re + d.im * d.im).sqrt() / r.max(f64::MIN_POSITIVE)
-        }));
+    let (relative_errors, max_relative_error) =
+        relative_errors(amplitudes, moduli, u, (&lo, &hi, b));
+    IpdFit {
+        rho,
+        step,
+        theta0,
+        relative_errors,
+        max_relative_error,
     }
-    debug_assert_eq!(relative_errors.len(), n);
-    IpdFit::new(rho, step, theta0, relative_errors)
+}
+
+/// The relative errors `|a_n u − E_n|/ρ_n` of [`ipd_fit_amplitudes`] (`E_n = hi[m]·lo[l]`,
+/// `n + 1 = m b + l`), block by block, so that no index is divided (an integer division per
+/// segment cost ~7 % of a solve at N = 10⁶), into an uninitialised buffer, and their maximum
+/// (in lanes: a maximum does not depend on the order, so it is [`IpdFit::new`]'s fold);
+/// compiled for AVX-512 or AVX2 when the CPU has them (the same IEEE operations, the same bits:
+/// unit test).
+fn relative_errors(
+    amplitudes: &[c64],
+    moduli: &[f64],
+    u: c64,
+    tables: (&[c64], &[c64], usize),
+) -> (Vec<f64>, f64) {
+    #[inline(always)]
+    fn run(
+        amplitudes: &[c64],
+        moduli: &[f64],
+        u: c64,
+        (lo, hi, b): (&[c64], &[c64], usize),
+    ) -> (Vec<f64>, f64) {
+        let n = moduli.len();
+        const W: usize = 8;
+        let mut out: Vec<f64> = Vec::with_capacity(n);
+        let buf = &mut out.spare_capacity_mut()[..n];
+        let mut mx = [0.0f64; W];
+        // segment j = i + 1 = m b + l
+        for (m, &h) in hi.iter().enumerate() {
+            let (start, end) = ((m * b).max(1), ((m + 1) * b).min(n + 1));
+            if start >= end {
+                continue;
+            }
+            let (a, r) = (&amplitudes[start - 1..end - 1], &moduli[start - 1..end - 1]);
+            let o = &mut buf[start - 1..end - 1];
+            let l = &lo[start - m * b..end - m * b];
+            // plain loops (closures are not inlined into the target-feature functions); the
+            // maximum in W lanes (a maximum does not depend on the order)
+            let len = a.len();
+            let chunks = len / W;
+            for c in 0..chunks {
+                for j in 0..W {
+                    let i = W * c + j;
+                    let d = a[i] * u - h * l[i];
+                    let e = (d.re * d.re + d.im * d.im).sqrt() / r[i].max(f64::MIN_POSITIVE);
+                    o[W * c + j].write(e);
+                    mx[j] = if e > mx[j] { e } else { mx[j] };
+                }
+            }
+            for i in W * chunks..len {
+                let d = a[i] * u - h * l[i];
+                let e = (d.re * d.re + d.im * d.im).sqrt() / r[i].max(f64::MIN_POSITIVE);
+                o[i].write(e);
+                mx[0] = if e > mx[0] { e } else { mx[0] };
+            }
+        }
+        // SAFETY: the blocks m = 0..hi.len() cover the segments 1..=N (hi has ⌊N/b⌋ + 1
+        // entries), each writing its slots start − 1..end − 1: all of 0..N.
+        debug_assert!(hi.len() * b > n);
+        unsafe { out.set_len(n) };
+        (out, mx.iter().copied().fold(0.0, f64::max))
+    }
+    let (lo, hi, b) = tables;
+    // every slot written needs every block: ⌊N/b⌋ + 1 of them
+    assert!(hi.len() * b > moduli.len() && amplitudes.len() >= moduli.len() && lo.len() >= b);
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn wide(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> (Vec<f64>, f64) {
+            run(a, m, u, t)
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> (Vec<f64>, f64) {
+            run(a, m, u, t)
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { wide(amplitudes, moduli, u, tables) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { avx2(amplitudes, moduli, u, tables) };
+        }
+    }
+    run(amplitudes, moduli, u, tables)
 }
 
 impl IpdFit {
@@ -673,32 +847,125 @@ impl IpdFit {
 }
 
 /// The regression of [`ipd_fit`]: `ρ̄`, `ϑ*`, `ϑ₀` and the unwrapped phases (empty unless
-/// `keep`), in one pass: with `j̄ = (N + 1)/2` exact, `Σ(j − j̄)(ϑ_j − ϑ̄) = Σ(j − j̄)ϑ_j`.
+/// `keep`). With `j̄ = (N + 1)/2` exact, `Σ(j − j̄)(ϑ_j − ϑ̄) = Σ(j − j̄)ϑ_j`, and with
+/// `ϑ_1 = 0`, `ϑ_j = Σ_{m<j} s_m` (`s_m` the step from segment m to m + 1) both sums of the
+/// phases are sums of the steps with integer weights, `Σ_j ϑ_j = Σ_m (N − m) s_m` and
+/// `Σ_j (j − j̄)ϑ_j = Σ_m m(N − m)/2 · s_m` (`Σ_{j=m+1}^N (j − j̄) = m(N − m)/2`): no chain of
+/// dependent additions, so the sums run in [`REGRESSION_LANES`] lanes (vector operations).
 fn ipd_regression(moduli: &[f64], phase_steps: &[f64], keep: bool) -> (f64, f64, f64, Vec<f64>) {
     let n = moduli.len();
+    let steps = &phase_steps[..n.saturating_sub(1)];
+    let (rho, step, theta0) = regression_from_sums(n, regression_sums(moduli, steps));
+    let theta = if keep {
+        let mut t = 0.0;
+        std::iter::once(0.0)
+            .chain(steps.iter().map(|s| {
+                t += s;
+                t
+            }))
+            .take(n)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    (rho, step, theta0, theta)
+}
+
+/// The lanes of [`RegressionLanes`]: segment `i` (0-based) goes to lane `i mod 8`, each lane
+/// sums in index order, the lanes are added in order (fixed: the same bits on every target and
+/// in every pass that feeds them).
+const REGRESSION_LANES: usize = 8;
+
+/// The three sums of [`ipd_regression`] in [`REGRESSION_LANES`] lanes: `Σ ρ_i`,
+/// `Σ (N − i) s_i` and `Σ i(N − i)/2 · s_i` over the segments `i = 0..N` (0-based), `s_i` the
+/// phase step into segment `i` (`phase_steps[i − 1]`, and 0 for `i = 0`, whose terms are then
+/// `+0`: the same sums as over `m = 1..N−1`).
+#[derive(Clone, Copy)]
+struct RegressionLanes {
+    nf: f64,
+    r: [f64; REGRESSION_LANES],
+    t: [f64; REGRESSION_LANES],
+    x: [f64; REGRESSION_LANES],
+}
+
+impl RegressionLanes {
+    fn new(n: usize) -> RegressionLanes {
+        RegressionLanes {
+            nf: n as f64,
+            r: [0.0; REGRESSION_LANES],
+            t: [0.0; REGRESSION_LANES],
+            x: [0.0; REGRESSION_LANES],
+        }
+    }
+
+    /// Segment `i = m` in lane `l = i mod 8`; the weights are exact integers (below 2⁵³ for
+    /// N < 9·10⁷).
+    #[inline(always)]
+    fn add(&mut self, l: usize, m: f64, modulus: f64, step: f64) {
+        let w = self.nf - m;
+        self.r[l] += modulus;
+        self.t[l] += w * step;
+        self.x[l] += (0.5 * m * w) * step;
+    }
+
+    /// Segments `i0..i0 + 8`, `i0` a multiple of 8 (one operation per statement on all lanes;
+    /// one integer conversion per chunk, as x86-64 before AVX-512DQ converts 64-bit integers
+    /// one at a time, and `i0 + l` exact).
+    #[inline(always)]
+    fn add_chunk(&mut self, i0: usize, moduli: &[f64], steps: &[f64]) {
+        let (moduli, steps) = (&moduli[..REGRESSION_LANES], &steps[..REGRESSION_LANES]);
+        let base = i0 as f64;
+        for l in 0..REGRESSION_LANES {
+            self.add(l, base + l as f64, moduli[l], steps[l]);
+        }
+    }
+
+    fn totals(&self) -> (f64, f64, f64) {
+        let total = |v: &[f64; REGRESSION_LANES]| v.iter().fold(0.0, |a, b| a + b);
+        (total(&self.r), total(&self.t), total(&self.x))
+    }
+}
+
+/// `Σ ρ_j`, `Σ_m (N − m) s_m` and `Σ_m m(N − m)/2 · s_m` (`m = 1..N−1`, `s_m = steps[m − 1]`,
+/// `N = moduli.len()`) of [`ipd_regression`], by [`RegressionLanes`].
+fn regression_sums(moduli: &[f64], steps: &[f64]) -> (f64, f64, f64) {
+    const W: usize = REGRESSION_LANES;
+    let n = moduli.len();
+    let step = |i: usize| if i == 0 { 0.0 } else { steps[i - 1] };
+    let mut lanes = RegressionLanes::new(n);
+    // the first chunk (its step into segment 0 is 0), the chunks, the rest
+    let mut i = 0;
+    while i < n.min(W) {
+        lanes.add(i, i as f64, moduli[i], step(i));
+        i += 1;
+    }
+    if n >= W {
+        for (c, (m, s)) in moduli[W..]
+            .chunks_exact(W)
+            .zip(steps[W - 1..].chunks_exact(W))
+            .enumerate()
+        {
+            lanes.add_chunk(W * (c + 1), m, s);
+        }
+        i = W * (n / W);
+    }
+    for i in i..n {
+        lanes.add(i % W, i as f64, moduli[i], step(i));
+    }
+    lanes.totals()
+}
+
+/// `ρ̄`, `ϑ*` and `ϑ₀` from the sums of [`regression_sums`].
+fn regression_from_sums(n: usize, (rho_sum, theta_sum, sxy): (f64, f64, f64)) -> (f64, f64, f64) {
     let nf = n as f64;
     // regression of ϑ on the index j = 1..N: mean (N + 1)/2 (exact), Σ(j − j̄)² = N(N² − 1)/12
     let jm = 0.5 * (nf + 1.0);
-    let (mut rho_sum, mut theta_sum, mut sxy) = (0.0, 0.0, 0.0);
-    let mut theta = Vec::with_capacity(if keep { n } else { 0 });
-    let mut t = 0.0;
-    for i in 0..n {
-        if i > 0 {
-            t += phase_steps[i - 1];
-        }
-        if keep {
-            theta.push(t);
-        }
-        rho_sum += moduli[i];
-        theta_sum += t;
-        sxy += (i as f64 + 1.0 - jm) * t;
-    }
     let rho = rho_sum / nf;
     let tm = theta_sum / nf;
     let sxx = nf * (nf * nf - 1.0) / 12.0;
     let step = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     let theta0 = tm - step * jm;
-    (rho, step, theta0, theta)
+    (rho, step, theta0)
 }
 
 #[cfg(test)]
@@ -761,32 +1028,113 @@ mod tests {
         eprintln!("branchless atan2: worst {worst} ulps");
     }
 
-    /// The dispatched phase loop gives the bits of the baseline loop.
+    /// The dispatched, blocked phase loop gives the bits of the baseline formulas, the steps
+    /// and the regression's sums included, at lengths around its block size (512) and the
+    /// lanes (8): one segment, within a block, on a block boundary and past it.
     #[test]
     fn phases_are_the_same_bits_on_every_path() {
-        let e: Vec<c64> = (0..1037)
-            .map(|j| c64::from_polar(1.0 + 0.1 * (j as f64).sin(), 0.37 * j as f64))
-            .collect();
         let alpha = 0.73;
-        let (amp, modulus, phase) = amplitudes_moduli_phases(&e, alpha);
-        let r = (e[0].conj() * alpha).conj();
-        for (j, z) in e.iter().enumerate() {
-            let a = z.conj() * alpha;
-            let v = a * r;
+        for n in [1usize, 2, 7, 8, 9, 511, 512, 513, 1037, 1536, 1537, 1545] {
+            let e: Vec<c64> = (0..n)
+                .map(|j| c64::from_polar(1.0 + 0.1 * (j as f64).sin(), 0.37 * j as f64))
+                .collect();
+            let GaitArrays {
+                amplitudes: amp,
+                moduli: modulus,
+                phases: phase,
+                steps,
+                sums,
+            } = amplitudes_moduli_phases(&e, alpha);
+            // the pass's regression sums are those of the separate function, to the bit
+            let want = regression_sums(&modulus, &steps);
             assert_eq!(
-                (amp[j].re.to_bits(), amp[j].im.to_bits()),
-                (a.re.to_bits(), a.im.to_bits())
+                [sums.0, sums.1, sums.2].map(f64::to_bits),
+                [want.0, want.1, want.2].map(f64::to_bits),
+                "N = {n}"
             );
-            assert_eq!(
-                modulus[j].to_bits(),
-                (a.re * a.re + a.im * a.im).sqrt().to_bits()
-            );
-            assert_eq!(
-                phase[j].to_bits(),
-                atan2_branchless(v.im, v.re).to_bits(),
-                "{j}"
-            );
+            assert_eq!((amp.len(), modulus.len(), phase.len()), (n, n, n));
+            assert_eq!(steps.len(), n - 1);
+            let r = (e[0].conj() * alpha).conj();
+            for (j, z) in e.iter().enumerate() {
+                let a = z.conj() * alpha;
+                let v = a * r;
+                assert_eq!(
+                    (amp[j].re.to_bits(), amp[j].im.to_bits()),
+                    (a.re.to_bits(), a.im.to_bits())
+                );
+                assert_eq!(
+                    modulus[j].to_bits(),
+                    (a.re * a.re + a.im * a.im).sqrt().to_bits()
+                );
+                assert_eq!(
+                    phase[j].to_bits(),
+                    atan2_branchless(v.im, v.re).to_bits(),
+                    "{j}"
+                );
+            }
+            for (j, w) in phase.windows(2).enumerate() {
+                assert_eq!(
+                    steps[j].to_bits(),
+                    wrap_difference(w[1] - w[0]).to_bits(),
+                    "N = {n}, step {j}"
+                );
+            }
         }
-        assert_eq!(amplitudes_moduli_phases(&[], alpha).0.len(), 0);
+        assert_eq!(amplitudes_moduli_phases(&[], alpha).amplitudes.len(), 0);
+    }
+
+    /// The dispatched relative errors give the bits of the formula `|a_n u − hi[m] lo[l]|/ρ_n`
+    /// (`n + 1 = m b + l`) evaluated here segment by segment with its own divisions.
+    #[test]
+    fn relative_errors_are_the_same_bits_on_every_path() {
+        for n in [1usize, 2, 3, 15, 16, 17, 1000, 4097] {
+            let b = ((n + 1) as f64).sqrt().ceil() as usize;
+            let a: Vec<c64> = (0..n)
+                .map(|j| c64::from_polar(1.0 + 0.3 * (j as f64).cos(), 0.41 * j as f64))
+                .collect();
+            let rho: Vec<f64> = a.iter().map(|z| z.norm()).collect();
+            let lo: Vec<c64> = (0..b)
+                .map(|l| c64::from_polar(1.0, 0.4 * l as f64))
+                .collect();
+            let hi: Vec<c64> = (0..=n / b)
+                .map(|m| c64::from_polar(1.1, 0.4 * (m * b) as f64 + 0.2))
+                .collect();
+            let u = c64::from_polar(1.0, -0.3);
+            let (got, max) = relative_errors(&a, &rho, u, (&lo, &hi, b));
+            assert_eq!(got.len(), n);
+            assert_eq!(
+                max.to_bits(),
+                got.iter().copied().fold(0.0, f64::max).to_bits()
+            );
+            for i in 0..n {
+                let j = i + 1;
+                let d = a[i] * u - hi[j / b] * lo[j % b];
+                let want = (d.re * d.re + d.im * d.im).sqrt() / rho[i].max(f64::MIN_POSITIVE);
+                assert_eq!(got[i].to_bits(), want.to_bits(), "N = {n}, segment {j}");
+            }
+        }
+    }
+
+    /// The regression's step-weighted sums against the definition: the phases unwrapped one
+    /// step at a time, then `Σ ϑ_j` and `Σ (j − j̄) ϑ_j` in exact rational arithmetic (integer
+    /// steps, so every partial sum is an exact integer or half-integer in f64), at lengths
+    /// around the lane count.
+    #[test]
+    fn regression_sums_match_the_unwrapped_phases() {
+        for n in [1usize, 2, 7, 8, 9, 16, 17, 1001] {
+            let moduli: Vec<f64> = (0..n).map(|j| (j % 5) as f64 + 1.0).collect();
+            let steps: Vec<f64> = (1..n).map(|m| ((m * 7) % 11) as f64 - 5.0).collect();
+            let (r, t, x) = regression_sums(&moduli, &steps);
+            let mut theta = vec![0.0f64; n];
+            for j in 1..n {
+                theta[j] = theta[j - 1] + steps[j - 1];
+            }
+            let jm = 0.5 * (n as f64 + 1.0);
+            let want_t: f64 = theta.iter().sum();
+            let want_x: f64 = (0..n).map(|j| (j as f64 + 1.0 - jm) * theta[j]).sum();
+            assert_eq!(r, moduli.iter().sum::<f64>(), "N = {n}");
+            assert_eq!(t, want_t, "N = {n}");
+            assert_eq!(x, want_x, "N = {n}");
+        }
     }
 }

@@ -143,6 +143,7 @@ use faer::{Mat, MatRef, Side, c64};
 use peristalsis_friction::PModel;
 use rustfft::{Fft, FftPlanner};
 use std::cell::RefCell;
+use std::mem::MaybeUninit;
 use std::sync::Arc;
 
 /// Relative gap below which the structured solver reports a degenerate top eigenspace. Its
@@ -208,9 +209,14 @@ thread_local! {
     /// twiddle factors) costs about as much as running it, and repeated solves of one size
     /// (benches, sweeps over w) reuse it. A plan depends only on the length (and on the CPU,
     /// which rustfft inspects when planning), so the results do not depend on which thread or
-    /// which earlier solve made it.
-    static INVERSE_PLAN: RefCell<Option<Arc<dyn Fft<f64>>>> = const { RefCell::new(None) };
+    /// which earlier solve made it. With it, its scratch buffer: `process` would allocate and
+    /// zero one of the transform's length on every call (3 % of a solve at N = 10⁶); the
+    /// transform only writes and reads it, so its contents never reach a result.
+    static INVERSE_PLAN: RefCell<Option<InversePlan>> = const { RefCell::new(None) };
 }
+
+/// An inverse FFT plan and its scratch buffer (`get_inplace_scratch_len` entries).
+type InversePlan = (Arc<dyn Fft<f64>>, Vec<c64>);
 
 /// `(−1)^j/(2j + 1)!` and `(−1)^j/(2j)!`, `j = 1..=9`: the Taylor series of `sin` and `cos`,
 /// whose terms past these are below `2⁻⁶³` of the value for `|x| ≤ π/4` (`x¹⁹/19!`, `x²⁰/20!`).
@@ -283,15 +289,20 @@ fn half_angles(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// The unnormalised inverse DFT, in place.
 fn inverse_fft(x: &mut [c64]) {
-    let plan = INVERSE_PLAN.with_borrow_mut(|cached| match cached {
-        Some(plan) if plan.len() == x.len() => plan.clone(),
-        _ => {
+    INVERSE_PLAN.with_borrow_mut(|cached| {
+        if cached
+            .as_ref()
+            .is_none_or(|(plan, _)| plan.len() != x.len())
+        {
+            // the former plan and scratch go first, so that the two never coexist
+            *cached = None;
             let plan = FftPlanner::<f64>::new().plan_fft_inverse(x.len());
-            *cached = Some(plan.clone());
-            plan
+            let scratch = vec![c64::new(0.0, 0.0); plan.get_inplace_scratch_len()];
+            *cached = Some((plan, scratch));
         }
+        let (plan, scratch) = cached.as_mut().expect("planned just above");
+        plan.process_with_scratch(x, scratch);
     });
-    plan.process(x);
 }
 
 /// The largest size of capacitance matrix whose inertia [`ldl_inertia`] computes (larger ones,
@@ -581,6 +592,14 @@ impl CompensatedLanes {
     }
 }
 
+/// Adds the six terms `t` to lane `l` of the six sums of the Rayleigh quotient.
+#[inline(always)]
+fn add_lanes(acc: &mut [CompensatedLanes; 6], l: usize, t: [f64; 6]) {
+    for (a, x) in acc.iter_mut().zip(t) {
+        a.add(l, x);
+    }
+}
+
 /// The capacitance matrix of the count's pass (`Z ⊆ {0, N/2}`, row-major in `s`, size `m`) and
 /// the number of positive `d_k` outside `Z`.
 struct FastCapacitance {
@@ -630,20 +649,18 @@ struct PairFactors {
 const AFFINE_GROWTH: f64 = 8.0;
 
 impl PairFactors {
-    /// From `Re ê_k`, `r_k`, `m̂_k` of the stored modes, for the pairs `k = 1..=pairs`, with
-    /// `isq = 1/√N` and the coefficients of `m̂ = c₀ + c₁ sin²(θ/2)`: then
-    /// `√N Re ê = 1 − 2 sin²(θ/2)` is affine in `m̂`, `c_k = A/m̂_k + B` with
+    /// From `Re ê_k`, `m̂_k` of the stored modes and `ρ_k`, `w_k` of the pairs
+    /// `k = 1..=rho.len()`, with `isq = 1/√N` and the coefficients of `m̂ = c₀ + c₁ sin²(θ/2)`:
+    /// then `√N Re ê = 1 − 2 sin²(θ/2)` is affine in `m̂`, `c_k = A/m̂_k + B` with
     /// `A = (1 + 2c₀/c₁)/√N`, `B = −2/(c₁√N)`, unless `c₁` (nearly) vanishes.
     fn new(
         er: &[f64],
-        r: &[f64],
         dm: &[f64],
-        pairs: usize,
+        (rho, w): (Vec<f64>, Vec<f64>),
         isq: f64,
         (c0, c1): (f64, f64),
     ) -> PairFactors {
-        let ks = 1..=pairs;
-        let w: Vec<f64> = ks.clone().map(|k| 1.0 / dm[k]).collect();
+        let ks = 1..=rho.len();
         let affine = Some(((1.0 + 2.0 * c0 / c1) * isq, -2.0 / c1 * isq)).filter(|&(a, b)| {
             a.is_finite()
                 && b.is_finite()
@@ -651,7 +668,7 @@ impl PairFactors {
                     .all(|&wk| a.abs() * wk + b.abs() <= AFFINE_GROWTH * wk * isq)
         });
         PairFactors {
-            rho: r[ks.clone()].iter().map(|r| r.abs()).collect(),
+            rho,
             c: if affine.is_some() {
                 Vec::new()
             } else {
@@ -1107,8 +1124,17 @@ impl StructuredPencil {
         // half angle of N/2 − k is π/2 − πk/N: its sine and cosine are those of k swapped, so the
         // sin_cos of k ≤ N/4 serve both.
         let half = n / 2;
+        let npairs = (n - 1) / 2;
         let (mut er, mut ei) = (vec![0.0; half + 1], vec![0.0; half + 1]);
-        let (mut dv, mut dm) = (vec![0.0; half + 1], vec![0.0; half + 1]);
+        let (mut dv, mut dm, mut r) = (
+            vec![0.0; half + 1],
+            vec![0.0; half + 1],
+            vec![0.0; half + 1],
+        );
+        // the count kernel's factors of the pairs k = 1..=⌊(N−1)/2⌋ (PairFactors), in the same
+        // loop: one pass over the modes instead of six (5 % of a solve at N = 10⁶)
+        let (mut rho, mut wk) = (vec![0.0; npairs], vec![0.0; npairs]);
+        let (mut dv_max, mut dm_max) = (0.0f64, 0.0f64);
         let (vc, isq) = (-(p - 1.0) / (nf * l), 1.0 / sq);
         let mut set = |k: usize, s: f64, c: f64| {
             let (sin, cos) = (2.0 * s * c, (c - s) * (c + s));
@@ -1116,12 +1142,24 @@ impl StructuredPencil {
             ei[k] = sin * isq;
             if k > 0 {
                 let s2 = s * s;
-                dv[k] = vc * sin;
-                dm[k] = if identity {
-                    4.0 * s2 / l2
-                } else {
-                    l * (1.0 - 2.0 / 3.0 * s2) + 4.0 * w * s2 / l2
-                };
+                let (v, m) = (
+                    vc * sin,
+                    if identity {
+                        4.0 * s2 / l2
+                    } else {
+                        l * (1.0 - 2.0 / 3.0 * s2) + 4.0 * w * s2 / l2
+                    },
+                );
+                dv[k] = v;
+                dm[k] = m;
+                let rk = if m > 0.0 { v / m } else { 0.0 };
+                r[k] = rk;
+                dv_max = dv_max.max(v.abs());
+                dm_max = dm_max.max(m.abs());
+                if k <= npairs {
+                    rho[k - 1] = rk.abs();
+                    wk[k - 1] = 1.0 / m;
+                }
             }
         };
         let even = n.is_multiple_of(2);
@@ -1148,19 +1186,12 @@ impl StructuredPencil {
                 (l3 * (9.0 - 4.0 * nf) / (24.0 * nf) - 0.5 * w) / l2,
             )
         };
-        let dv_max = dv.iter().fold(0.0f64, |x, y| x.max(y.abs()));
-        let dm_max = dm.iter().fold(0.0f64, |x, y| x.max(y.abs()));
-        let r: Vec<f64> = dv
-            .iter()
-            .zip(&dm)
-            .map(|(&v, &m)| if m > 0.0 { v / m } else { 0.0 })
-            .collect();
         let shape = if identity {
             (0.0, 4.0 / l2)
         } else {
             (l, 4.0 * w / l2 - 2.0 / 3.0 * l)
         };
-        let pairs = PairFactors::new(&er, &r, &dm, (n - 1) / 2, isq, shape);
+        let pairs = PairFactors::new(&er, &dm, (rho, wk), isq, shape);
         Ok(StructuredPencil {
             n,
             length,
@@ -1587,8 +1618,48 @@ impl StructuredPencil {
     /// The eigenvector in Fourier coordinates of `u` (`u = F z`): `z = −D̃⁻¹ W y`, `S(λ) y = 0`
     /// (the u-form, for either cost; the solver's path for the cost `G`).
     pub fn fourier_eigenvector(&self, lambda: f64) -> Result<Vec<c64>, OptimError> {
-        // S(λ) as the count formed it (its pass over the pairs), or with all modes if a
-        // diagonal entry other than k = 0, N/2 vanishes at λ
+        Ok(self.fourier_eigenvector_quotient(lambda)?.0)
+    }
+
+    /// [`fourier_eigenvector`](Self::fourier_eigenvector) and its
+    /// [`fourier_rayleigh_quotient`](Self::fourier_rayleigh_quotient) (the same bits), the
+    /// quotient's sums taken in the pass that writes the eigenvector when `Z ⊆ {0, N/2}` (one
+    /// pass over the N modes fewer: 5 % of a solve at N = 10⁶).
+    fn fourier_eigenvector_quotient(
+        &self,
+        lambda: f64,
+    ) -> Result<(Vec<c64>, (f64, f64)), OptimError> {
+        let (fast, y, z, delta) = self.capacitance_kernel(lambda)?;
+        if fast {
+            return Ok(self.pair_eigenvector(lambda, &y, &z, delta));
+        }
+        let (g0, g1, gk0, a_c) = (self.g_c0, self.g_c1, self.g_k0, self.a_c);
+        let mut next_z = 0; // position in the sorted Z
+        let mut buf = Vec::with_capacity(self.n);
+        self.for_each_mode(lambda, |k, er, ei, dk| {
+            let e = c64::new(er, ei);
+            let mut wy = x_hat_of(k, e, lambda, a_c, g0, g1, gk0) * y[0] + e * y[1];
+            let d = if next_z < z.len() && z[next_z] == k {
+                wy += y[2 + next_z];
+                next_z += 1;
+                delta
+            } else {
+                dk
+            };
+            buf.push(-wy * (1.0 / d));
+        });
+        let parts = self.fourier_quotient_parts(&buf);
+        Ok((buf, parts))
+    }
+
+    /// The kernel `y` of the capacitance matrix `S(λ)` (its eigenvector of the eigenvalue
+    /// nearest 0), with `Z`, `δ` and whether `S` is the count's (`Z ⊆ {0, N/2}`, formed in its
+    /// pass over the pairs) rather than that of all modes (a diagonal entry other than
+    /// `k = 0, N/2` vanishes at λ).
+    fn capacitance_kernel(
+        &self,
+        lambda: f64,
+    ) -> Result<(bool, Vec<c64>, Vec<usize>, f64), OptimError> {
         let fast = self.fast_capacitance(lambda);
         let (s, m, z, delta) = match &fast {
             Some(c) => (
@@ -1611,35 +1682,57 @@ impl StructuredPencil {
             }
         }
         let y: Vec<c64> = (0..m).map(|i| evd.U()[(i, best)]).collect();
-        if fast.is_some() {
-            return Ok(self.pair_eigenvector(lambda, &y, &z, delta));
-        }
-        let (g0, g1, gk0, a_c) = (self.g_c0, self.g_c1, self.g_k0, self.a_c);
-        let mut next_z = 0; // position in the sorted Z
-        let mut buf = Vec::with_capacity(self.n);
-        self.for_each_mode(lambda, |k, er, ei, dk| {
-            let e = c64::new(er, ei);
-            let mut wy = x_hat_of(k, e, lambda, a_c, g0, g1, gk0) * y[0] + e * y[1];
-            let d = if next_z < z.len() && z[next_z] == k {
-                wy += y[2 + next_z];
-                next_z += 1;
-                delta
-            } else {
-                dk
-            };
-            buf.push(-wy * (1.0 / d));
-        });
-        Ok(buf)
+        Ok((fast.is_some(), y, z, delta))
     }
 
     /// `z = −D̃⁻¹ W y` for `Z ⊆ {0, N/2}`, one pass over the pairs `(k, N − k)` with the
-    /// count's `d_k` and `x̂_k` (the `D̃` and `W` of the `S` whose kernel `y` is).
-    fn pair_eigenvector(&self, lambda: f64, y: &[c64], z: &[usize], delta: f64) -> Vec<c64> {
+    /// count's `d_k` and `x̂_k` (the `D̃` and `W` of the `S` whose kernel `y` is), into an
+    /// uninitialised buffer, and the [`fourier_rayleigh_quotient`](Self::fourier_rayleigh_quotient)
+    /// of `z` from sums taken in the same pass, in the same order (the same bits); compiled
+    /// for AVX-512 when the CPU has it (the same operations).
+    fn pair_eigenvector(
+        &self,
+        lambda: f64,
+        y: &[c64],
+        z: &[usize],
+        delta: f64,
+    ) -> (Vec<c64>, (f64, f64)) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { self.pair_eigenvector_wide(lambda, y, z, delta) };
+        }
+        self.pair_eigenvector_plain(lambda, y, z, delta)
+    }
+
+    /// [`pair_eigenvector`](Self::pair_eigenvector) compiled for AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn pair_eigenvector_wide(
+        &self,
+        lambda: f64,
+        y: &[c64],
+        z: &[usize],
+        delta: f64,
+    ) -> (Vec<c64>, (f64, f64)) {
+        self.pair_eigenvector_plain(lambda, y, z, delta)
+    }
+
+    #[inline(always)]
+    fn pair_eigenvector_plain(
+        &self,
+        lambda: f64,
+        y: &[c64],
+        z: &[usize],
+        delta: f64,
+    ) -> (Vec<c64>, (f64, f64)) {
         let n = self.n;
         let t = self.shift(lambda);
-        let mut out = vec![c64::new(0.0, 0.0); n];
-        // k = 0 (in Z) and the middle mode
-        let mut special = |k: usize, d_plain: f64| {
+        let mut out: Vec<c64> = Vec::with_capacity(n);
+        let buf = &mut out.spare_capacity_mut()[..n];
+        let mut acc = [CompensatedLanes::default(); 6];
+        // k = 0 (in Z) and the middle mode, first, as the quotient adds them
+        let special = |k: usize, d_plain: f64| {
             let e = self.e_hat(k);
             let mut wy = self.x_hat(k, lambda) * y[0] + e * y[1];
             let d = match z.iter().position(|&kz| kz == k) {
@@ -1649,31 +1742,83 @@ impl StructuredPencil {
                 }
                 None => d_plain,
             };
-            out[k] = -wy * (1.0 / d);
+            -wy * (1.0 / d)
         };
-        special(0, delta);
+        let z0 = special(0, delta);
+        buf[0].write(z0);
+        add_lanes(&mut acc, 0, self.quotient_single(0, z0));
         if n.is_multiple_of(2) {
-            special(n / 2, self.diag(n / 2, lambda));
+            let k = n / 2;
+            let zk = special(k, self.diag(k, lambda));
+            buf[k].write(zk);
+            add_lanes(&mut acc, 1, self.quotient_single(k, zk));
         }
         let (y0, y1) = (y[0], y[1]);
         let half = (n - 1) / 2;
-        let (head, tail) = out.split_at_mut(n - half);
-        for (j, (lo, hi)) in head[1..=half]
-            .iter_mut()
-            .zip(tail.iter_mut().rev())
-            .enumerate()
-        {
-            let k = j + 1;
-            let (er, ei, r, dm) = (self.er[k], self.ei[k], self.r[k], self.dm[k]);
-            let (d1, d2) = (dm * (r - t.sigma), dm * (-r - t.sigma));
-            let xr = -t.sigma * (t.g0r + t.g1r * er);
-            let sge = t.sg1 * ei;
-            let (x1, x2) = (c64::new(xr, t.a_c - sge), c64::new(xr, t.a_c + sge));
-            let (e1, e2) = (c64::new(er, ei), c64::new(er, -ei));
-            *lo = -(x1 * y0 + e1 * y1) * (1.0 / d1);
-            *hi = -(x2 * y0 + e2 * y1) * (1.0 / d2);
+        let one = |k: usize, acc: &mut [CompensatedLanes; 6], buf: &mut [MaybeUninit<c64>]| {
+            let (lo, hi) = self.pair_eigenvector_entries(&t, (y0, y1), k);
+            buf[k].write(lo);
+            buf[n - k].write(hi);
+            add_lanes(acc, k % LANES, self.quotient_pair(k, lo, hi));
+        };
+        // k = 1, 2, 3; then blocks of LANES pairs from k = 4, pair 4b + l in lane l, whose
+        // sums (`terms[j][l]`, one vector per sum) are each lane's in the order of k; the rest
+        for k in 1..=half.min(LANES - 1) {
+            one(k, &mut acc, buf);
         }
-        out
+        let mut k = LANES;
+        while k + LANES - 1 <= half {
+            // each statement one operation on all lanes, the operations of
+            // `pair_eigenvector_entries` and `quotient_pair` (complex products as
+            // `(ac − bd, ad + bc)`, no fused multiply-add): the same bits
+            type L = [f64; LANES];
+            let load = |v: &[f64]| -> L { std::array::from_fn(|l| v[k + l]) };
+            let (er, ei, r, dm, dv) = (
+                load(&self.er),
+                load(&self.ei),
+                load(&self.r),
+                load(&self.dm),
+                load(&self.dv),
+            );
+            let (mut z1r, mut z1i, mut z2r, mut z2i) =
+                ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let (d1, d2) = (dm[l] * (r[l] - t.sigma), dm[l] * (-r[l] - t.sigma));
+                let xr = -t.sigma * (t.g0r + t.g1r * er[l]);
+                let sge = t.sg1 * ei[l];
+                let (x1i, x2i, nei) = (t.a_c - sge, t.a_c + sge, -ei[l]);
+                // x y₀ + e y₁
+                let p1r = (xr * y0.re - x1i * y0.im) + (er[l] * y1.re - ei[l] * y1.im);
+                let p1i = (xr * y0.im + x1i * y0.re) + (er[l] * y1.im + ei[l] * y1.re);
+                let p2r = (xr * y0.re - x2i * y0.im) + (er[l] * y1.re - nei * y1.im);
+                let p2i = (xr * y0.im + x2i * y0.re) + (er[l] * y1.im + nei * y1.re);
+                let (i1, i2) = (1.0 / d1, 1.0 / d2);
+                (z1r[l], z1i[l], z2r[l], z2i[l]) = (-p1r * i1, -p1i * i1, -p2r * i2, -p2i * i2);
+            }
+            for l in 0..LANES {
+                buf[k + l].write(c64::new(z1r[l], z1i[l]));
+                buf[n - k - l].write(c64::new(z2r[l], z2i[l]));
+            }
+            for l in 0..LANES {
+                let w1 = z1r[l] * z1r[l] + z1i[l] * z1i[l];
+                let w2 = z2r[l] * z2r[l] + z2i[l] * z2i[l];
+                let (sr, si) = (z1r[l] + z2r[l], z1i[l] + z2i[l]);
+                acc[0].add(l, dv[l] * (w1 - w2));
+                acc[1].add(l, dm[l] * (w1 + w2));
+                acc[2].add(l, sr);
+                acc[3].add(l, si);
+                acc[4].add(l, er[l] * sr + ei[l] * (z1i[l] - z2i[l]));
+                acc[5].add(l, er[l] * si + ei[l] * (z2r[l] - z1r[l]));
+            }
+            k += LANES;
+        }
+        for k in k.max(LANES)..=half {
+            one(k, &mut acc, buf);
+        }
+        // SAFETY: the capacity is `n`, and slots 0, 1..=⌊(N−1)/2⌋, their partners
+        // N − ⌊(N−1)/2⌋..N and, for even N, N/2 were written above: all of 0..N.
+        unsafe { out.set_len(n) };
+        (out, self.quotient_value(acc, z0))
     }
 
     /// The Rayleigh quotient in Fourier coordinates, `z^H (D_V + i(âê^H − êâ^H)) z /
@@ -1684,59 +1829,91 @@ impl StructuredPencil {
     /// The sums are compensated: with the identity cost the two parts of the denominator
     /// cancel (223 against −222 at N = 1000), and plain sums left ~1e-12 relative there.
     pub fn fourier_rayleigh_quotient(&self, z: &[c64]) -> f64 {
+        let (num, den) = self.fourier_quotient_parts(z);
+        num / den
+    }
+
+    /// The numerator and denominator of
+    /// [`fourier_rayleigh_quotient`](Self::fourier_rayleigh_quotient).
+    fn fourier_quotient_parts(&self, z: &[c64]) -> (f64, f64) {
         let n = self.n;
         // Σ iv̂|z|², Σ m̂|z|², Σ_{k≥1} z_k (re, im), ê^H z (re, im)
         let mut acc = [CompensatedLanes::default(); 6];
-        let mut add = |l: usize, t: [f64; 6]| {
-            for (a, x) in acc.iter_mut().zip(t) {
-                a.add(l, x);
-            }
-        };
-        // one mode: k = 0 (not in the sum of z_k) and the middle mode of even N
-        let single = |k: usize| {
-            let (zk, e, (v, m)) = (z[k], self.e_hat(k), self.modes(k));
-            let w = zk.norm_sqr();
-            let s = if k == 0 { 0.0 } else { 1.0 };
-            // conj(ê) z = (ê_r z_r + ê_i z_i) + i (ê_r z_i − ê_i z_r)
-            [
-                v * w,
-                m * w,
-                s * zk.re,
-                s * zk.im,
-                e.re * zk.re + e.im * zk.im,
-                e.re * zk.im - e.im * zk.re,
-            ]
-        };
-        add(0, single(0));
+        add_lanes(&mut acc, 0, self.quotient_single(0, z[0]));
         if n.is_multiple_of(2) {
-            add(1, single(n / 2));
+            add_lanes(&mut acc, 1, self.quotient_single(n / 2, z[n / 2]));
         }
-        // the pairs (k, N − k): ê_{N−k} = conj ê_k, iv̂_{N−k} = −iv̂_k, m̂_{N−k} = m̂_k
-        let half = (n - 1) / 2;
-        for k in 1..=half {
-            let (z1, z2) = (z[k], z[n - k]);
-            let (er, ei) = (self.er[k], self.ei[k]);
-            let (w1, w2) = (z1.norm_sqr(), z2.norm_sqr());
-            add(
-                k % LANES,
-                [
-                    self.dv[k] * (w1 - w2),
-                    self.dm[k] * (w1 + w2),
-                    z1.re + z2.re,
-                    z1.im + z2.im,
-                    er * (z1.re + z2.re) + ei * (z1.im - z2.im),
-                    er * (z1.im + z2.im) + ei * (z2.re - z1.re),
-                ],
-            );
+        for k in 1..=(n - 1) / 2 {
+            add_lanes(&mut acc, k % LANES, self.quotient_pair(k, z[k], z[n - k]));
         }
+        self.quotient_value(acc, z[0])
+    }
+
+    /// `z_k` and `z_{N−k}` of the pair `k` (see [`pair_eigenvector`](Self::pair_eigenvector)).
+    #[inline(always)]
+    fn pair_eigenvector_entries(
+        &self,
+        t: &CountShift,
+        (y0, y1): (c64, c64),
+        k: usize,
+    ) -> (c64, c64) {
+        let (er, ei, r, dm) = (self.er[k], self.ei[k], self.r[k], self.dm[k]);
+        let (d1, d2) = (dm * (r - t.sigma), dm * (-r - t.sigma));
+        let xr = -t.sigma * (t.g0r + t.g1r * er);
+        let sge = t.sg1 * ei;
+        let (x1, x2) = (c64::new(xr, t.a_c - sge), c64::new(xr, t.a_c + sge));
+        let (e1, e2) = (c64::new(er, ei), c64::new(er, -ei));
+        (
+            -(x1 * y0 + e1 * y1) * (1.0 / d1),
+            -(x2 * y0 + e2 * y1) * (1.0 / d2),
+        )
+    }
+
+    /// The quotient's terms of one mode: `k = 0` (not in the sum of `z_k`) and the middle mode
+    /// of even N.
+    #[inline(always)]
+    fn quotient_single(&self, k: usize, zk: c64) -> [f64; 6] {
+        let (e, (v, m)) = (self.e_hat(k), self.modes(k));
+        let w = zk.norm_sqr();
+        let s = if k == 0 { 0.0 } else { 1.0 };
+        // conj(ê) z = (ê_r z_r + ê_i z_i) + i (ê_r z_i − ê_i z_r)
+        [
+            v * w,
+            m * w,
+            s * zk.re,
+            s * zk.im,
+            e.re * zk.re + e.im * zk.im,
+            e.re * zk.im - e.im * zk.re,
+        ]
+    }
+
+    /// The quotient's terms of the pair `(k, N − k)`: `ê_{N−k} = conj ê_k`, `iv̂_{N−k} = −iv̂_k`,
+    /// `m̂_{N−k} = m̂_k`.
+    #[inline(always)]
+    fn quotient_pair(&self, k: usize, z1: c64, z2: c64) -> [f64; 6] {
+        let (er, ei) = (self.er[k], self.ei[k]);
+        let (w1, w2) = (z1.norm_sqr(), z2.norm_sqr());
+        [
+            self.dv[k] * (w1 - w2),
+            self.dm[k] * (w1 + w2),
+            z1.re + z2.re,
+            z1.im + z2.im,
+            er * (z1.re + z2.re) + ei * (z1.im - z2.im),
+            er * (z1.im + z2.im) + ei * (z2.re - z1.re),
+        ]
+    }
+
+    /// The quotient's numerator `z^H F^H iV_u F z` and denominator `z^H F^H M_u F z` from its
+    /// sums and `z₀`.
+    fn quotient_value(&self, acc: [CompensatedLanes; 6], z0: c64) -> (f64, f64) {
         let [nv, nm, sr, si, pr, pi] = acc.map(|a| a.value());
         let (sum, pe) = (c64::new(sr, si), c64::new(pr, pi));
         // â^H z = â Σ_{k≥1} z_k; ĝ^H z = ĝ⁰ Σ_{k≥1} z_k + ĝ¹ ê^H z + (ĝ⁰ + β√N) z₀
         let pa = sum * self.a_c;
-        let pg = sum * self.g_c0 + pe * self.g_c1 + z[0] * (self.g_c0 + self.g_k0);
+        let pg = sum * self.g_c0 + pe * self.g_c1 + z0 * (self.g_c0 + self.g_k0);
         let num = nv - 2.0 * (pa.conj() * pe).im;
         let den = nm + 2.0 * (pg.conj() * pe).re;
-        num / den
+        (num, den)
     }
 
     /// The eigenvector at a bisected eigenvalue and the eigenvalue refined as its Rayleigh
@@ -1766,11 +1943,47 @@ impl StructuredPencil {
             let (e, residual) = self.normalised_with_residual(sk.eigenvector(lambda)?, rq)?;
             return Ok((rq, e, residual));
         }
-        let z = self.fourier_eigenvector(lambda)?;
-        let rq = self.fourier_rayleigh_quotient(&z);
+        let (z, (num, den)) = self.fourier_eigenvector_quotient(lambda)?;
+        let rq = num / den;
         check(rq)?;
-        let (e, residual) = self.strains_and_residual(z, rq)?;
+        let (e, residual) = self.strains_with_residual(z, rq, den)?;
         Ok((rq, e, residual))
+    }
+
+    /// [`strains_and_residual`](Self::strains_and_residual) normalised by `den = z^H F^H M_u F z`
+    /// (the quotient's denominator, `= e^H M e` for `e = J F z`): the inverse FFT gives
+    /// `√N F z`, so `e = J F z` is `(u_j − u_{j−1})/(L√N)` of its output `u`, and the
+    /// normalised strains are those differences times `1/(L√(N den))`, one pass over the strains
+    /// fewer than normalising after the residual's sweep. That sweep's `e^H M e` must then be 1;
+    /// a departure beyond 1e-6 (rounding leaves ~1e-11 at N = 10⁶) means the Fourier and the
+    /// strain forms disagree, and is reported.
+    fn strains_with_residual(
+        &self,
+        mut e: Vec<c64>,
+        lambda: f64,
+        den: f64,
+    ) -> Result<(Vec<c64>, f64), OptimError> {
+        let scale = 1.0 / (self.length * (self.n as f64 * den).sqrt());
+        if !(scale > 0.0 && scale.is_finite()) {
+            return Err(OptimError::EigenSolver(format!(
+                "the structured eigenvector has e^H M e = {den:e} in Fourier coordinates"
+            )));
+        }
+        inverse_fft(&mut e);
+        let mut prev = c64::new(0.0, 0.0);
+        for v in e.iter_mut() {
+            let u = *v;
+            *v = (u - prev) * scale;
+            prev = u;
+        }
+        let (norm, r2, en2) = self.residual_sums(&e, lambda);
+        if !((norm - 1.0).abs() <= 1e-6) {
+            return Err(OptimError::EigenSolver(format!(
+                "the structured eigenvector has e^H M e = {norm:e} after its normalisation by the Fourier form"
+            )));
+        }
+        let residual = r2.sqrt() / (self.v_frobenius() * en2.sqrt()).max(f64::MIN_POSITIVE);
+        Ok((e, residual))
     }
 
     /// The strains `e = J F z` of the Fourier eigenvector `z`, normalised `e^H M e = 1`, and
@@ -2100,7 +2313,19 @@ impl StructuredPencil {
         if k == 0 {
             return Ok(vec![]);
         }
-        let positive = self.count_above(0.0)?;
+        self.largest_eigenvalues_above_zero(k, self.count_above(0.0)?)
+    }
+
+    /// [`largest_eigenvalues`](Self::largest_eigenvalues) given `positive`, the count at 0
+    /// (one pass over the modes fewer for a caller that has it).
+    pub(crate) fn largest_eigenvalues_above_zero(
+        &self,
+        k: usize,
+        positive: usize,
+    ) -> Result<Vec<f64>, OptimError> {
+        if k == 0 {
+            return Ok(vec![]);
+        }
         if positive < k {
             return Err(OptimError::InvalidParameter {
                 name: "band",
@@ -2183,8 +2408,8 @@ impl StructuredPencil {
     /// solver reports them ([`crate::largest_eigenpair`]).
     pub fn largest_eigenpair(&self) -> Result<Eigenpair, OptimError> {
         // the second eigenvalue below λ₁ is 0 (odd N) or −λ₁ when there is one positive pair
-        let k = self.count_above(0.0)?.clamp(1, 2);
-        let top = self.largest_eigenvalues(k)?;
+        let positive = self.count_above(0.0)?;
+        let top = self.largest_eigenvalues_above_zero(positive.clamp(1, 2), positive)?;
         let lambda = top[0];
         let second = top.get(1).copied().unwrap_or(0.0);
         if !(lambda > 0.0) {
@@ -2493,5 +2718,98 @@ mod tests {
             assert_eq!(base.neg, used.neg, "len {len}");
         }
         eprintln!("AVX-512 kernel: worst difference / bound = {worst:.3e}");
+    }
+
+    /// The eigenvector pass with the quotient's sums in it (blocks of `LANES` pairs, a scalar
+    /// head and tail) gives the bits of the entries one pair at a time and of
+    /// `fourier_rayleigh_quotient` of the vector it wrote: odd and even N, N around the block
+    /// structure, both costs' u-form and a shift between eigenvalues.
+    #[test]
+    fn fused_eigenvector_and_quotient_are_the_separate_bits() {
+        let mut compared = 0;
+        for n in [3usize, 4, 5, 7, 8, 9, 10, 11, 12, 13, 61, 64, 1001, 4096] {
+            for w in [1.0, 0.0] {
+                let sp = StructuredPencil::new(
+                    n,
+                    1.0,
+                    PModel::new(100.0).unwrap(),
+                    Cost::Dissipation { w },
+                )
+                .unwrap();
+                let top = sp.largest_eigenvalues(1).unwrap()[0];
+                for lambda in [top, 0.6 * top] {
+                    let (z, (num, den)) = sp.fourier_eigenvector_quotient(lambda).unwrap();
+                    assert_eq!(z.len(), n);
+                    assert_eq!(
+                        (num / den).to_bits(),
+                        sp.fourier_rayleigh_quotient(&z).to_bits(),
+                        "N = {n}, w = {w}"
+                    );
+                    // the kernel y the pass used (the same eigensolve, the same bits)
+                    let (fast, y, _, _) = sp.capacitance_kernel(lambda).unwrap();
+                    if !fast {
+                        // all modes' S (the separate quotient above is then the only check)
+                        continue;
+                    }
+                    compared += 1;
+                    let t = sp.shift(lambda);
+                    let (y0, y1) = (y[0], y[1]);
+                    for k in 1..=(n - 1) / 2 {
+                        let (lo, hi) = sp.pair_eigenvector_entries(&t, (y0, y1), k);
+                        assert_eq!(
+                            (
+                                z[k].re.to_bits(),
+                                z[k].im.to_bits(),
+                                z[n - k].re.to_bits(),
+                                z[n - k].im.to_bits()
+                            ),
+                            (
+                                lo.re.to_bits(),
+                                lo.im.to_bits(),
+                                hi.re.to_bits(),
+                                hi.im.to_bits()
+                            ),
+                            "N = {n}, w = {w}, pair {k}"
+                        );
+                    }
+                }
+            }
+        }
+        // 14 lengths × 2 costs × 2 shifts; only the smallest N put λ₁ on a diagonal zero
+        assert!(compared >= 48, "{compared} shifts on the count's path");
+    }
+
+    /// The strains normalised by the Fourier form of `e^H M e` (what `refine` returns) against
+    /// the strains normalised after the fact in ε-coordinates (`strains_and_residual`), and
+    /// `e^H M e = 1` by the O(N) product `apply_cost`: a wrong factor `L√N` would fail both.
+    #[test]
+    fn fourier_normalisation_gives_unit_cost() {
+        for (n, l, w) in [
+            (30usize, 1.0, 1.0),
+            (257, 0.3, 0.0),
+            (1000, 2.0, 10.0),
+            (30_000, 1.0, 1.0),
+        ] {
+            let sp =
+                StructuredPencil::new(n, l, PModel::new(100.0).unwrap(), Cost::Dissipation { w })
+                    .unwrap();
+            let top = sp.largest_eigenvalues(1).unwrap()[0];
+            let (rq, e, residual) = sp.refine(top).unwrap();
+            let (z, _) = sp.fourier_eigenvector_quotient(top).unwrap();
+            let (f, r2) = sp.strains_and_residual(z, rq).unwrap();
+            let me = sp.apply_cost(&e);
+            let cost: f64 = e.iter().zip(&me).map(|(a, b)| (a.conj() * b).re).sum();
+            assert!((cost - 1.0).abs() <= 1e-12, "N = {n}: e^H M e = {cost}");
+            let diff = e
+                .iter()
+                .zip(&f)
+                .map(|(a, b)| (a - b).norm_sqr())
+                .sum::<f64>()
+                .sqrt();
+            let size = f.iter().map(|b| b.norm_sqr()).sum::<f64>().sqrt();
+            assert!(diff <= 1e-12 * size, "N = {n}: {diff:e} against {size:e}");
+            // both at rounding (a residual is a ratio, blind to the normalisation)
+            assert!(residual.max(r2) <= 1e-13, "N = {n}: {residual:e} {r2:e}");
+        }
     }
 }
