@@ -625,3 +625,59 @@ proptest! {
         }
     }
 }
+
+/// Shifts within ~1e-12 (relative) of a periodic mode eigenvalue: at N = 20000 (p = 100,
+/// L = 1, w = 1) λ₁ lies 4.9e-12 above the largest mode eigenvalue `r_(1)`, a count between
+/// them is wrong (`det S` of the count loses ~12 digits to the dominant mode), and the first
+/// Rayleigh quotient's eigenvector had residual 3.8e-10 and λ 4.9e-12 low. The refinement's
+/// further steps restore both. Checked independently of the counts: the residual by the O(N)
+/// ε-space products, the ε-space Rayleigh quotient, and λ₁·N, which is the same to ~1e-14
+/// at N = 20000, 40000 and 80000 (the continuum limit of issue 7 at fixed L/N spacing).
+#[test]
+fn near_pole_eigenpairs_are_refined() {
+    let mut scaled = Vec::new();
+    for n in [20_000usize, 40_000, 80_000] {
+        let sp =
+            StructuredPencil::new(n, 1.0, pmodel(100.0), Cost::Dissipation { w: 1.0 }).unwrap();
+        let top = sp.largest_eigenpair().unwrap();
+        let r = sp.residual(top.lambda, &top.vector);
+        assert!(
+            top.residual <= 1e-13 && r <= 1e-13,
+            "N = {n}: residuals {:e}, {r:e}",
+            top.residual
+        );
+        let (ve, me) = (sp.apply_v(&top.vector), sp.apply_cost(&top.vector));
+        let num: f64 = top
+            .vector
+            .iter()
+            .zip(&ve)
+            .map(|(e, v)| (e.conj() * c64::new(0.0, 1.0) * v).re)
+            .sum();
+        let den: f64 = top
+            .vector
+            .iter()
+            .zip(&me)
+            .map(|(e, m)| (e.conj() * m).re)
+            .sum();
+        assert!(
+            (num / den - top.lambda).abs() <= 1e-12 * top.lambda,
+            "N = {n}: {} against {}",
+            num / den,
+            top.lambda
+        );
+        scaled.push(top.lambda * n as f64);
+        let bisected = sp.largest_eigenvalues(1).unwrap()[0];
+        eprintln!(
+            "N = {n}: λ = {:.17e}, bisected {:.3e} away, λN = {:.17e}",
+            top.lambda,
+            (bisected - top.lambda) / top.lambda,
+            top.lambda * n as f64
+        );
+    }
+    for s in &scaled {
+        assert!(
+            (s - scaled[1]).abs() <= 1e-12 * scaled[1],
+            "λ₁N: {scaled:?}"
+        );
+    }
+}

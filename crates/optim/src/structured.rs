@@ -305,6 +305,13 @@ fn inverse_fft(x: &mut [c64]) {
     });
 }
 
+/// The residual above which [`StructuredPencil::refine`] takes more steps: rounding leaves
+/// 2e-15..8e-14 for N up to 10⁶ (p = 100, w = 1).
+const REFINE_RESIDUAL: f64 = 1e-12;
+
+/// At most this many more steps of [`StructuredPencil::refine`].
+const REFINE_STEPS: usize = 3;
+
 /// The largest size of capacitance matrix whose inertia [`ldl_inertia`] computes (larger ones,
 /// many shifts on diagonal zeros at once, go to the eigensolver).
 const LDL_MAX: usize = 8;
@@ -1339,7 +1346,8 @@ impl StructuredPencil {
             s[m + j] = -self.e_hat(k).conj() / delta;
             s[j * m + 1] = s[m + j].conj();
             let dk = self.diag(k, sigma);
-            s[j * m + j] = c64::new(1.0 / (delta - dk) - 1.0 / delta, 0.0);
+            // 1/(δ − d) − 1/δ without its cancellation for small d
+            s[j * m + j] = c64::new(dk / (delta * (delta - dk)), 0.0);
         }
     }
 
@@ -1927,6 +1935,17 @@ impl StructuredPencil {
     ///
     /// With the identity cost the eigenvector is the closed form of [`skew`] at `lambda` and the
     /// quotient its own, in the twisted Fourier coordinates.
+    ///
+    /// For the cost `G`, a residual above `REFINE_RESIDUAL` (1e-12) takes up to
+    /// `REFINE_STEPS` (3) more steps, each the eigenvector at the previous quotient (a Rayleigh
+    /// quotient iteration on the secular form), keeping the best residual. This is for shifts
+    /// within ~1e-12 (relative) of a mode eigenvalue `r_k`: at N = 20000 (p = 100, L = 1,
+    /// w = 1) λ₁ lies 4.9e-12 above `r_(1)`, the count at `r_(1)(1 + 2⁻⁴⁰)`, between the two,
+    /// is 0 (wrong; the likely cause: the sums of `S` are dominated by that one mode, whose
+    /// leading parts cancel in `det S`), the bisection stops 4e-12 below λ₁ and the first
+    /// quotient's eigenvector has residual 3.8e-10; two more steps give 4.5e-14 and λ₁ to
+    /// rounding (suite test `near_pole_eigenpairs_are_refined`). The counts themselves, hence
+    /// `second` and the band's bisected eigenvalues, are not corrected there.
     pub fn refine(&self, lambda: f64) -> Result<(f64, Vec<c64>, f64), OptimError> {
         let check = |rq: f64| {
             if (rq - lambda).abs() <= 1e-8 * lambda.abs() {
@@ -1943,11 +1962,25 @@ impl StructuredPencil {
             let (e, residual) = self.normalised_with_residual(sk.eigenvector(lambda)?, rq)?;
             return Ok((rq, e, residual));
         }
-        let (z, (num, den)) = self.fourier_eigenvector_quotient(lambda)?;
-        let rq = num / den;
-        check(rq)?;
-        let (e, residual) = self.strains_with_residual(z, rq, den)?;
-        Ok((rq, e, residual))
+        let step = |lambda: f64| -> Result<(f64, Vec<c64>, f64), OptimError> {
+            let (z, (num, den)) = self.fourier_eigenvector_quotient(lambda)?;
+            let rq = num / den;
+            let (e, residual) = self.strains_with_residual(z, rq, den)?;
+            Ok((rq, e, residual))
+        };
+        let mut best = step(lambda)?;
+        check(best.0)?;
+        for _ in 0..REFINE_STEPS {
+            if !(best.2 > REFINE_RESIDUAL) {
+                break;
+            }
+            let next = step(best.0)?;
+            if !(next.2 < best.2) {
+                break;
+            }
+            best = next;
+        }
+        Ok(best)
     }
 
     /// [`strains_and_residual`](Self::strains_and_residual) normalised by `den = z^H F^H M_u F z`
