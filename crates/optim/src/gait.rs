@@ -723,41 +723,34 @@ fn ipd_fit_amplitudes_with(
                 .copied()
                 .unwrap_or(1.0)
                 .max(f64::MIN_POSITIVE));
-    let (relative_errors, max_relative_error) =
-        relative_errors(amplitudes, moduli, u, (&lo, &hi, b));
-    IpdFit {
+    IpdFit::new(
         rho,
         step,
         theta0,
-        relative_errors,
-        max_relative_error,
-    }
+        relative_errors(amplitudes, moduli, u, (&lo, &hi, b)),
+    )
 }
 
 /// The relative errors `|a_n u − E_n|/ρ_n` of [`ipd_fit_amplitudes`] (`E_n = hi[m]·lo[l]`,
 /// `n + 1 = m b + l`), block by block, so that no index is divided (an integer division per
-/// segment cost ~7 % of a solve at N = 10⁶), into an uninitialised buffer, and their maximum
-/// (in lanes: a maximum does not depend on the order, so it is [`IpdFit::new`]'s fold);
-/// compiled for AVX-512 or AVX2 when the CPU has them (the same IEEE operations, the same bits:
-/// unit test).
+/// segment cost ~7 % of a solve at N = 10⁶), into an uninitialised buffer; compiled for
+/// AVX-512 or AVX2 when the CPU has them (the same IEEE operations, the same bits: unit test).
 fn relative_errors(
     amplitudes: &[c64],
     moduli: &[f64],
     u: c64,
     tables: (&[c64], &[c64], usize),
-) -> (Vec<f64>, f64) {
+) -> Vec<f64> {
     #[inline(always)]
     fn run(
         amplitudes: &[c64],
         moduli: &[f64],
         u: c64,
         (lo, hi, b): (&[c64], &[c64], usize),
-    ) -> (Vec<f64>, f64) {
+    ) -> Vec<f64> {
         let n = moduli.len();
-        const W: usize = 8;
         let mut out: Vec<f64> = Vec::with_capacity(n);
         let buf = &mut out.spare_capacity_mut()[..n];
-        let mut mx = [0.0f64; W];
         // segment j = i + 1 = m b + l
         for (m, &h) in hi.iter().enumerate() {
             let (start, end) = ((m * b).max(1), ((m + 1) * b).min(n + 1));
@@ -767,31 +760,17 @@ fn relative_errors(
             let (a, r) = (&amplitudes[start - 1..end - 1], &moduli[start - 1..end - 1]);
             let o = &mut buf[start - 1..end - 1];
             let l = &lo[start - m * b..end - m * b];
-            // plain loops (closures are not inlined into the target-feature functions); the
-            // maximum in W lanes (a maximum does not depend on the order)
-            let len = a.len();
-            let chunks = len / W;
-            for c in 0..chunks {
-                for j in 0..W {
-                    let i = W * c + j;
-                    let d = a[i] * u - h * l[i];
-                    let e = (d.re * d.re + d.im * d.im).sqrt() / r[i].max(f64::MIN_POSITIVE);
-                    o[W * c + j].write(e);
-                    mx[j] = if e > mx[j] { e } else { mx[j] };
-                }
-            }
-            for i in W * chunks..len {
+            // a plain loop (closures are not inlined into the target-feature functions)
+            for i in 0..a.len() {
                 let d = a[i] * u - h * l[i];
-                let e = (d.re * d.re + d.im * d.im).sqrt() / r[i].max(f64::MIN_POSITIVE);
-                o[i].write(e);
-                mx[0] = if e > mx[0] { e } else { mx[0] };
+                o[i].write((d.re * d.re + d.im * d.im).sqrt() / r[i].max(f64::MIN_POSITIVE));
             }
         }
         // SAFETY: the blocks m = 0..hi.len() cover the segments 1..=N (hi has ⌊N/b⌋ + 1
         // entries), each writing its slots start − 1..end − 1: all of 0..N.
         debug_assert!(hi.len() * b > n);
         unsafe { out.set_len(n) };
-        (out, mx.iter().copied().fold(0.0, f64::max))
+        out
     }
     let (lo, hi, b) = tables;
     // every slot written needs every block: ⌊N/b⌋ + 1 of them
@@ -799,11 +778,11 @@ fn relative_errors(
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f")]
-        fn wide(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> (Vec<f64>, f64) {
+        fn wide(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> Vec<f64> {
             run(a, m, u, t)
         }
         #[target_feature(enable = "avx2")]
-        fn avx2(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> (Vec<f64>, f64) {
+        fn avx2(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> Vec<f64> {
             run(a, m, u, t)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -818,9 +797,27 @@ fn relative_errors(
     run(amplitudes, moduli, u, tables)
 }
 
+/// `x.iter().fold(0.0, f64::max)` in eight lanes (elementwise maxima, a vector loop: the fold
+/// is a chain of dependent maxima, 1.3 ms at N = 10⁶). A maximum does not depend on the order,
+/// NaNs included (`f64::max` ignores them either way), so this is the fold's value.
+fn lane_max(x: &[f64]) -> f64 {
+    let mut m = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..8 {
+            m[l] = m[l].max(c[l]);
+        }
+    }
+    for (l, &v) in rest.iter().enumerate() {
+        m[l] = m[l].max(v);
+    }
+    m.iter().copied().fold(0.0, f64::max)
+}
+
 impl IpdFit {
     fn new(rho: f64, step: f64, theta0: f64, relative_errors: Vec<f64>) -> IpdFit {
-        let max_relative_error = relative_errors.iter().copied().fold(0.0, f64::max);
+        let max_relative_error = lane_max(&relative_errors);
         IpdFit {
             rho,
             step,
@@ -1100,10 +1097,10 @@ mod tests {
                 .map(|m| c64::from_polar(1.1, 0.4 * (m * b) as f64 + 0.2))
                 .collect();
             let u = c64::from_polar(1.0, -0.3);
-            let (got, max) = relative_errors(&a, &rho, u, (&lo, &hi, b));
+            let got = relative_errors(&a, &rho, u, (&lo, &hi, b));
             assert_eq!(got.len(), n);
             assert_eq!(
-                max.to_bits(),
+                lane_max(&got).to_bits(),
                 got.iter().copied().fold(0.0, f64::max).to_bits()
             );
             for i in 0..n {
