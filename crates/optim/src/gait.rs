@@ -545,7 +545,8 @@ struct GaitArrays {
 /// segment 1, `arg(a_n conj(a_1))` ([`atan2_branchless`]), and the phase steps
 /// `wrap(ϑ_{n+1} − ϑ_n)` ([`wrap_difference`]) with the sums of the IPD regression
 /// ([`RegressionLanes`], in its order), in one pass over the segments instead of five (at
-/// N = 10⁶ the passes are bound by memory; ~10 % of a solve), into uninitialised buffers;
+/// N = 10⁶ the passes are bound by memory; ~10 % of a solve), block by block into the vectors'
+/// spare capacity (the steps and sums read each block back while it is in cache);
 /// compiled for AVX-512 or AVX2 when the CPU has them, with the same operations, hence the same
 /// bits, on every path (unit test).
 fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> GaitArrays {
@@ -568,60 +569,50 @@ fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> GaitArrays {
             };
         };
         let r = (e0.conj() * alpha).conj();
-        let (mut amp, mut modulus, mut phase, mut steps) = (
+        let (mut amp, mut modulus, mut phase, mut steps): (Vec<c64>, Vec<f64>, Vec<f64>, Vec<f64>) = (
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n - 1),
         );
-        let (a_buf, m_buf, p_buf, s_buf) = (
-            &mut amp.spare_capacity_mut()[..n],
-            &mut modulus.spare_capacity_mut()[..n],
-            &mut phase.spare_capacity_mut()[..n],
-            &mut steps.spare_capacity_mut()[..n - 1],
-        );
-        let (mut ph, mut md, mut st) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0.0f64; BLOCK]);
-        let mut last = 0.0;
+        let mut st = [0.0f64; BLOCK];
         let mut start = 0;
         // plain loops (an iterator chain's closures are not inlined into the target-feature
-        // functions)
+        // functions); each block written into the vectors' spare capacity, then read back
         while start < n {
             let len = BLOCK.min(n - start);
-            let (z, a, m) = (
-                &e[start..start + len],
-                &mut a_buf[start..start + len],
-                &mut m_buf[start..start + len],
+            let z = &e[start..start + len];
+            let (a, m, p) = (
+                &mut amp.spare_capacity_mut()[..len],
+                &mut modulus.spare_capacity_mut()[..len],
+                &mut phase.spare_capacity_mut()[..len],
             );
             for i in 0..len {
                 let x = z[i].conj() * alpha;
                 a[i].write(x);
-                md[i] = (x.re * x.re + x.im * x.im).sqrt();
+                m[i].write((x.re * x.re + x.im * x.im).sqrt());
                 let v = x * r;
-                ph[i] = atan2_branchless(v.im, v.re);
+                p[i].write(atan2_branchless(v.im, v.re));
             }
-            for (p, &x) in p_buf[start..start + len].iter_mut().zip(&ph[..len]) {
-                p.write(x);
+            // SAFETY: the three vectors had length `start` and capacity `n ≥ start + len`, and
+            // the loop above wrote their slots start..start + len.
+            unsafe {
+                amp.set_len(start + len);
+                modulus.set_len(start + len);
+                phase.set_len(start + len);
             }
-            for (p, &x) in m.iter_mut().zip(&md[..len]) {
-                p.write(x);
-            }
+            let (ph, md) = (&phase[start..], &modulus[start..]);
             // the steps into the block's segments: from the previous block's last phase, then
             // within the block (st[0] = 0 for segment 0, which has none)
             st[0] = if start > 0 {
-                wrap_difference(ph[0] - last)
+                wrap_difference(ph[0] - phase[start - 1])
             } else {
                 0.0
             };
             for i in 1..len {
                 st[i] = wrap_difference(ph[i] - ph[i - 1]);
             }
-            let from = if start > 0 { 0 } else { 1 };
-            for (p, &x) in s_buf[start + from - 1..start + len - 1]
-                .iter_mut()
-                .zip(&st[from..len])
-            {
-                p.write(x);
-            }
+            steps.extend_from_slice(&st[if start > 0 { 0 } else { 1 }..len]);
             // the regression's sums, chunk by chunk (start is a multiple of the lanes)
             let chunks = len / W;
             for c in 0..chunks {
@@ -630,18 +621,9 @@ fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> GaitArrays {
             for i in W * chunks..len {
                 lanes.add(i % W, (start + i) as f64, md[i], st[i]);
             }
-            last = ph[len - 1];
             start += len;
         }
-        // SAFETY: the capacities are at least `n` (`n − 1` for the steps) and the blocks
-        // `start..start + len` cover 0..n, each writing those slots of the first three and the
-        // steps start − 1 (from the second block on) and start..start + len − 1: all of 0..n − 1.
-        unsafe {
-            amp.set_len(n);
-            modulus.set_len(n);
-            phase.set_len(n);
-            steps.set_len(n - 1);
-        }
+        debug_assert_eq!(steps.len(), n - 1);
         GaitArrays {
             amplitudes: amp,
             moduli: modulus,
