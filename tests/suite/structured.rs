@@ -681,3 +681,74 @@ fn near_pole_eigenpairs_are_refined() {
         );
     }
 }
+
+/// Gaits at lengths far from 1 (the solver works at L = 1 with `w/L³` and rescales,
+/// `GaitProblem::unit_pencil`), checked with the pencil at the given L: the residual by its
+/// O(N) ε-space products, `e^H G e = 1` by its product, and λ against the dense solver where
+/// the dense solver is itself at rounding (its residual below 1e-13; at N = 1001, L = 10⁴ it
+/// is 2.3e-7 and its λ 2e-5 off). At N = 20000, L = 10³, w = 10⁹ the pencil solved directly
+/// at that length gave residual 1.0e-10 (and λ 4.5e-13 away).
+#[test]
+fn structured_gaits_are_invariant_under_length_scaling() {
+    use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
+    let mut dense_compared = 0;
+    for (n, l, p, w) in [
+        (30usize, 1e4, 100.0, 1e6),
+        (30, 1e-4, 100.0, 1.0),
+        (1001, 1e2, 0.5, 0.0),
+        (1001, 1e4, 0.5, 0.0),
+        (1001, 1e-2, 100.0, 1.0),
+        (20_000, 1e3, 100.0, 1e9),
+    ] {
+        let problem = GaitProblem {
+            segments: n,
+            length: l,
+            friction: pmodel(p),
+            w,
+            period: 1.0,
+            cost: 1.0,
+            a: CostMatrix::Zero,
+            b: CostMatrix::Dissipation,
+        };
+        let g = problem.solve_with(Solver::Structured).unwrap();
+        let sp = StructuredPencil::new(n, l, pmodel(p), Cost::Dissipation { w }).unwrap();
+        let r = sp.residual(g.eigen.lambda, &g.eigen.vector);
+        assert!(
+            r <= 1e-11 && g.eigen.residual <= 1e-11,
+            "N = {n}, L = {l}: residual {r:e}"
+        );
+        // B = G at T = 1: the gait's eigenvector has e^H G e = 1
+        let me = sp.apply_cost(&g.eigen.vector);
+        let cost: f64 = g
+            .eigen
+            .vector
+            .iter()
+            .zip(&me)
+            .map(|(a, b)| (a.conj() * b).re)
+            .sum();
+        assert!(
+            (cost - 1.0).abs() <= 1e-12,
+            "N = {n}, L = {l}: e^H G e = {cost}"
+        );
+        if n <= 1001 {
+            let v = v_matrix(n, l, pmodel(p)).unwrap();
+            let gm = g_matrix(n, l, w).unwrap();
+            if let Ok(d) = largest_eigenpair(&v, &gm, "G")
+                && d.residual <= 1e-13
+            {
+                dense_compared += 1;
+                let rel = (d.lambda - g.eigen.lambda).abs() / d.lambda;
+                assert!(
+                    rel <= 1e-12,
+                    "N = {n}, L = {l}: λ {} against dense {}",
+                    g.eigen.lambda,
+                    d.lambda
+                );
+            }
+        }
+    }
+    assert!(
+        dense_compared >= 3,
+        "{dense_compared} cases compared with the dense solver"
+    );
+}

@@ -204,6 +204,41 @@ impl GaitProblem {
         }
     }
 
+    /// The structured pencil of the problem at unit length, and the factors that take its
+    /// eigenvalues and eigenvectors to length `L`: `V(L) = L V(1)` (`V ∝ L(p − 1)/(2N²)`),
+    /// `G(L, w) = L³ G(1, w/L³)` (every entry of `D(0)` carries `L³`, eq. 27) and `I` fixed, so
+    /// `(iV(L), M(L))` has the eigenvalues `λ(1)/L²` (`M = G`, with `w/L³`) or `L λ(1)`
+    /// (`M = I`), the same eigenvectors, `M(L)`-normalised as `e(1) L^{−3/2}` or `e(1)`, and the
+    /// same relative residual. Solved at `L = 1` the pencil is as well scaled for every `L`:
+    /// at N = 20000, `L = 10³`, `w = 10⁹` the pencil built at that length gave residual 1.0e-10
+    /// and λ 4.5e-13 away, at unit length 4.6e-14 (suite test
+    /// `structured_gaits_are_invariant_under_length_scaling`). `L = 1` (or a scaling out of
+    /// range) is the pencil itself, factors 1: the same bits as before.
+    fn unit_pencil(&self, cost: Cost) -> Result<(StructuredPencil, f64, f64), OptimError> {
+        let l = self.length;
+        let (l2, l3) = (l * l, l * l * l);
+        let scaled = match cost {
+            Cost::Dissipation { w } => {
+                let w1 = w / l3;
+                (w1.is_finite() && l3.is_normal() && l2.is_normal())
+                    .then(|| (Cost::Dissipation { w: w1 }, 1.0 / l2, 1.0 / (l * l.sqrt())))
+            }
+            Cost::Identity => Some((Cost::Identity, l, 1.0)),
+        };
+        match scaled {
+            Some((c, lf, vf)) if l != 1.0 && lf.is_normal() && vf.is_normal() => Ok((
+                StructuredPencil::new(self.segments, 1.0, self.friction, c)?,
+                lf,
+                vf,
+            )),
+            _ => Ok((
+                StructuredPencil::new(self.segments, l, self.friction, cost)?,
+                1.0,
+                1.0,
+            )),
+        }
+    }
+
     /// The top eigenpair of `(iV, scale·M)` by the chosen solver, normalised `e^H (scale·M) e = 1`.
     fn eigenpair(
         &self,
@@ -216,21 +251,26 @@ impl GaitProblem {
     ) -> Result<Eigenpair, OptimError> {
         match solver.resolve(self.segments) {
             Solver::Structured => {
-                let e = StructuredPencil::new(self.segments, self.length, self.friction, cost)?
-                    .largest_eigenpair()?;
+                let (sp, lf, vf) = self.unit_pencil(cost)?;
+                let e = sp.largest_eigenpair()?;
                 let r = scale.sqrt();
                 // in place (the same divisions, no second vector of 16 N bytes), and not at all
-                // for the scale 1 of a single cost matrix (a division by 1 is exact)
+                // for the scale 1 of a single cost matrix at L = 1 (a division by 1 is exact)
                 let mut vector = e.vector;
+                if vf != 1.0 {
+                    for z in &mut vector {
+                        *z *= vf;
+                    }
+                }
                 if r != 1.0 {
                     for z in &mut vector {
                         *z /= r;
                     }
                 }
                 Ok(Eigenpair {
-                    lambda: e.lambda / scale,
+                    lambda: e.lambda * lf / scale,
                     vector,
-                    second: e.second / scale,
+                    second: e.second * lf / scale,
                     relative_gap: e.relative_gap,
                     residual: e.residual,
                 })
@@ -413,7 +453,7 @@ impl GaitProblem {
         let (cost, scale) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
         let (pairs, next) = match solver.resolve(n) {
             Solver::Structured => {
-                let sp = StructuredPencil::new(n, self.length, self.friction, cost)?;
+                let (sp, lf, vf) = self.unit_pencil(cost)?;
                 let positive = sp.count_above(0.0)?;
                 // the band and the eigenvalue after it in one joint bisection
                 let mut lams =
@@ -425,10 +465,15 @@ impl GaitProblem {
                 };
                 let mut pairs = Vec::with_capacity(k);
                 for l in lams {
-                    let (lambda, e, residual) = sp.refine(l)?;
-                    pairs.push((lambda, e, residual));
+                    let (lambda, mut e, residual) = sp.refine(l)?;
+                    if vf != 1.0 {
+                        for z in &mut e {
+                            *z *= vf;
+                        }
+                    }
+                    pairs.push((lambda * lf, e, residual));
                 }
-                (pairs, next)
+                (pairs, next * lf)
             }
             _ => {
                 let v = v_matrix(n, self.length, self.friction)?;
