@@ -682,12 +682,13 @@ fn near_pole_eigenpairs_are_refined() {
     }
 }
 
-/// Gaits at lengths far from 1 (the solver works at L = 1 with `w/L³` and rescales,
+/// Gaits at lengths far from 1 (both solvers work at L = 1 with `w/L³` and rescale,
 /// `GaitProblem::unit_pencil`), checked with the pencil at the given L: the residual by its
-/// O(N) ε-space products, `e^H G e = 1` by its product, and λ against the dense solver where
-/// the dense solver is itself at rounding (its residual below 1e-13; at N = 1001, L = 10⁴ it
-/// is 2.3e-7 and its λ 2e-5 off). At N = 20000, L = 10³, w = 10⁹ the pencil solved directly
-/// at that length gave residual 1.0e-10 (and λ 4.5e-13 away).
+/// O(N) ε-space products, `e^H G e = 1` by its product, and the structured λ against the
+/// dense one (N ≤ 1001), whose own residual is checked the same way. Before: at N = 20000,
+/// L = 10³, w = 10⁹ the pencil solved at that length gave residual 1.0e-10 (and λ 4.5e-13
+/// away); at N = 1001, L = 10⁴ the dense solver on the matrices at that length gave λ 2e-5 off
+/// (residual 2.3e-7), and at L = 100 a spurious degeneracy.
 #[test]
 fn structured_gaits_are_invariant_under_length_scaling() {
     use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
@@ -731,24 +732,21 @@ fn structured_gaits_are_invariant_under_length_scaling() {
             "N = {n}, L = {l}: e^H G e = {cost}"
         );
         if n <= 1001 {
-            let v = v_matrix(n, l, pmodel(p)).unwrap();
-            let gm = g_matrix(n, l, w).unwrap();
-            if let Ok(d) = largest_eigenpair(&v, &gm, "G")
-                && d.residual <= 1e-13
-            {
-                dense_compared += 1;
-                let rel = (d.lambda - g.eigen.lambda).abs() / d.lambda;
-                assert!(
-                    rel <= 1e-12,
-                    "N = {n}, L = {l}: λ {} against dense {}",
-                    g.eigen.lambda,
-                    d.lambda
-                );
-            }
+            let d = problem.solve_with(Solver::Dense).unwrap();
+            dense_compared += 1;
+            let rel = (d.eigen.lambda - g.eigen.lambda).abs() / d.eigen.lambda;
+            assert!(
+                rel <= 1e-12,
+                "N = {n}, L = {l}: λ {} against dense {}",
+                g.eigen.lambda,
+                d.eigen.lambda
+            );
+            let rd = sp.residual(d.eigen.lambda, &d.eigen.vector);
+            assert!(rd <= 1e-13, "N = {n}, L = {l}: dense residual {rd:e}");
         }
     }
     assert!(
-        dense_compared >= 3,
+        dense_compared == 5,
         "{dense_compared} cases compared with the dense solver"
     );
 }

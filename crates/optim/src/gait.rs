@@ -209,12 +209,31 @@ impl GaitProblem {
     /// `G(L, w) = L³ G(1, w/L³)` (every entry of `D(0)` carries `L³`, eq. 27) and `I` fixed, so
     /// `(iV(L), M(L))` has the eigenvalues `λ(1)/L²` (`M = G`, with `w/L³`) or `L λ(1)`
     /// (`M = I`), the same eigenvectors, `M(L)`-normalised as `e(1) L^{−3/2}` or `e(1)`, and the
-    /// same relative residual. Solved at `L = 1` the pencil is as well scaled for every `L`:
+    /// same relative residual (the dense path takes the same scaling, `unit_dense`). Solved at
+    /// `L = 1` the pencil is as well scaled for every `L`:
     /// at N = 20000, `L = 10³`, `w = 10⁹` the pencil built at that length gave residual 1.0e-10
     /// and λ 4.5e-13 away, at unit length 4.6e-14 (suite test
     /// `structured_gaits_are_invariant_under_length_scaling`). `L = 1` (or a scaling out of
     /// range) is the pencil itself, factors 1: the same bits as before.
     fn unit_pencil(&self, cost: Cost) -> Result<(StructuredPencil, f64, f64), OptimError> {
+        match self.unit_scaling(cost) {
+            Some((c, lf, vf)) => Ok((
+                StructuredPencil::new(self.segments, 1.0, self.friction, c)?,
+                lf,
+                vf,
+            )),
+            None => Ok((
+                StructuredPencil::new(self.segments, self.length, self.friction, cost)?,
+                1.0,
+                1.0,
+            )),
+        }
+    }
+
+    /// The cost at unit length and the eigenvalue and eigenvector factors of
+    /// [`unit_pencil`](Self::unit_pencil); `None` at `L = 1` or where the scaling leaves the
+    /// range of normal numbers.
+    fn unit_scaling(&self, cost: Cost) -> Option<(Cost, f64, f64)> {
         let l = self.length;
         let (l2, l3) = (l * l, l * l * l);
         let scaled = match cost {
@@ -225,18 +244,19 @@ impl GaitProblem {
             }
             Cost::Identity => Some((Cost::Identity, l, 1.0)),
         };
-        match scaled {
-            Some((c, lf, vf)) if l != 1.0 && lf.is_normal() && vf.is_normal() => Ok((
-                StructuredPencil::new(self.segments, 1.0, self.friction, c)?,
-                lf,
-                vf,
-            )),
-            _ => Ok((
-                StructuredPencil::new(self.segments, l, self.friction, cost)?,
-                1.0,
-                1.0,
-            )),
-        }
+        scaled.filter(|&(_, lf, vf)| l != 1.0 && lf.is_normal() && vf.is_normal())
+    }
+
+    /// The dense matrices `V(1)` and `scale·M(1)` of the unit-length problem of
+    /// [`unit_scaling`](Self::unit_scaling).
+    fn unit_dense(&self, cost: Cost, scale: f64) -> Result<(Mat<f64>, Mat<f64>), OptimError> {
+        let n = self.segments;
+        let v = v_matrix(n, 1.0, self.friction)?;
+        let m = match cost {
+            Cost::Dissipation { w } => g_matrix(n, 1.0, w)?,
+            Cost::Identity => Mat::identity(n, n),
+        };
+        Ok((v, Mat::from_fn(n, n, |i, j| scale * m[(i, j)])))
     }
 
     /// The top eigenpair of `(iV, scale·M)` by the chosen solver, normalised `e^H (scale·M) e = 1`.
@@ -275,7 +295,23 @@ impl GaitProblem {
                     residual: e.residual,
                 })
             }
-            _ => largest_eigenpair(v, dense, b_name),
+            // the dense solver on the unit-length problem too: at N = 1001, L = 10⁴ the
+            // matrices at that length gave λ 2e-5 off (residual 2.3e-7), at L = 100 a spurious
+            // degeneracy
+            _ => match self.unit_scaling(cost) {
+                Some((c, lf, vf)) => {
+                    let (v1, m1) = self.unit_dense(c, scale)?;
+                    let e = largest_eigenpair(&v1, &m1, b_name)?;
+                    Ok(Eigenpair {
+                        lambda: e.lambda * lf,
+                        vector: e.vector.iter().map(|z| z * vf).collect(),
+                        second: e.second * lf,
+                        relative_gap: e.relative_gap,
+                        residual: e.residual,
+                    })
+                }
+                None => largest_eigenpair(v, dense, b_name),
+            },
         }
     }
 
@@ -475,14 +511,27 @@ impl GaitProblem {
                 }
                 (pairs, next * lf)
             }
-            _ => {
-                let v = v_matrix(n, self.length, self.friction)?;
-                let m = match cost {
-                    Cost::Dissipation { w } => g_matrix(n, self.length, w)?,
-                    Cost::Identity => Mat::identity(n, n),
-                };
-                crate::eigen::top_eigenpairs(&v, &m, k, name(self.b, "b"))?
-            }
+            _ => match self.unit_scaling(cost) {
+                Some((c, lf, vf)) => {
+                    let (v, m) = self.unit_dense(c, 1.0)?;
+                    let (pairs, next) = crate::eigen::top_eigenpairs(&v, &m, k, name(self.b, "b"))?;
+                    (
+                        pairs
+                            .into_iter()
+                            .map(|(l, e, r)| (l * lf, e.iter().map(|z| z * vf).collect(), r))
+                            .collect(),
+                        next * lf,
+                    )
+                }
+                None => {
+                    let v = v_matrix(n, self.length, self.friction)?;
+                    let m = match cost {
+                        Cost::Dissipation { w } => g_matrix(n, self.length, w)?,
+                        Cost::Identity => Mat::identity(n, n),
+                    };
+                    crate::eigen::top_eigenpairs(&v, &m, k, name(self.b, "b"))?
+                }
+            },
         };
         let r = scale.sqrt();
         let top = pairs.first().map(|p| p.0 / scale).unwrap_or(0.0);
