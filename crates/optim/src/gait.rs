@@ -250,13 +250,22 @@ impl GaitProblem {
     /// The dense matrices `V(1)` and `scale·M(1)` of the unit-length problem of
     /// [`unit_scaling`](Self::unit_scaling).
     fn unit_dense(&self, cost: Cost, scale: f64) -> Result<(Mat<f64>, Mat<f64>), OptimError> {
+        let (v, m) = self.dense_pencil(1.0, cost)?;
+        if scale == 1.0 {
+            return Ok((v, m));
+        }
         let n = self.segments;
-        let v = v_matrix(n, 1.0, self.friction)?;
+        Ok((v, Mat::from_fn(n, n, |i, j| scale * m[(i, j)])))
+    }
+
+    /// The dense `V` and cost matrix (`G` with its `w`, or `I`) at length `length`.
+    fn dense_pencil(&self, length: f64, cost: Cost) -> Result<(Mat<f64>, Mat<f64>), OptimError> {
+        let n = self.segments;
         let m = match cost {
-            Cost::Dissipation { w } => g_matrix(n, 1.0, w)?,
+            Cost::Dissipation { w } => g_matrix(n, length, w)?,
             Cost::Identity => Mat::identity(n, n),
         };
-        Ok((v, Mat::from_fn(n, n, |i, j| scale * m[(i, j)])))
+        Ok((v_matrix(n, length, self.friction)?, m))
     }
 
     /// The top eigenpair of `(iV, scale·M)` by the chosen solver, normalised `e^H (scale·M) e = 1`.
@@ -524,11 +533,7 @@ impl GaitProblem {
                     )
                 }
                 None => {
-                    let v = v_matrix(n, self.length, self.friction)?;
-                    let m = match cost {
-                        Cost::Dissipation { w } => g_matrix(n, self.length, w)?,
-                        Cost::Identity => Mat::identity(n, n),
-                    };
+                    let (v, m) = self.dense_pencil(self.length, cost)?;
                     crate::eigen::top_eigenpairs(&v, &m, k, name(self.b, "b"))?
                 }
             },
