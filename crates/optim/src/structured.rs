@@ -312,6 +312,18 @@ const REFINE_RESIDUAL: f64 = 1e-12;
 /// At most this many more steps of [`StructuredPencil::refine`].
 const REFINE_STEPS: usize = 3;
 
+/// The inverse FFT of a Fourier eigenvector `z` in place, then its differences times `scale`:
+/// `e_j = scale·(u_j − u_{j−1})` (`u_{−1} = 0`), the strains `J F z` up to the factor `L√N`.
+fn scaled_strains(e: &mut [c64], scale: f64) {
+    inverse_fft(e);
+    let mut prev = c64::new(0.0, 0.0);
+    for v in e.iter_mut() {
+        let u = *v;
+        *v = (u - prev) * scale;
+        prev = u;
+    }
+}
+
 /// The largest size of capacitance matrix whose inertia [`ldl_inertia`] computes (larger ones,
 /// many shifts on diagonal zeros at once, go to the eigensolver).
 const LDL_MAX: usize = 8;
@@ -2002,21 +2014,19 @@ impl StructuredPencil {
                 "the structured eigenvector has e^H M e = {den:e} in Fourier coordinates"
             )));
         }
-        inverse_fft(&mut e);
-        let mut prev = c64::new(0.0, 0.0);
-        for v in e.iter_mut() {
-            let u = *v;
-            *v = (u - prev) * scale;
-            prev = u;
-        }
+        scaled_strains(&mut e, scale);
         let (norm, r2, en2) = self.residual_sums(&e, lambda);
         if !((norm - 1.0).abs() <= 1e-6) {
             return Err(OptimError::EigenSolver(format!(
                 "the structured eigenvector has e^H M e = {norm:e} after its normalisation by the Fourier form"
             )));
         }
-        let residual = r2.sqrt() / (self.v_frobenius() * en2.sqrt()).max(f64::MIN_POSITIVE);
-        Ok((e, residual))
+        Ok((e, self.relative_residual(r2, en2)))
+    }
+
+    /// `‖iVe − λMe‖/(‖V‖_F ‖e‖)` from the sums `r2 = ‖iVe − λMe‖²`, `en2 = ‖e‖²`.
+    fn relative_residual(&self, r2: f64, en2: f64) -> f64 {
+        r2.sqrt() / (self.v_frobenius() * en2.sqrt()).max(f64::MIN_POSITIVE)
     }
 
     /// The strains `e = J F z` of the Fourier eigenvector `z`, normalised `e^H M e = 1`, and
@@ -2029,14 +2039,8 @@ impl StructuredPencil {
         mut e: Vec<c64>,
         lambda: f64,
     ) -> Result<(Vec<c64>, f64), OptimError> {
-        inverse_fft(&mut e);
-        let mut prev = c64::new(0.0, 0.0);
-        for v in e.iter_mut() {
-            // L e = J (√N u) up to the factor: e_j ∝ u_j − u_{j−1}
-            let u = *v;
-            *v = u - prev;
-            prev = u;
-        }
+        // L e = J (√N u) up to the factor (a product by 1 is exact)
+        scaled_strains(&mut e, 1.0);
         self.normalised_with_residual(e, lambda)
     }
 
@@ -2057,8 +2061,7 @@ impl StructuredPencil {
         for v in &mut e {
             *v *= scale;
         }
-        let residual = r2.sqrt() / (self.v_frobenius() * en2.sqrt()).max(f64::MIN_POSITIVE);
-        Ok((e, residual))
+        Ok((e, self.relative_residual(r2, en2)))
     }
 
     /// `e^H M e = Σ Re(conj(x_i)(Mx)_i)`, `‖iVx − λMx‖² = Σ |i(Vx)_i − λ(Mx)_i|²` and
