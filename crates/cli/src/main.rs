@@ -4,23 +4,10 @@
 //! the mapping of library errors to messages that name the option or TOML key, and all IO
 //! (CSV in, JSON/CSV/table out, atomic files). No physics lives here.
 
-mod animate;
-mod args;
-mod chart;
-mod fang;
-mod gait;
-mod gait_csv;
-mod load_curve;
-mod optimize;
-mod output;
-mod plot;
-mod reproduce;
-mod scenario;
-mod simulate;
-mod sweep;
-mod wave;
-
 use clap::{Parser, Subcommand};
+use peristalsis_cli::{
+    animate, args, fang, gait, load_curve, optimize, reproduce, scenario, simulate, sweep, wave,
+};
 use std::process::ExitCode;
 
 /// Locomotion of crawling, earthworm-like robots under the p-friction law
