@@ -3,6 +3,7 @@
 mod closed_forms;
 mod discrete;
 mod fang;
+mod grip;
 mod loads;
 mod nonlinear;
 mod optim;

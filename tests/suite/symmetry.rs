@@ -3,7 +3,7 @@
 //! both leaves it unchanged; p = 1 never moves; the direction of motion relative to the wave
 //! changes sign at p = 1.
 
-use peristalsis_dynamics::{Crawler, period_displacement};
+use peristalsis_dynamics::{Crawler, exact_period_displacement, period_displacement};
 use peristalsis_kinematics::Harmonics;
 use peristalsis_suite::pmodel;
 use proptest::prelude::*;
@@ -28,6 +28,70 @@ fn gait() -> impl Strategy<Value = (usize, f64, Vec<f64>, Vec<f64>)> {
                 prop::collection::vec(0.0..TAU, n),
             )
         })
+}
+
+/// The exact `p = ∞` displacement per period (interval sums over the lower envelope).
+fn delta_grip(length: f64, mean: &[f64], amp: &[f64], phase: &[f64]) -> f64 {
+    let h = Harmonics::with_mean(mean.to_vec(), amp.to_vec(), phase.to_vec(), 1.0).unwrap();
+    let c = Crawler::new(amp.len(), length, pmodel(f64::INFINITY), 1.0).unwrap();
+    exact_period_displacement(&c, &h, 0.0).unwrap()
+}
+
+/// Cases of the `p = ∞` symmetry property: `PERISTALSIS_GRIP_CASES` (default 256; it was run
+/// once with 10⁵, see `tests/README.md`).
+fn grip_cases() -> u32 {
+    std::env::var("PERISTALSIS_GRIP_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(256)
+}
+
+/// Gaits with ties: some segments copy another one's parameters exactly (identical strains
+/// share the grip), some have zero amplitude or a mean strain.
+fn grip_gait() -> impl Strategy<Value = (f64, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    (2usize..12, 0.1..2.0f64)
+        .prop_flat_map(|(n, length)| {
+            (
+                Just(length),
+                prop::collection::vec(prop_oneof![Just(0.0), -0.1..0.1f64], n),
+                prop::collection::vec(prop_oneof![Just(0.0), -0.5..0.5f64], n),
+                prop::collection::vec(0.0..TAU, n),
+                prop::collection::vec(0..n, n),
+            )
+        })
+        .prop_map(|(length, mut mean, mut amp, mut phase, copies)| {
+            // segment k copies segment copies[k] when copies[k] < k/2 (about a quarter of them)
+            for k in 0..amp.len() {
+                let j = copies[k];
+                if 2 * j < k {
+                    mean[k] = mean[j];
+                    amp[k] = amp[j];
+                    phase[k] = phase[j];
+                }
+            }
+            (length, mean, amp, phase)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: grip_cases(), ..ProptestConfig::default() })]
+
+    /// Mirror and time reversal at `p = ∞`, to 1e-12 of `L Σ_n (|m_n| + |a_n|)`: the exact
+    /// interval sums of three different envelopes must agree to rounding.
+    #[test]
+    fn mirror_and_time_reversal_at_perfect_grip((length, mean, amp, phase) in grip_gait()) {
+        let d = delta_grip(length, &mean, &amp, &phase);
+        let scale = length * mean.iter().zip(&amp).map(|(m, a)| m.abs() + a.abs()).sum::<f64>();
+        let tol = 1e-12 * scale.max(1e-300);
+        let rev = |v: &[f64]| v.iter().rev().copied().collect::<Vec<f64>>();
+        let mirrored = delta_grip(length, &rev(&mean), &rev(&amp), &rev(&phase));
+        prop_assert!((mirrored + d).abs() <= tol, "mirror: {} vs {}", mirrored, -d);
+        let phase_r: Vec<f64> = phase.iter().map(|f| PI - f).collect();
+        let reversed = delta_grip(length, &mean, &amp, &phase_r);
+        prop_assert!((reversed + d).abs() <= tol, "time reversal: {} vs {}", reversed, -d);
+        let both = delta_grip(length, &rev(&mean), &rev(&amp), &rev(&phase_r));
+        prop_assert!((both - d).abs() <= tol, "mirror + reversal: {} vs {}", both, d);
+    }
 }
 
 proptest! {

@@ -136,3 +136,138 @@ pub fn dissipation_by_quadrature(
     }
     total
 }
+
+/// The `p = ∞` displacement per period of an N-segment crawler computed without the library's
+/// envelope: the history is only *evaluated* (`eval`), the candidate switch times `events` are
+/// supplied by the caller (found independently for the history's form), and on every piece
+/// between consecutive events the lowest group is read off the strains at the piece's middle
+/// (segments within `tie` of the minimum share the grip). On each piece the middles of the
+/// gripping segments stay fixed, so `Δx0 = −(L/k) Σ_{n∈S} [Σ_{m<n} ε_m + ε_n/2]` between its
+/// ends (the potential written out here, not the library's).
+pub fn grip_displacement_reference(
+    h: &dyn peristalsis_kinematics::StrainHistory,
+    length: f64,
+    events: &[f64],
+    tie: f64,
+) -> f64 {
+    let n = h.segments();
+    let period = h.period();
+    let mut ts: Vec<f64> = events
+        .iter()
+        .map(|t| t.rem_euclid(period))
+        .chain([0.0, period])
+        .collect();
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let potential = |e: &[f64], group: &[usize]| {
+        let mut total = 0.0;
+        for &g in group {
+            let before: f64 = e[..g].iter().sum();
+            total += length * (before + 0.5 * e[g]);
+        }
+        total / group.len() as f64
+    };
+    let mut dx = 0.0;
+    for w in ts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b - a <= 0.0 {
+            continue;
+        }
+        h.eval(0.5 * (a + b), &mut e, &mut r);
+        let min = e.iter().copied().fold(f64::INFINITY, f64::min);
+        let group: Vec<usize> = (0..n).filter(|&k| e[k] <= min + tie).collect();
+        h.eval(b, &mut e, &mut r);
+        let pb = potential(&e, &group);
+        h.eval(a, &mut e, &mut r);
+        let pa = potential(&e, &group);
+        dx -= pb - pa;
+    }
+    dx
+}
+
+/// The times in `[0, T)` at which `m_i + a_i sin(ωt + φ_i)` and `m_j + a_j sin(ωt + φ_j)`
+/// are equal, for every pair: with `u = tan(ωt/2)` the difference
+/// `Δm + α sin ωt + β cos ωt` vanishes where `(Δm − β)u² + 2αu + (Δm + β) = 0` (and at
+/// `ωt = π` when `Δm = β`). A derivation independent of the library's `asin` form.
+pub fn harmonic_pair_roots(mean: &[f64], amp: &[f64], phase: &[f64], period: f64) -> Vec<f64> {
+    let n = amp.len();
+    let omega = std::f64::consts::TAU / period;
+    let mut out = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let dm = mean[i] - mean[j];
+            let alpha = amp[i] * phase[i].cos() - amp[j] * phase[j].cos();
+            let beta = amp[i] * phase[i].sin() - amp[j] * phase[j].sin();
+            let (qa, qb, qc) = (dm - beta, 2.0 * alpha, dm + beta);
+            let mut us = Vec::new();
+            if qa.abs() < 1e-300 {
+                out.push(std::f64::consts::PI / omega);
+                if qb != 0.0 {
+                    us.push(-qc / qb);
+                }
+            } else {
+                let disc = qb * qb - 4.0 * qa * qc;
+                if disc >= 0.0 {
+                    let s = disc.sqrt();
+                    let q = -0.5 * (qb + qb.signum() * s);
+                    if q != 0.0 {
+                        us.push(q / qa);
+                        us.push(qc / q);
+                    } else {
+                        us.push(0.0);
+                    }
+                }
+            }
+            for u in us {
+                let theta = 2.0 * u.atan();
+                out.push((theta / omega).rem_euclid(period));
+            }
+        }
+    }
+    out
+}
+
+/// Sign changes of `ε_i − ε_j`, every pair, by sampling `samples` points per period and
+/// bisecting each change (for smooth histories whose pair differences have well separated
+/// roots; only `eval` is used).
+pub fn sampled_pair_roots(
+    h: &dyn peristalsis_kinematics::StrainHistory,
+    samples: usize,
+) -> Vec<f64> {
+    let n = h.segments();
+    let period = h.period();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut at = |t: f64| {
+        h.eval(t, &mut e, &mut r);
+        e.clone()
+    };
+    let grid: Vec<Vec<f64>> = (0..=samples)
+        .map(|k| at(k as f64 * period / samples as f64))
+        .collect();
+    let mut out = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in 0..samples {
+                let (da, db) = (grid[k][i] - grid[k][j], grid[k + 1][i] - grid[k + 1][j]);
+                if (da >= 0.0) != (db >= 0.0) {
+                    let (mut lo, mut hi) = (
+                        k as f64 * period / samples as f64,
+                        (k + 1) as f64 * period / samples as f64,
+                    );
+                    for _ in 0..100 {
+                        let mid = 0.5 * (lo + hi);
+                        let v = at(mid);
+                        if (v[i] - v[j] >= 0.0) == (da >= 0.0) {
+                            lo = mid
+                        } else {
+                            hi = mid
+                        }
+                    }
+                    out.push(0.5 * (lo + hi));
+                }
+            }
+        }
+    }
+    out
+}

@@ -25,7 +25,7 @@ use clap::Args;
 use peristalsis_dynamics::{Crawler, SimulationOptions, simulate};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{
-    Harmonics, KinematicsError, SegmentMinimum, StrainHistory, check_admissible,
+    Crossings, Harmonics, KinematicsError, SegmentMinimum, StrainHistory, check_admissible,
 };
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -284,6 +284,10 @@ impl StrainHistory for Scaled {
     fn breakpoints(&self) -> Vec<f64> {
         self.inner.breakpoints()
     }
+    fn crossings(&self, i: usize, j: usize) -> Crossings {
+        // a positive factor keeps every sign change and its direction
+        self.inner.crossings(i, j)
+    }
 }
 
 /// `max_{n,t} |ε_n(t)|`: the exact minima, and a fine sampling (with the breakpoints) for the
@@ -470,6 +474,11 @@ pub fn from_scenario(
                     "Peristalsis ε_n = {} sin(2πt/T + nΔφ), Δφ = {}, T = {}",
                     num(amp),
                     num(dphi),
+                    num(a.period)
+                ),
+                _ if !a.amplitudes.is_empty() => format!(
+                    "Per-segment harmonics ε_n = m_n + A_n sin(2πt/T + φ_n), N = {}, T = {}",
+                    a.amplitudes.len(),
                     num(a.period)
                 ),
                 _ => String::new(),

@@ -184,7 +184,7 @@ pub struct SimulateArgs {
     #[arg(
         long,
         allow_negative_numbers = true,
-        required_unless_present = "gait_csv"
+        required_unless_present_any = ["gait_csv", "amplitudes"]
     )]
     #[serde(default)]
     pub amplitude: Option<f64>,
@@ -192,10 +192,40 @@ pub struct SimulateArgs {
     #[arg(
         long,
         allow_negative_numbers = true,
-        required_unless_present = "gait_csv"
+        required_unless_present_any = ["gait_csv", "amplitudes"]
     )]
     #[serde(default)]
     pub phase_step: Option<f64>,
+    /// Per-segment harmonics ε_n = m_n + A_n sin(2πt/T + φ_n): the amplitudes A_1..A_N, comma
+    /// separated (what `gait` prints as `moduli`; N is inferred from the list)
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        conflicts_with_all = ["amplitude", "phase_step", "gait_csv"],
+        requires = "phases"
+    )]
+    #[serde(default)]
+    pub amplitudes: Vec<f64>,
+    /// Per-segment harmonics: the phases φ_1..φ_N in radians, comma separated (`gait`'s
+    /// `phases`)
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        requires = "amplitudes"
+    )]
+    #[serde(default)]
+    pub phases: Vec<f64>,
+    /// Per-segment harmonics: the mean strains m_1..m_N, comma separated [default: all 0]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        requires = "amplitudes"
+    )]
+    #[serde(default)]
+    pub means: Vec<f64>,
     /// Period T of the gait (for --gait-csv: the period of the log)
     #[arg(long, allow_negative_numbers = true)]
     pub period: f64,

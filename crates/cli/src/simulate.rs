@@ -70,6 +70,9 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
                 })?,
             )
         }
+        None if !a.amplitudes.is_empty() || !a.phases.is_empty() || !a.means.is_empty() => {
+            Box::new(per_segment_harmonics(a, src)?)
+        }
         None => {
             let n = a.segments.ok_or_else(|| {
                 anyhow!(
@@ -104,6 +107,66 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
     Ok(history)
 }
 
+/// `ε_n = m_n + A_n sin(2πt/T + φ_n)` from `amplitudes`, `phases` and `means` (N from the
+/// lists); every list has N finite entries, and `segments`, if given, agrees.
+fn per_segment_harmonics(a: &SimulateArgs, src: Option<&Source>) -> Result<Harmonics> {
+    if a.amplitude.is_some() || a.phase_step.is_some() {
+        let key = if a.amplitude.is_some() {
+            "amplitude"
+        } else {
+            "phase-step"
+        };
+        return Err(anyhow!(
+            "{}: amplitudes/phases give per-segment harmonics and replace amplitude and phase-step; give one or the other",
+            describe(src, key)
+        ));
+    }
+    let n = a.amplitudes.len();
+    if n == 0 {
+        return Err(anyhow!(
+            "{}: phases/means need the amplitudes A_1..A_N of the same segments",
+            describe(src, "amplitudes")
+        ));
+    }
+    if let Some(seg) = a.segments
+        && seg != n
+    {
+        return Err(anyhow!(
+            "{}: segments = {seg}, but amplitudes has {n} entries",
+            describe(src, "segments")
+        ));
+    }
+    let means = if a.means.is_empty() {
+        vec![0.0; n]
+    } else {
+        a.means.clone()
+    };
+    for (key, list) in [
+        ("amplitudes", &a.amplitudes),
+        ("phases", &a.phases),
+        ("means", &means),
+    ] {
+        if list.len() != n {
+            return Err(anyhow!(
+                "{}: {key} has {} entries, amplitudes has {n}: one per segment",
+                describe(src, key),
+                list.len()
+            ));
+        }
+        if let Some(k) = list.iter().position(|x| !x.is_finite()) {
+            return Err(anyhow!(
+                "{}: {key}[{}] (segment {}) = {} is not a finite number",
+                describe(src, key),
+                k + 1,
+                k + 1,
+                list[k]
+            ));
+        }
+    }
+    Harmonics::with_mean(means, a.amplitudes.clone(), a.phases.clone(), a.period)
+        .map_err(|e| explain(e.into(), src))
+}
+
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
@@ -119,6 +182,8 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
         DynamicsError::Kinematics(KinematicsError::Inadmissible { .. }) => {
             let key = if a.gait_csv.is_some() {
                 "gait-csv"
+            } else if !a.amplitudes.is_empty() {
+                "amplitudes"
             } else {
                 "amplitude"
             };
@@ -183,6 +248,13 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
                         scale
                     )),
                 );
+            }
+        }
+        _ if !a.amplitudes.is_empty() => {
+            s.insert("amplitudes".into(), json!(a.amplitudes));
+            s.insert("phases".into(), json!(a.phases));
+            if !a.means.is_empty() {
+                s.insert("means".into(), json!(a.means));
             }
         }
         _ => {}

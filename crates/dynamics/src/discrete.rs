@@ -13,6 +13,7 @@
 //! independently by adaptive Gauss–Legendre quadrature, which the tests compare.
 
 use crate::DynamicsError;
+use crate::grip::{GripSchedule, exact_compliance, exact_samples};
 use crate::quadrature::Adaptive;
 use diffsol::{NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
 use peristalsis_friction::PModel;
@@ -217,50 +218,20 @@ fn validate(
 }
 
 /// Times in `[0, T)` where `ẋ0(t)` is not smooth: the breakpoints of the history and, for
-/// `p = ∞`, the times at which the most contracted (gripping) segment changes, located by
-/// sampling the argmin on a fine grid and bisecting each change to machine precision.
-pub fn kinks(crawler: &Crawler, history: &dyn StrainHistory) -> Vec<f64> {
+/// `p = ∞`, the times at which the lowest (gripping) group changes, from the history's own
+/// form ([`GripSchedule`]).
+pub fn kinks(crawler: &Crawler, history: &dyn StrainHistory) -> Result<Vec<f64>, DynamicsError> {
     let mut out = history.breakpoints();
-    if crawler.friction.exponent() == peristalsis_friction::Exponent::Infinite {
-        let n = history.segments();
-        let period = history.period();
-        let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
-        let mut argmin = |t: f64| {
-            history.eval(t, &mut e, &mut r);
-            e.iter()
-                .enumerate()
-                .min_by(|a, b| a.1.total_cmp(b.1))
-                .map(|x| x.0)
-                .unwrap_or(0)
-        };
-        let samples = (64 * n).max(256);
-        let h = period / samples as f64;
-        let mut prev = argmin(0.0);
-        for j in 1..=samples {
-            let t = j as f64 * h;
-            let cur = argmin(t);
-            if cur != prev {
-                let (mut lo, mut hi) = (t - h, t);
-                for _ in 0..80 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
-                        break;
-                    }
-                    if argmin(mid) == prev {
-                        lo = mid
-                    } else {
-                        hi = mid
-                    }
-                }
-                let tb = 0.5 * (lo + hi);
-                out.push(if tb >= period { 0.0 } else { tb });
-            }
-            prev = cur;
-        }
+    if is_grip_limit(crawler) {
+        out.extend(GripSchedule::new(history)?.switches());
     }
     out.sort_by(f64::total_cmp);
     out.dedup();
-    out
+    Ok(out)
+}
+
+fn is_grip_limit(crawler: &Crawler) -> bool {
+    crawler.friction().exponent() == peristalsis_friction::Exponent::Infinite
 }
 
 /// Integrates `ẋ0(t)` of eq. (11) with diffsol's Tsitouras 5(4) method (error control on
@@ -280,6 +251,9 @@ pub fn integrate(
     let mut out = vec![0.0; samples.len()];
     if t_end <= 0.0 {
         return Ok((out, 0));
+    }
+    if is_grip_limit(crawler) {
+        return integrate_grip(crawler, history, force, samples, opts);
     }
     // The force-balance error (free slip) cannot be returned from inside the solver's
     // callback: it is recorded and reported after the solve.
@@ -313,7 +287,7 @@ pub fn integrate(
     solver.config_mut().maximum_number_timesteps = opts.max_steps;
     let period = history.period();
     let mut stops: Vec<f64> = Vec::new();
-    let bps = kinks(crawler, history);
+    let bps = kinks(crawler, history)?;
     if !bps.is_empty() {
         let mut k = 0.0;
         while k * period < t_end {
@@ -373,6 +347,115 @@ pub fn integrate(
     Ok((out, steps))
 }
 
+/// [`integrate`] at `p = ∞`: one integration per interval of constant grip (a fresh solver
+/// at every switch, so no step and no first-same-as-last stage spans the jump of `ẋ0`), the
+/// right-hand side [`Crawler::grip_velocity`] with that interval's group.
+fn integrate_grip(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: &dyn Fn(f64) -> f64,
+    samples: &[f64],
+    opts: &SimulationOptions,
+) -> Result<(Vec<f64>, usize), DynamicsError> {
+    let n = crawler.segments;
+    let schedule = GripSchedule::new(history)?;
+    let period = history.period();
+    let t_end = *samples.last().unwrap_or(&0.0);
+    let mut stops = Vec::new();
+    let mut k = 0.0;
+    while k * period < t_end {
+        for iv in schedule.intervals() {
+            let t = k * period + iv.end;
+            if t > 0.0 && t < t_end {
+                stops.push(t);
+            }
+        }
+        k += 1.0;
+    }
+    stops.push(t_end);
+    stops.dedup();
+    let atol = opts
+        .atol
+        .unwrap_or_else(|| default_atol(crawler, history, opts.rtol));
+    let mut out = vec![0.0; samples.len()];
+    let mut col = 0;
+    while col < samples.len() && samples[col] <= 0.0 {
+        col += 1;
+    }
+    let (mut t_a, mut x_a, mut steps) = (0.0, 0.0, 0usize);
+    for t_b in stops {
+        if !(t_b > t_a) {
+            continue;
+        }
+        let group = schedule.group_at(0.5 * (t_a + t_b));
+        let failure: RefCell<Option<DynamicsError>> = RefCell::new(None);
+        let scratch = RefCell::new((vec![0.0; n], vec![0.0; n]));
+        let rhs = |_x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
+            let mut s = scratch.borrow_mut();
+            let (e, r) = &mut *s;
+            history.eval(t, e, r);
+            y[0] = match crawler.grip_velocity(e, r, group, force(t)) {
+                Ok(v) => v,
+                Err(err) => {
+                    failure.borrow_mut().get_or_insert(err);
+                    0.0
+                }
+            };
+        };
+        let start = x_a;
+        let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+            .rtol(opts.rtol)
+            .atol([atol])
+            .t0(t_a)
+            .rhs(rhs)
+            .init(move |_p, _t, y| y[0] = start, 1)
+            .build()
+            .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+        let mut solver = problem
+            .tsit45()
+            .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+        solver.config_mut().maximum_number_timesteps = opts.max_steps;
+        solver
+            .set_stop_time(t_b)
+            .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+        loop {
+            let reason = solver
+                .step()
+                .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+            steps += 1;
+            if steps > opts.max_steps {
+                return Err(DynamicsError::Integrator(format!(
+                    "more than {} steps before t = {t_b}",
+                    opts.max_steps
+                )));
+            }
+            let t_now = solver.state().t;
+            while col < samples.len() && samples[col] <= t_now {
+                let y = solver
+                    .interpolate(samples[col])
+                    .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+                out[col] = y[0];
+                col += 1;
+            }
+            if let Some(err) = failure.borrow_mut().take() {
+                return Err(err);
+            }
+            if matches!(reason, OdeSolverStopReason::TstopReached) {
+                break;
+            }
+        }
+        x_a = solver.state().y[0];
+        t_a = t_b;
+    }
+    if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+        return Err(DynamicsError::NonFinite {
+            what: "x0",
+            at: samples[i],
+        });
+    }
+    Ok((out, steps))
+}
+
 /// Simulates `K` periods under a constant external force `F`.
 ///
 /// The right-hand side of eq. (11) is `T`-periodic in `t` and independent of `x0`, so
@@ -409,7 +492,13 @@ pub fn simulate(
     let period = history.period();
     let m = opts.samples_per_period;
     let one: Vec<f64> = (0..=m).map(|j| j as f64 * period / m as f64).collect();
-    let (x_one, steps) = integrate(crawler, history, &|_| force, &one, opts)?;
+    validate(crawler, history, opts)?;
+    let schedule = grip_schedule(crawler, history)?;
+    let (x_one, steps) = match &schedule {
+        // exact: the interval sums of the grip module (the ODE path is `integrate`)
+        Some(s) => (exact_samples(crawler, history, s, force, &one)?.0, 0),
+        None => integrate(crawler, history, &|_| force, &one, opts)?,
+    };
     let delta = x_one[m];
     let n = crawler.segments;
     let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
@@ -417,8 +506,15 @@ pub fn simulate(
     let mut vel_one = Vec::with_capacity(m);
     let mut len_one = Vec::with_capacity(m);
     for &t in &one[..m] {
-        history.eval(t, &mut e, &mut r);
-        vel_one.push(crawler.body_velocity(&e, &r, force, &mut ws)?);
+        let scratch = (&mut e[..], &mut r[..], &mut ws);
+        vel_one.push(velocity_at(
+            crawler,
+            history,
+            schedule.as_ref(),
+            t,
+            force,
+            scratch,
+        )?);
         len_one.push(crawler.length * e.iter().map(|x| 1.0 + x).sum::<f64>());
     }
     let total = periods * m + 1;
@@ -451,14 +547,46 @@ pub fn simulate(
     })
 }
 
-/// The quadrature partition of one period: 16 equal pieces plus the kinks of `ẋ0`.
-fn partition(crawler: &Crawler, history: &dyn StrainHistory) -> Vec<f64> {
+/// The quadrature partition of one period: 16 equal pieces, the breakpoints of the history
+/// and, at `p = ∞`, the switches of the grip `schedule`.
+fn partition(history: &dyn StrainHistory, schedule: Option<&GripSchedule>) -> Vec<f64> {
     let period = history.period();
     let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
-    pts.extend(kinks(crawler, history));
+    pts.extend(history.breakpoints());
+    if let Some(s) = schedule {
+        pts.extend(s.switches());
+    }
     pts.sort_by(f64::total_cmp);
     pts.dedup();
     pts
+}
+
+/// The grip schedule when the crawler is at `p = ∞`.
+fn grip_schedule(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+) -> Result<Option<GripSchedule>, DynamicsError> {
+    Ok(if is_grip_limit(crawler) {
+        Some(GripSchedule::new(history)?)
+    } else {
+        None
+    })
+}
+
+/// `ẋ0` at `t` (eq. 11): the p-model's weights, or at `p = ∞` the grip of the schedule.
+fn velocity_at(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    schedule: Option<&GripSchedule>,
+    t: f64,
+    force: f64,
+    (e, r, ws): (&mut [f64], &mut [f64], &mut Workspace),
+) -> Result<f64, DynamicsError> {
+    history.eval(t, e, r);
+    match schedule {
+        Some(s) => crawler.grip_velocity(e, r, s.group_at(t), force),
+        None => crawler.body_velocity(e, r, force, ws),
+    }
 }
 
 /// `Δx0 = ∫_0^T v(ε)·ε̇ dt + ∫_0^T q(ε) F dt` (eq. 12) by adaptive Gauss–Legendre quadrature,
@@ -471,12 +599,13 @@ pub fn period_displacement(
 ) -> Result<f64, DynamicsError> {
     validate(crawler, history, &SimulationOptions::default())?;
     let n = crawler.segments;
+    let schedule = grip_schedule(crawler, history)?;
     let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
     let mut ws = Workspace::new(n);
     let mut failure = None;
     let mut f = |t: f64| {
-        history.eval(t, &mut e, &mut r);
-        match crawler.body_velocity(&e, &r, force, &mut ws) {
+        let scratch = (&mut e[..], &mut r[..], &mut ws);
+        match velocity_at(crawler, history, schedule.as_ref(), t, force, scratch) {
             Ok(v) => [v],
             Err(err) => {
                 failure.get_or_insert(err);
@@ -484,7 +613,8 @@ pub fn period_displacement(
             }
         }
     };
-    let v = Adaptive::new(rel_tol).integrate(&mut f, &partition(crawler, history), None)?;
+    let pts = partition(history, schedule.as_ref());
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
     if let Some(err) = failure {
         return Err(err);
     }
@@ -527,6 +657,31 @@ pub fn load_line(
 ) -> Result<LoadLine, DynamicsError> {
     validate(crawler, history, &SimulationOptions::default())?;
     let n = crawler.segments;
+    if let Some(schedule) = grip_schedule(crawler, history)? {
+        // p = ∞: the drift by quadrature over the grip intervals, the compliance exactly
+        let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+        let mut ws = Workspace::new(n);
+        let mut failure = None;
+        let mut f = |t: f64| {
+            let scratch = (&mut e[..], &mut r[..], &mut ws);
+            match velocity_at(crawler, history, Some(&schedule), t, 0.0, scratch) {
+                Ok(v) => [v],
+                Err(err) => {
+                    failure.get_or_insert(err);
+                    [0.0]
+                }
+            }
+        };
+        let pts = partition(history, Some(&schedule));
+        let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
+        if let Some(err) = failure {
+            return Err(err);
+        }
+        return Ok(LoadLine {
+            free_displacement: v[0],
+            compliance: exact_compliance(crawler, history, &schedule)?,
+        });
+    }
     let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
     let mut ws = Workspace::new(n);
     let mut failure = None;
@@ -557,7 +712,7 @@ pub fn load_line(
             }
         }
     };
-    let v = Adaptive::new(rel_tol).integrate(&mut f, &partition(crawler, history), None)?;
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &partition(history, None), None)?;
     if let Some(err) = failure {
         return Err(err);
     }

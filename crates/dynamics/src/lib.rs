@@ -11,6 +11,7 @@
 pub mod closed_form;
 pub mod continuous;
 pub mod discrete;
+pub mod grip;
 pub mod quadrature;
 
 pub use continuous::{ContinuousCrawler, WaveTrajectory};
@@ -18,6 +19,7 @@ pub use discrete::{
     Crawler, LoadLine, SimulationOptions, Trajectory, Workspace, integrate, load_line,
     period_displacement, simulate,
 };
+pub use grip::{GripSchedule, exact_period_displacement};
 
 use peristalsis_friction::FrictionError;
 use peristalsis_kinematics::KinematicsError;

@@ -2,8 +2,9 @@
 //! identical-phase-difference (IPD) peristalsis of section 3.2, Fourier series, and tabulated
 //! (measured) histories interpolated periodically.
 
+use crate::envelope::{Crossing, Crossings, certified_sign_changes, time_resolution};
 use crate::{KinematicsError, check_finite, check_positive};
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 
 /// Where and how low one segment's strain goes over a period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +31,10 @@ pub trait StrainHistory: Send + Sync {
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// Where `ε_i − ε_j` changes sign over one period, from the history's own form (closed
+    /// form or certified bracketing, see [`crate::envelope`]); [`Crossings::Identical`] when
+    /// the two strains are the same function to the rounding of the history's parameters.
+    fn crossings(&self, i: usize, j: usize) -> Crossings;
 }
 
 /// Checks the admissibility condition `ε_n(t) > −1` for all `n` and all `t` (eq. 2 in its
@@ -172,6 +177,46 @@ impl StrainHistory for Harmonics {
             })
             .collect()
     }
+    /// `ε_i − ε_j = Δm + P sin ωt + Q cos ωt = Δm + C sin(ωt + ψ)` with
+    /// `P = a_i cos φ_i − a_j cos φ_j`, `Q = a_i sin φ_i − a_j sin φ_j`, `C = |(P, Q)|`,
+    /// `ψ = atan2(Q, P)`: for `|Δm| < C` it rises through 0 at `ωt + ψ = asin(−Δm/C)` and
+    /// falls at `π − asin(−Δm/C)`. Identical when `|Δm|` and `C` are within the rounding of
+    /// the parameters (`8 ε_mach (|m_i| + |m_j| + (|a_i| + |a_j|)(1 + |φ_i| + |φ_j|))`: a phase
+    /// computed as `nΔφ` carries an error of order `|nΔφ| ε_mach`).
+    fn crossings(&self, i: usize, j: usize) -> Crossings {
+        let (ai, aj) = (self.amplitude[i], self.amplitude[j]);
+        let dm = self.mean[i] - self.mean[j];
+        let p = ai * self.cos_phase[i] - aj * self.cos_phase[j];
+        let q = ai * self.sin_phase[i] - aj * self.sin_phase[j];
+        let c = p.hypot(q);
+        let tol = 8.0
+            * f64::EPSILON
+            * (self.mean[i].abs()
+                + self.mean[j].abs()
+                + (ai.abs() + aj.abs()) * (1.0 + self.phase[i].abs() + self.phase[j].abs()));
+        if c <= tol && dm.abs() <= tol {
+            return Crossings::Identical;
+        }
+        if dm.abs() >= c {
+            return Crossings::Never {
+                positive: dm > 0.0 || (dm == 0.0 && c == 0.0),
+            };
+        }
+        let psi = q.atan2(p);
+        let r = (-dm / c).asin();
+        let to_time = |theta: f64| wrap((theta - psi) / TAU * self.period, self.period);
+        let changes = vec![
+            Crossing {
+                time: to_time(r),
+                falling: false,
+            },
+            Crossing {
+                time: to_time(PI - r),
+                falling: true,
+            },
+        ];
+        Crossings::from_changes(changes, false)
+    }
 }
 
 /// Fourier series `ε_n(t) = m_n + Σ_{k=1..K} (a_{nk} cos(2πkt/T) + b_{nk} sin(2πkt/T))`.
@@ -302,6 +347,64 @@ impl StrainHistory for Fourier {
                 best
             })
             .collect()
+    }
+    /// Certified bracketing of `d = ε_i − ε_j = Δm + Σ_k Δa_k cos kωt + Δb_k sin kωt`:
+    /// `|d'| ≤ ω Σ_k k (|Δa_k| + |Δb_k|)`, `|d''| ≤ ω² Σ_k k² (|Δa_k| + |Δb_k|)`; `d` is
+    /// evaluated as the difference of the two segments' sums, to within
+    /// `8 K ε_mach Σ (|coefficients of i| + |coefficients of j|)`.
+    fn crossings(&self, i: usize, j: usize) -> Crossings {
+        let omega = TAU / self.period;
+        let k_max = self.harmonics();
+        let (mut m1, mut m2, mut size) = (0.0, 0.0, self.mean[i].abs() + self.mean[j].abs());
+        let mut spread = (self.mean[i] - self.mean[j]).abs();
+        for k in 0..k_max {
+            let kw = (k + 1) as f64 * omega;
+            let d =
+                (self.cos[i][k] - self.cos[j][k]).abs() + (self.sin[i][k] - self.sin[j][k]).abs();
+            m1 += kw * d;
+            m2 += kw * kw * d;
+            spread += d;
+            size += self.cos[i][k].abs()
+                + self.sin[i][k].abs()
+                + self.cos[j][k].abs()
+                + self.sin[j][k].abs();
+        }
+        let noise = 8.0 * (k_max as f64 + 1.0) * f64::EPSILON * size;
+        if spread <= noise {
+            return Crossings::Identical;
+        }
+        let f = |t: f64| {
+            let (a, da) = self.eval_segment(i, t);
+            let (b, db) = self.eval_segment(j, t);
+            (a - b, da - db)
+        };
+        let pieces = 8 * (k_max + 1);
+        let h = self.period / pieces as f64;
+        let mut changes = Vec::new();
+        let positive = f(0.0).0 >= 0.0;
+        let mut knots: Vec<(f64, f64)> = (0..pieces)
+            .map(|p| {
+                let t = p as f64 * h;
+                (t, f(t).0)
+            })
+            .collect();
+        // the period closes on the first knot's value: an even number of sign changes
+        knots.push((self.period, knots[0].1));
+        for w in knots.windows(2) {
+            certified_sign_changes(
+                &f,
+                w[0],
+                w[1],
+                (m1, m2),
+                (noise, noise * omega * k_max as f64),
+                time_resolution(self.period),
+                &mut changes,
+            );
+        }
+        for c in &mut changes {
+            c.time = wrap(c.time, self.period);
+        }
+        Crossings::from_changes(changes, positive)
     }
 }
 
@@ -657,6 +760,67 @@ impl StrainHistory for Tabulated {
         b.sort_by(f64::total_cmp);
         b
     }
+    /// Piece by piece: a linear difference has its root in closed form; a cubic one is
+    /// bracketed with the piece's own bounds (`|d''| ≤ max(|ΔM_a|, |ΔM_b|)`, since `d''` is
+    /// linear between the knots' second derivatives, and
+    /// `|d'| ≤ |Δslope| + (|ΔM_a| + |ΔM_b|) h/2`). Identical when every sample differs by
+    /// no more than the rounding of the data.
+    fn crossings(&self, i: usize, j: usize) -> Crossings {
+        let m = self.times.len() - 1;
+        let (vi, vj) = (&self.values[i], &self.values[j]);
+        let size = vi
+            .iter()
+            .chain(vj.iter())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let noise = 16.0 * f64::EPSILON * size;
+        if vi.iter().zip(vj).all(|(a, b)| (a - b).abs() <= noise) {
+            return Crossings::Identical;
+        }
+        let mut changes = Vec::new();
+        let positive = vi[0] - vj[0] >= 0.0;
+        let resolution = time_resolution(self.period);
+        for p in 0..m {
+            let (ta, tb) = (self.times[p], self.times[p + 1]);
+            let (da, db) = (vi[p] - vj[p], vi[p + 1] - vj[p + 1]);
+            match self.interpolation {
+                Interpolation::Linear => {
+                    if (da >= 0.0) != (db >= 0.0) {
+                        changes.push(Crossing {
+                            time: ta + (tb - ta) * (da / (da - db)).clamp(0.0, 1.0),
+                            falling: da >= 0.0,
+                        });
+                    }
+                }
+                Interpolation::CubicSpline => {
+                    let h = tb - ta;
+                    let (dma, dmb) = (
+                        self.second[i][p] - self.second[j][p],
+                        self.second[i][p + 1] - self.second[j][p + 1],
+                    );
+                    let m2 = dma.abs().max(dmb.abs());
+                    let m1 = ((db - da) / h).abs() + (dma.abs() + dmb.abs()) * h / 2.0;
+                    let f = |tau: f64| {
+                        let (a, ra) = self.eval_piece(i, p, tau);
+                        let (b, rb) = self.eval_piece(j, p, tau);
+                        (a - b, ra - rb)
+                    };
+                    certified_sign_changes(
+                        &f,
+                        (ta, da),
+                        (tb, db),
+                        (m1, m2),
+                        (noise, noise * (1.0 / h + m2 * h)),
+                        resolution,
+                        &mut changes,
+                    );
+                }
+            }
+        }
+        for c in &mut changes {
+            c.time = wrap(self.t0 + c.time, self.period);
+        }
+        Crossings::from_changes(changes, positive)
+    }
 }
 
 /// Real roots of `a x² + b x + c` (numerically stable form); degenerate cases handled.
@@ -785,6 +949,89 @@ mod tests {
         }
         let min = tab.minima()[0];
         assert!((min.value + 0.3).abs() < 1e-9 && (min.time - 1.5).abs() < 1e-4);
+    }
+
+    /// Every reported crossing is a zero of `ε_i − ε_j` with the stated direction, and the
+    /// count matches a fine sampling of the sign.
+    fn check_crossings(h: &dyn StrainHistory, i: usize, j: usize, expect: usize) {
+        let n = h.segments();
+        let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+        let mut d = |t: f64| {
+            h.eval(t, &mut e, &mut r);
+            e[i] - e[j]
+        };
+        let list = match h.crossings(i, j) {
+            Crossings::At(list) => list,
+            other => panic!("expected crossings, got {other:?}"),
+        };
+        assert_eq!(list.len(), expect, "{list:?}");
+        let eps = 1e-7 * h.period();
+        for c in &list {
+            assert!(d(c.time).abs() < 1e-13, "{c:?}: d = {}", d(c.time));
+            assert_eq!(d(c.time - eps) > 0.0, c.falling, "{c:?}");
+            assert_eq!(d(c.time + eps) < 0.0, c.falling, "{c:?}");
+        }
+        let m = 100_000;
+        let changes = (0..m)
+            .filter(|&k| {
+                let t = k as f64 * h.period() / m as f64;
+                (d(t) >= 0.0) != (d(t + h.period() / m as f64) >= 0.0)
+            })
+            .count();
+        assert_eq!(changes, expect);
+    }
+
+    #[test]
+    fn harmonic_crossings_are_closed_form_zeros() {
+        let h = Harmonics::with_mean(
+            vec![0.1, -0.05, 0.1],
+            vec![0.3, -0.25, 0.3],
+            vec![0.4, 2.0, 0.4 + 6.0 * TAU],
+            1.7,
+        )
+        .unwrap();
+        check_crossings(&h, 0, 1, 2);
+        check_crossings(&h, 1, 2, 2);
+        // the same harmonic with its phase 6 turns on: identical to rounding
+        assert_eq!(h.crossings(0, 2), Crossings::Identical);
+        // |Δm| ≥ C: never crossing
+        let far =
+            Harmonics::with_mean(vec![0.0, 0.5], vec![0.1, 0.1], vec![0.0, 1.0], 1.0).unwrap();
+        assert_eq!(far.crossings(0, 1), Crossings::Never { positive: false });
+    }
+
+    #[test]
+    fn fourier_and_table_crossings_are_zeros_found_by_sampling() {
+        let f = Fourier::new(
+            vec![0.0, 0.02],
+            vec![vec![0.2, 0.0, 0.1], vec![0.1, 0.05, 0.0]],
+            vec![vec![0.1, -0.15, 0.0], vec![0.0, 0.1, -0.1]],
+            0.8,
+        )
+        .unwrap();
+        let n = match f.crossings(0, 1) {
+            Crossings::At(l) => l.len(),
+            other => panic!("{other:?}"),
+        };
+        assert!(n >= 2);
+        check_crossings(&f, 0, 1, n);
+        let times: Vec<f64> = (0..40).map(|j| 0.1 + j as f64 * 0.02).collect();
+        let (mut e, mut r) = (vec![0.0; 2], vec![0.0; 2]);
+        let rows: Vec<Vec<f64>> = times
+            .iter()
+            .map(|&t| {
+                f.eval(t, &mut e, &mut r);
+                e.clone()
+            })
+            .collect();
+        for interp in [Interpolation::Linear, Interpolation::CubicSpline] {
+            let tab = Tabulated::new(times.clone(), rows.clone(), 0.8, interp).unwrap();
+            let n = match tab.crossings(0, 1) {
+                Crossings::At(l) => l.len(),
+                other => panic!("{other:?}"),
+            };
+            check_crossings(&tab, 0, 1, n);
+        }
     }
 
     #[test]

@@ -10,10 +10,12 @@
 //! every slice. Time histories are periodic with period `T`; a travelling field
 //! `ε(X,t) = h(X − c t)` moves to the right for `c > 0`.
 
+pub mod envelope;
 mod field;
 mod history;
 mod segments;
 
+pub use envelope::{Crossing, Crossings, LowestInterval, lowest_segments};
 pub use field::{Extremum, Profile, TravellingWave};
 pub use history::{
     Fourier, Harmonics, Interpolation, SegmentMinimum, StrainHistory, Tabulated, check_admissible,

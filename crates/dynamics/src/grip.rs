@@ -1,0 +1,217 @@
+//! The N-segment crawler at `p = ∞` (free slip / perfect grip), exactly.
+//!
+//! As `p → ∞` the normalised weights `w̃_n = (1+ε_n)^{1−p} / max_m (1+ε_m)^{1−p}` of eq. (11)
+//! tend to the indicator of the lowest group `S(t) = argmin_n ε_n(t)`, shared equally between
+//! segments whose strains are identical (equal weights stay equal for every finite `p`). So,
+//! with `k = |S|`,
+//!
+//! `ẋ0 = −(L/k) Σ_{n∈S} (ε̇_n/2 + Σ_{m<n} ε̇_m) + q F`,
+//!
+//! and the drift is an exact time derivative: `ẋ0 = −(1/k) d/dt Σ_{n∈S} Φ_n(ε(t))` with
+//! `Φ_n(ε) = L (Σ_{m<n} ε_m + ε_n/2)`, the position of the middle of segment n relative to x0,
+//! less its reference position `L(n − 1/2)`. The gripping segments' middles stay put. Over an
+//! interval `[a, b]` on which `S` does not change,
+//!
+//! `x0(b) − x0(a) = −(1/k) Σ_{n∈S} [Φ_n(ε(b)) − Φ_n(ε(a))]`,
+//!
+//! and the displacement per period (eq. 12) is the sum of these over the lower envelope of the
+//! strains ([`peristalsis_kinematics::lowest_segments`], switch times from each history's own
+//! form). The force term: `q = e^{−ℓ}/(μ L k)` with the log scale `ℓ = +∞` when the lowest
+//! strain is negative (perfect grip: `q = 0`, a force does not move the body), `ℓ = 0` when it
+//! is exactly 0 (`q = 1/(μLk)`), `ℓ = −∞` when it is positive (free slip: `q = ∞`, an error
+//! with a force).
+//!
+//! [`GripSchedule`] holds the envelope; the exact sum, the ODE of [`crate::integrate`] (which
+//! stops at every switch) and the quadrature of [`crate::period_displacement`] all use it, and
+//! the tests check them against each other and against an envelope found independently.
+
+use crate::DynamicsError;
+use crate::discrete::Crawler;
+use peristalsis_kinematics::{LowestInterval, StrainHistory, lowest_segments};
+
+/// The lower envelope of a history over one period: who grips when at `p = ∞`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GripSchedule {
+    intervals: Vec<LowestInterval>,
+    period: f64,
+}
+
+impl GripSchedule {
+    pub fn new(history: &dyn StrainHistory) -> Result<Self, DynamicsError> {
+        Ok(Self {
+            intervals: lowest_segments(history)?,
+            period: history.period(),
+        })
+    }
+
+    /// The intervals of constant lowest group, covering `[0, T)`.
+    pub fn intervals(&self) -> &[LowestInterval] {
+        &self.intervals
+    }
+
+    /// The switch times in `(0, T)`.
+    pub fn switches(&self) -> Vec<f64> {
+        self.intervals[1..].iter().map(|i| i.start).collect()
+    }
+
+    /// The index of the interval containing `t` (taken modulo `T`; a switch time belongs to
+    /// the interval it starts).
+    pub fn locate(&self, t: f64) -> usize {
+        let tau = t.rem_euclid(self.period);
+        self.intervals
+            .partition_point(|i| i.start <= tau)
+            .saturating_sub(1)
+    }
+
+    /// The group gripping at `t`.
+    pub fn group_at(&self, t: f64) -> &[usize] {
+        &self.intervals[self.locate(t)].group
+    }
+}
+
+/// `(1/k) Σ_{n∈S} Φ_n(ε)`, `Φ_n = L (Σ_{m<n} ε_m + ε_n/2)`, for a sorted group `S`.
+pub fn grip_potential(length: f64, strain: &[f64], group: &[usize]) -> f64 {
+    let mut prefix = 0.0;
+    let mut next = 0;
+    let mut sum = 0.0;
+    for &n in group {
+        while next < n {
+            prefix += strain[next];
+            next += 1;
+        }
+        sum += prefix + 0.5 * strain[n];
+    }
+    length * sum / group.len() as f64
+}
+
+impl Crawler {
+    /// `ẋ0` of eq. (11) at `p = ∞` with the grip on `group` (sorted, the lowest segments):
+    /// `−(L/k) Σ_{n∈S} (ε̇_n/2 + Σ_{m<n} ε̇_m) + q F`, `q` as in the module docs.
+    pub fn grip_velocity(
+        &self,
+        strain: &[f64],
+        rate: &[f64],
+        group: &[usize],
+        force: f64,
+    ) -> Result<f64, DynamicsError> {
+        let drift = -grip_potential(self.length(), rate, group);
+        if force == 0.0 {
+            return Ok(drift);
+        }
+        Ok(drift + force * self.grip_compliance(strain[group[0]], group.len(), force)?)
+    }
+
+    /// `q` at `p = ∞` when the lowest strain is `lowest`, shared by `k` segments.
+    pub(crate) fn grip_compliance(
+        &self,
+        lowest: f64,
+        k: usize,
+        force: f64,
+    ) -> Result<f64, DynamicsError> {
+        if lowest < 0.0 {
+            Ok(0.0)
+        } else if lowest == 0.0 {
+            Ok(1.0 / (self.mu() * self.length() * k as f64))
+        } else {
+            Err(DynamicsError::FreeSlip { force })
+        }
+    }
+}
+
+/// Samples per interval at which the lowest strain's sign is checked when a force acts.
+const SIGN_SAMPLES: usize = 64;
+
+/// The compliance `∫ q dt` over `[a, b]` with the grip on `group`: 0 when the lowest strain is
+/// negative at the interval's ends and at 64 interior points; `(b − a)/(μLk)` when it is
+/// identically 0 there; [`DynamicsError::FreeSlip`] when it is positive somewhere.
+fn interval_compliance(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    iv: &LowestInterval,
+    force: f64,
+    e: &mut [f64],
+    r: &mut [f64],
+) -> Result<f64, DynamicsError> {
+    let g = iv.group[0];
+    let mut all_zero = true;
+    for j in 0..=SIGN_SAMPLES {
+        let t = iv.start + (iv.end - iv.start) * j as f64 / SIGN_SAMPLES as f64;
+        history.eval(t, e, r);
+        if e[g] > 0.0 {
+            return Err(DynamicsError::FreeSlip { force });
+        }
+        all_zero &= e[g] == 0.0;
+    }
+    Ok(if all_zero {
+        (iv.end - iv.start) / (crawler.mu() * crawler.length() * iv.group.len() as f64)
+    } else {
+        0.0
+    })
+}
+
+/// `x0(t) − x0(0)` at the sorted times `samples ⊂ [0, T]` and the displacement per period
+/// `x0(T) − x0(0)`, exactly (the interval sums of the module docs), under a constant force.
+pub fn exact_samples(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    schedule: &GripSchedule,
+    force: f64,
+    samples: &[f64],
+) -> Result<(Vec<f64>, f64), DynamicsError> {
+    let n = history.segments();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let length = crawler.length();
+    let mut out = Vec::with_capacity(samples.len());
+    let mut col = 0;
+    let mut x_start = 0.0; // x0 at the start of the current interval
+    for iv in schedule.intervals() {
+        let compliance = if force != 0.0 {
+            interval_compliance(crawler, history, iv, force, &mut e, &mut r)? / (iv.end - iv.start)
+        } else {
+            0.0
+        };
+        history.eval(iv.start, &mut e, &mut r);
+        let phi_start = grip_potential(length, &e, &iv.group);
+        let at = |t: f64, e: &mut [f64], r: &mut [f64]| {
+            history.eval(t, e, r);
+            x_start - (grip_potential(length, e, &iv.group) - phi_start)
+                + force * compliance * (t - iv.start)
+        };
+        while col < samples.len() && samples[col] < iv.end {
+            out.push(at(samples[col], &mut e, &mut r));
+            col += 1;
+        }
+        // the end of the interval, evaluated with this interval's group (at t = T the
+        // history wraps to t = 0, the same strains)
+        x_start = at(iv.end, &mut e, &mut r);
+    }
+    while col < samples.len() {
+        out.push(x_start);
+        col += 1;
+    }
+    Ok((out, x_start))
+}
+
+/// The displacement per period at `p = ∞`, exactly: `Σ_intervals −(1/k) ΔΣ_{n∈S} Φ_n`
+/// (plus `F ∫ q dt` where the lowest strain is identically 0).
+pub fn exact_period_displacement(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: f64,
+) -> Result<f64, DynamicsError> {
+    let schedule = GripSchedule::new(history)?;
+    Ok(exact_samples(crawler, history, &schedule, force, &[])?.1)
+}
+
+/// The compliance `∫_0^T q dt` at `p = ∞` (see [`interval_compliance`]).
+pub fn exact_compliance(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    schedule: &GripSchedule,
+) -> Result<f64, DynamicsError> {
+    let n = history.segments();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    schedule.intervals().iter().try_fold(0.0, |acc, iv| {
+        Ok(acc + interval_compliance(crawler, history, iv, 1.0, &mut e, &mut r)?)
+    })
+}
