@@ -288,6 +288,9 @@ impl StrainHistory for Scaled {
         // a positive factor keeps every sign change and its direction
         self.inner.crossings(i, j)
     }
+    fn rate_bound(&self) -> f64 {
+        self.inner.rate_bound() * self.factor.abs()
+    }
 }
 
 /// `max_{n,t} |ε_n(t)|`: the exact minima, and a fine sampling (with the breakpoints) for the

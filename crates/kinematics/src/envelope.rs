@@ -101,13 +101,18 @@ pub fn time_resolution(period: f64) -> f64 {
 /// The lower envelope of the strains over `[0, T)`: contiguous intervals, the first starting at
 /// 0 and the last ending at `T`, each with the group of lowest segments.
 ///
-/// Cost: `O(N)` crossing computations per change of the lowest group (`O(N)` changes per
-/// period for peristaltic gaits). Fails only if the number of changes exceeds what the
-/// pairwise crossings allow (a defect of a history's [`StrainHistory::crossings`]).
+/// At each change of the lowest group `g` at time `t`, a segment `k` cannot fall below `g`
+/// before `t + (ε_k(t) − ε_g(t)) / (2R)`, `R ≥ sup |ε̇|` ([`StrainHistory::rate_bound`]); the
+/// segments are visited in the order of that bound (a heap) and the crossings of a pair are
+/// computed only while the bound is below the earliest switch found so far, so a change costs
+/// one evaluation of the strains and `O(N)` heap work besides the few crossings needed. Fails
+/// only if the number of changes exceeds what the pairwise crossings allow (a defect of a
+/// history's [`StrainHistory::crossings`]).
 pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, KinematicsError> {
     let n = h.segments();
     let period = h.period();
     let delta = time_resolution(period);
+    let two_rate = 2.0 * h.rate_bound();
     // the lowest segment just after 0
     let mut g = 0;
     for k in 1..n {
@@ -115,31 +120,39 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
             g = k;
         }
     }
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
     let mut out: Vec<LowestInterval> = Vec::new();
     let mut t = 0.0;
     // each change of the lowest group consumes a falling crossing of some pair
     let limit = 16 * n * n + 64;
     let mut pending: Vec<(usize, f64)> = Vec::new();
     for _ in 0..limit {
+        h.eval(t, &mut e, &mut r);
+        let noise = 8.0 * f64::EPSILON * e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let mut heap: std::collections::BinaryHeap<Earliest> = (0..n)
+            .filter(|&k| k != g)
+            .map(|k| {
+                let gap = (e[k] - e[g] - noise).max(0.0);
+                let bound = if gap == 0.0 { t } else { t + gap / two_rate };
+                Earliest { bound, k }
+            })
+            .collect();
         let mut group = vec![g];
         pending.clear();
-        for k in 0..n {
-            if k == g {
-                continue;
+        let mut t_next = period;
+        while let Some(Earliest { bound, k }) = heap.pop() {
+            if !(bound <= t_next + delta) {
+                break;
             }
             let c = h.crossings(k, g);
             if c == Crossings::Identical {
                 group.push(k);
             } else if let Some(tau) = c.next_fall(t, delta) {
                 pending.push((k, tau));
+                t_next = t_next.min(tau);
             }
         }
         group.sort_unstable();
-        let t_next = pending
-            .iter()
-            .map(|p| p.1)
-            .fold(period, f64::min)
-            .min(period);
         match out.last_mut() {
             Some(last) if last.group == group => last.end = t_next,
             _ => out.push(LowestInterval {
@@ -168,6 +181,30 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
         value: n as f64,
         allowed: "a history whose lowest segment changes finitely often (more changes than its pairwise crossings allow)",
     })
+}
+
+/// A heap entry: segment `k` cannot cross the lowest one before `bound` (min-heap on it).
+struct Earliest {
+    bound: f64,
+    k: usize,
+}
+
+impl PartialEq for Earliest {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Earliest {}
+impl PartialOrd for Earliest {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Earliest {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        // reversed: the smallest bound (then the smallest index) on top
+        o.bound.total_cmp(&self.bound).then(o.k.cmp(&self.k))
+    }
 }
 
 /// The sign changes of a smooth `d` on `[a, b]`, certified: `f(t) = (d(t), d'(t))` computed
@@ -300,7 +337,7 @@ mod tests {
             &mut out,
         );
         assert_eq!(out.len(), 3, "{out:?}");
-        assert!(out[0].falling == false && out[1].falling && !out[2].falling);
+        assert!(!out[0].falling && out[1].falling && !out[2].falling);
         assert!((out[0].time - 0.3).abs() < 1e-15);
         assert!((out[1].time - (0.3 + 1e-9)).abs() < 1e-15);
         assert!((out[2].time - 0.7).abs() < 1e-15);

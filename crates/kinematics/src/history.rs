@@ -35,6 +35,11 @@ pub trait StrainHistory: Send + Sync {
     /// form or certified bracketing, see [`crate::envelope`]); [`Crossings::Identical`] when
     /// the two strains are the same function to the rounding of the history's parameters.
     fn crossings(&self, i: usize, j: usize) -> Crossings;
+    /// An upper bound of `|ε̇_n(t)|` over all segments and times (`∞` if none is known; it
+    /// only lets [`crate::lowest_segments`] skip segments far above the lowest one).
+    fn rate_bound(&self) -> f64 {
+        f64::INFINITY
+    }
 }
 
 /// Checks the admissibility condition `ε_n(t) > −1` for all `n` and all `t` (eq. 2 in its
@@ -176,6 +181,10 @@ impl StrainHistory for Harmonics {
                 }
             })
             .collect()
+    }
+    /// `max_n |a_n| ω`.
+    fn rate_bound(&self) -> f64 {
+        TAU / self.period * self.amplitude.iter().fold(0.0f64, |a, x| a.max(x.abs()))
     }
     /// `ε_i − ε_j = Δm + P sin ωt + Q cos ωt = Δm + C sin(ωt + ψ)` with
     /// `P = a_i cos φ_i − a_j cos φ_j`, `Q = a_i sin φ_i − a_j sin φ_j`, `C = |(P, Q)|`,
@@ -347,6 +356,17 @@ impl StrainHistory for Fourier {
                 best
             })
             .collect()
+    }
+    /// `max_n Σ_k kω (|a_nk| + |b_nk|)`.
+    fn rate_bound(&self) -> f64 {
+        let omega = TAU / self.period;
+        (0..self.mean.len())
+            .map(|n| {
+                (0..self.harmonics())
+                    .map(|k| (k + 1) as f64 * omega * (self.cos[n][k].abs() + self.sin[n][k].abs()))
+                    .sum::<f64>()
+            })
+            .fold(0.0, f64::max)
     }
     /// Certified bracketing of `d = ε_i − ε_j = Δm + Σ_k Δa_k cos kωt + Δb_k sin kωt`:
     /// `|d'| ≤ ω Σ_k k (|Δa_k| + |Δb_k|)`, `|d''| ≤ ω² Σ_k k² (|Δa_k| + |Δb_k|)`; `d` is
@@ -759,6 +779,23 @@ impl StrainHistory for Tabulated {
             .collect();
         b.sort_by(f64::total_cmp);
         b
+    }
+    /// The largest slope of the pieces (linear), or `|Δy/h| + (|M_a| + |M_b|) h/2` (cubic).
+    fn rate_bound(&self) -> f64 {
+        let m = self.times.len() - 1;
+        let mut best: f64 = 0.0;
+        for (k, v) in self.values.iter().enumerate() {
+            for p in 0..m {
+                let h = self.times[p + 1] - self.times[p];
+                let mut b = ((v[p + 1] - v[p]) / h).abs();
+                if self.interpolation == Interpolation::CubicSpline {
+                    b += (self.second[k][p].abs() + self.second[k][p + 1].abs()) * h / 2.0;
+                }
+                best = best.max(b);
+            }
+        }
+        // rounding of the evaluation
+        best * (1.0 + 1e-12)
     }
     /// Piece by piece: a linear difference has its root in closed form; a cubic one is
     /// bracketed with the piece's own bounds (`|d''| ≤ max(|ΔM_a|, |ΔM_b|)`, since `d''` is
