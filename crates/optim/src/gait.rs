@@ -23,6 +23,7 @@
 
 use crate::OptimError;
 use crate::eigen::{Eigenpair, largest_eigenpair};
+use crate::kernel::Dispatch;
 use crate::matrices::{g_matrix, v_matrix};
 use crate::structured::{Cost, StructuredPencil};
 use faer::{Mat, c64};
@@ -326,8 +327,12 @@ impl GaitProblem {
 
     /// Solves the problem with the dense (O(N³)) or the structured (O(N log N), module
     /// [`crate::structured`]) eigensolver; `Auto` picks by [`AUTO_THRESHOLD`].
+    ///
+    /// The structured solver and the gait's vectorised loops run the kernel in effect on this
+    /// thread ([`crate::kernel`]; [`crate::with_kernel`] forces one).
     pub fn solve_with(&self, solver: Solver) -> Result<OptimalGait, OptimError> {
         self.validate()?;
+        let dispatch = Dispatch::current()?;
         let structured = solver.resolve(self.segments) == Solver::Structured;
         // the dense matrices only when the dense solver runs
         let (v, g) = if structured {
@@ -429,7 +434,7 @@ impl GaitProblem {
             }
             (false, false) => return Err(OptimError::NoCost),
         };
-        Ok(self.gait_from(eigen, harmonic, lambda_m, has_a, examined))
+        Ok(self.gait_from(eigen, harmonic, lambda_m, has_a, examined, dispatch))
     }
 
     /// The gait of an eigenpair of the k-th cost matrix (see the module docs).
@@ -440,6 +445,7 @@ impl GaitProblem {
         lambda_m: f64,
         has_a: bool,
         examined: Vec<(usize, f64)>,
+        dispatch: Dispatch,
     ) -> OptimalGait {
         let (t, c) = (self.period, self.cost);
         // e normalised with e^H M e = 1 where M is the k-th cost matrix: for A = 0 the
@@ -456,11 +462,12 @@ impl GaitProblem {
             phases,
             steps: phase_steps,
             sums,
-        } = amplitudes_moduli_phases(&eigen.vector, alpha);
+        } = amplitudes_moduli_phases(&eigen.vector, alpha, dispatch);
         let ipd = ipd_fit_amplitudes_with(
             &amplitudes,
             &moduli,
             regression_from_sums(moduli.len(), sums),
+            dispatch,
         );
         OptimalGait {
             eigen,
@@ -480,6 +487,7 @@ impl GaitProblem {
     /// the eigenvalue after them (`band_next`), so `(λ_k − λ_{k+1})/λ_1` is the gap after the band.
     pub fn band(&self, k: usize, solver: Solver) -> Result<Band, OptimError> {
         self.validate()?;
+        let dispatch = Dispatch::current()?;
         if self.a != CostMatrix::Zero {
             return Err(OptimError::InvalidParameter {
                 name: "band",
@@ -553,7 +561,7 @@ impl GaitProblem {
                 };
                 let lm = lambda * (self.period / TAU).powi(2);
                 let d = TAU * lm * self.cost / self.period;
-                self.gait_from(eigen, 1, lm, false, vec![(1, d)])
+                self.gait_from(eigen, 1, lm, false, vec![(1, d)], dispatch)
             })
             .collect();
         Ok(Band {
@@ -646,9 +654,9 @@ struct GaitArrays {
 /// ([`RegressionLanes`], in its order), in one pass over the segments instead of five (at
 /// N = 10⁶ the passes are bound by memory; ~10 % of a solve), block by block into the vectors'
 /// spare capacity (the steps and sums read each block back while it is in cache);
-/// compiled for AVX-512 or AVX2 when the CPU has them, with the same operations, hence the same
-/// bits, on every path (unit test).
-fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> GaitArrays {
+/// compiled for AVX-512 or AVX2 as `d` selects ([`crate::kernel`]), with the same operations,
+/// hence the same bits, on every path (unit test).
+fn amplitudes_moduli_phases(e: &[c64], alpha: f64, d: Dispatch) -> GaitArrays {
     /// Segments per block (a multiple of the regression's lanes): the block's moduli and
     /// phases stay in L1 for its steps and sums.
     const BLOCK: usize = 512;
@@ -741,12 +749,12 @@ fn amplitudes_moduli_phases(e: &[c64], alpha: f64) -> GaitArrays {
         fn avx2(e: &[c64], alpha: f64) -> GaitArrays {
             run(e, alpha)
         }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
+        if d.avx512() {
+            // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F (`kernel`).
             return unsafe { wide(e, alpha) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
+        if d.avx2() {
+            // SAFETY: the AVX2 kernel is chosen only where the CPU has AVX2 (`kernel`).
             return unsafe { avx2(e, alpha) };
         }
     }
@@ -774,10 +782,13 @@ pub fn ipd_fit(moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
 /// `u = conj(a_1)/|a_1|` (so `a_n u = ρ_n e^{iϑ_n}`) and `E_n = e^{i(nϑ* + ϑ₀)}` from two
 /// tables of `⌈√(N+1)⌉` phasors, `E_n = e^{iϑ₀} e^{i⌊n/B⌋Bϑ*} e^{i(n mod B)ϑ*}` (each table
 /// entry one `sin_cos` of an argument rounded once, as `nϑ* + ϑ₀` is in [`ipd_fit`]; the
-/// products add a few ulps).
+/// products add a few ulps). The loop runs the kernel in effect on this thread
+/// ([`crate::kernel`]; the same bits on every kernel), auto if `PERISTALSIS_KERNEL` is invalid
+/// (which the solvers report).
 pub fn ipd_fit_amplitudes(amplitudes: &[c64], moduli: &[f64], phase_steps: &[f64]) -> IpdFit {
     let (rho, step, theta0, _) = ipd_regression(moduli, phase_steps, false);
-    ipd_fit_amplitudes_with(amplitudes, moduli, (rho, step, theta0))
+    let d = Dispatch::current().unwrap_or_else(|_| Dispatch::auto());
+    ipd_fit_amplitudes_with(amplitudes, moduli, (rho, step, theta0), d)
 }
 
 /// [`ipd_fit_amplitudes`] given its regression `(ρ̄, ϑ*, ϑ₀)`.
@@ -785,6 +796,7 @@ fn ipd_fit_amplitudes_with(
     amplitudes: &[c64],
     moduli: &[f64],
     (rho, step, theta0): (f64, f64, f64),
+    d: Dispatch,
 ) -> IpdFit {
     let n = moduli.len();
     let b = ((n + 1) as f64).sqrt().ceil() as usize;
@@ -808,19 +820,20 @@ fn ipd_fit_amplitudes_with(
         rho,
         step,
         theta0,
-        relative_errors(amplitudes, moduli, u, (&lo, &hi, b)),
+        relative_errors(amplitudes, moduli, u, (&lo, &hi, b), d),
     )
 }
 
 /// The relative errors `|a_n u − E_n|/ρ_n` of [`ipd_fit_amplitudes`] (`E_n = hi[m]·lo[l]`,
 /// `n + 1 = m b + l`), block by block, so that no index is divided (an integer division per
 /// segment cost ~7 % of a solve at N = 10⁶), into an uninitialised buffer; compiled for
-/// AVX-512 or AVX2 when the CPU has them (the same IEEE operations, the same bits: unit test).
+/// AVX-512 or AVX2 as `d` selects (the same IEEE operations, the same bits: unit test).
 fn relative_errors(
     amplitudes: &[c64],
     moduli: &[f64],
     u: c64,
     tables: (&[c64], &[c64], usize),
+    d: Dispatch,
 ) -> Vec<f64> {
     #[inline(always)]
     fn run(
@@ -866,12 +879,12 @@ fn relative_errors(
         fn avx2(a: &[c64], m: &[f64], u: c64, t: (&[c64], &[c64], usize)) -> Vec<f64> {
             run(a, m, u, t)
         }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
+        if d.avx512() {
+            // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F (`kernel`).
             return unsafe { wide(amplitudes, moduli, u, tables) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
+        if d.avx2() {
+            // SAFETY: the AVX2 kernel is chosen only where the CPU has AVX2 (`kernel`).
             return unsafe { avx2(amplitudes, moduli, u, tables) };
         }
     }
@@ -1106,13 +1119,28 @@ mod tests {
         eprintln!("branchless atan2: worst {worst} ulps");
     }
 
+    /// Auto and every kernel the CPU runs ([`crate::kernel`]).
+    fn dispatches() -> Vec<Dispatch> {
+        let mut d = vec![Dispatch::auto()];
+        d.extend(
+            crate::Kernel::supported()
+                .into_iter()
+                .map(|k| Dispatch::forced(k, "test").unwrap()),
+        );
+        d
+    }
+
     /// The dispatched, blocked phase loop gives the bits of the baseline formulas, the steps
     /// and the regression's sums included, at lengths around its block size (512) and the
-    /// lanes (8): one segment, within a block, on a block boundary and past it.
+    /// lanes (8): one segment, within a block, on a block boundary and past it; with auto and
+    /// every kernel the CPU runs.
     #[test]
     fn phases_are_the_same_bits_on_every_path() {
         let alpha = 0.73;
-        for n in [1usize, 2, 7, 8, 9, 511, 512, 513, 1037, 1536, 1537, 1545] {
+        for (n, d) in [1usize, 2, 7, 8, 9, 511, 512, 513, 1037, 1536, 1537, 1545]
+            .into_iter()
+            .flat_map(|n| dispatches().into_iter().map(move |d| (n, d)))
+        {
             let e: Vec<c64> = (0..n)
                 .map(|j| c64::from_polar(1.0 + 0.1 * (j as f64).sin(), 0.37 * j as f64))
                 .collect();
@@ -1122,7 +1150,7 @@ mod tests {
                 phases: phase,
                 steps,
                 sums,
-            } = amplitudes_moduli_phases(&e, alpha);
+            } = amplitudes_moduli_phases(&e, alpha, d);
             // the pass's regression sums are those of the separate function, to the bit
             let want = regression_sums(&modulus, &steps);
             assert_eq!(
@@ -1158,14 +1186,20 @@ mod tests {
                 );
             }
         }
-        assert_eq!(amplitudes_moduli_phases(&[], alpha).amplitudes.len(), 0);
+        for d in dispatches() {
+            assert_eq!(amplitudes_moduli_phases(&[], alpha, d).amplitudes.len(), 0);
+        }
     }
 
     /// The dispatched relative errors give the bits of the formula `|a_n u − hi[m] lo[l]|/ρ_n`
-    /// (`n + 1 = m b + l`) evaluated here segment by segment with its own divisions.
+    /// (`n + 1 = m b + l`) evaluated here segment by segment with its own divisions, with auto
+    /// and every kernel the CPU runs.
     #[test]
     fn relative_errors_are_the_same_bits_on_every_path() {
-        for n in [1usize, 2, 3, 15, 16, 17, 1000, 4097] {
+        for (n, d) in [1usize, 2, 3, 15, 16, 17, 1000, 4097]
+            .into_iter()
+            .flat_map(|n| dispatches().into_iter().map(move |d| (n, d)))
+        {
             let b = ((n + 1) as f64).sqrt().ceil() as usize;
             let a: Vec<c64> = (0..n)
                 .map(|j| c64::from_polar(1.0 + 0.3 * (j as f64).cos(), 0.41 * j as f64))
@@ -1178,7 +1212,7 @@ mod tests {
                 .map(|m| c64::from_polar(1.1, 0.4 * (m * b) as f64 + 0.2))
                 .collect();
             let u = c64::from_polar(1.0, -0.3);
-            let got = relative_errors(&a, &rho, u, (&lo, &hi, b));
+            let got = relative_errors(&a, &rho, u, (&lo, &hi, b), d);
             assert_eq!(got.len(), n);
             assert_eq!(
                 lane_max(&got).to_bits(),

@@ -9,12 +9,15 @@
 //! ([`periodic`]) and the O(N log N) structured solver of the finite crawler — circulant part
 //! plus rank-2 edge correction, eigenvalues counted by inertia ([`structured`]), and the nonlinear
 //! problem (29) at large deformations and under load, over gaits of K harmonics per segment
-//! ([`nonlinear`]). It uses the dynamics crate for `v(ε)` and the weights, and knows nothing
-//! of files or the terminal.
+//! ([`nonlinear`]). The vectorised loops and FFTs run one of several kernels (portable, AVX2,
+//! AVX-512), the best the CPU has unless one is forced ([`kernel`], `PERISTALSIS_KERNEL`). It
+//! uses the dynamics crate for `v(ε)` and the weights, and knows nothing of files or the
+//! terminal (the environment variable is read once, like a build setting).
 
 pub mod eigen;
 pub mod fang;
 pub mod gait;
+pub mod kernel;
 pub mod matrices;
 pub mod nonlinear;
 pub mod periodic;
@@ -26,6 +29,7 @@ pub use gait::{
     AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit,
     ipd_fit_amplitudes, wrap_angle,
 };
+pub use kernel::{KERNEL_ENV, Kernel, with_kernel};
 pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
 pub use nonlinear::{
     Evaluation, HarmonicGait, NonlinearOptimum, NonlinearProblem, SolveOptions, StartReport,
@@ -86,6 +90,21 @@ pub enum OptimError {
         reached: f64,
         detail: &'static str,
     },
+    /// A kernel was forced ([`kernel`]) that this CPU cannot run.
+    #[error(
+        "{by} forces the {kernel} kernel, which this CPU cannot run (it needs {needs}); kernels this CPU runs: auto, {available}"
+    )]
+    UnsupportedKernel {
+        kernel: Kernel,
+        by: &'static str,
+        needs: &'static str,
+        available: String,
+    },
+    /// [`KERNEL_ENV`] names no kernel.
+    #[error(
+        "PERISTALSIS_KERNEL = {given:?} is not a kernel: allowed are auto, portable, avx2, avx512"
+    )]
+    UnknownKernel { given: String },
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
     #[error(transparent)]

@@ -23,16 +23,17 @@
 //! check the unimodality claim and this relation against the FFT eigenvalues.
 
 use crate::OptimError;
+use crate::kernel::{Dispatch, FftKind, Planner};
 use crate::matrices::{g_entries, g_matrix, v_entries, v_matrix};
 use faer::Mat;
 use peristalsis_friction::PModel;
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 use std::cell::RefCell;
 use std::f64::consts::TAU;
 
 thread_local! {
-    static PLANNER: RefCell<FftPlanner<f64>> = RefCell::new(FftPlanner::new());
+    /// One planner per kind ([`FftKind`]: auto, scalar, AVX), made when first used.
+    static PLANNERS: RefCell<[Option<Planner>; 3]> = const { RefCell::new([None, None, None]) };
 }
 
 /// `J_per` of eq. (41): `(1/L)` on the diagonal, `−1/L` below it and in the top-right corner.
@@ -144,9 +145,20 @@ pub fn identity_row(n: usize, length: f64) -> Vec<f64> {
 /// `μ_k = i v̂_k / m̂_k` for the circulant first rows `cv` (of `V_u*`) and `cm` (of the cost).
 pub fn mode_eigenvalues_for(cv: &[f64], cg: &[f64]) -> Result<Vec<f64>, OptimError> {
     let n = cv.len();
-    // Σ_j c_j e^{+2πijk/N} is the inverse transform (unnormalised); the planner is kept per
-    // thread, so a sweep over many N plans each length once (plans depend only on the length)
-    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n));
+    // Σ_j c_j e^{+2πijk/N} is the inverse transform (unnormalised); the planner (the FFT of
+    // the kernel in effect, `crate::kernel`) is kept per thread, so a sweep over many N plans
+    // each length once (plans depend only on the length and the planner)
+    let d = Dispatch::current()?;
+    let slot = match d.fft() {
+        FftKind::Auto => 0,
+        FftKind::Scalar => 1,
+        FftKind::Avx => 2,
+    };
+    let fft = PLANNERS.with_borrow_mut(|p| {
+        p[slot]
+            .get_or_insert_with(|| Planner::new(d))
+            .plan_inverse(n)
+    });
     let mut bv: Vec<Complex<f64>> = cv.iter().map(|&x| Complex::new(x, 0.0)).collect();
     let mut bg: Vec<Complex<f64>> = cg.iter().map(|&x| Complex::new(x, 0.0)).collect();
     fft.process(&mut bv);

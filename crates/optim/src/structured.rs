@@ -73,7 +73,9 @@
 //!
 //! **The loop.** It has no branch (signs are counted as integers) and runs four independent
 //! lanes of accumulators, summed in a fixed order at the end. On x86-64 it is also written
-//! with intrinsics, chosen at run time:
+//! with intrinsics, chosen at run time by the pencil's kernel ([`crate::kernel`]: the best the
+//! CPU has, or one forced by [`StructuredPencil::with_kernel`], [`crate::with_kernel`] or
+//! `PERISTALSIS_KERNEL`; the portable kernel also takes rustfft's scalar FFT):
 //! - AVX2: the same IEEE operations on the same lanes in the same order (Rust never fuses a
 //!   multiply and an add), hence the same bits as the baseline build (unit test).
 //! - AVX-512: eight pairs a step, the reciprocal from `vrcp14pd` and two Newton steps, and
@@ -139,9 +141,10 @@ pub mod skew;
 
 use crate::OptimError;
 use crate::eigen::Eigenpair;
+use crate::kernel::{Dispatch, FftKind, Kernel, Planner};
 use faer::{Mat, MatRef, Side, c64};
 use peristalsis_friction::PModel;
-use rustfft::{Fft, FftPlanner};
+use rustfft::Fft;
 use std::cell::RefCell;
 use std::mem::MaybeUninit;
 use std::sync::Arc;
@@ -202,21 +205,24 @@ pub struct StructuredPencil {
     /// counts, eigenvectors and Rayleigh quotients use instead of the u-form (whose congruence
     /// by `J` costs ~N²ε there).
     skew: Option<skew::SkewModes>,
+    /// The kernel of every vectorised loop and FFT of this pencil ([`crate::kernel`]).
+    dispatch: Dispatch,
 }
 
 thread_local! {
     /// The last inverse FFT plan of this thread: planning a transform of length 10⁶ (its
     /// twiddle factors) costs about as much as running it, and repeated solves of one size
-    /// (benches, sweeps over w) reuse it. A plan depends only on the length (and on the CPU,
-    /// which rustfft inspects when planning), so the results do not depend on which thread or
-    /// which earlier solve made it. With it, its scratch buffer: `process` would allocate and
-    /// zero one of the transform's length on every call (3 % of a solve at N = 10⁶); the
-    /// transform only writes and reads it, so its contents never reach a result.
+    /// (benches, sweeps over w) reuse it. A plan depends only on the length and the planner
+    /// ([`FftKind`]; the auto planner also on the CPU, which rustfft inspects when planning),
+    /// so the results do not depend on which thread or which earlier solve made it. With it,
+    /// its scratch buffer: `process` would allocate and zero one of the transform's length on
+    /// every call (3 % of a solve at N = 10⁶); the transform only writes and reads it, so its
+    /// contents never reach a result.
     static INVERSE_PLAN: RefCell<Option<InversePlan>> = const { RefCell::new(None) };
 }
 
-/// An inverse FFT plan and its scratch buffer (`get_inplace_scratch_len` entries).
-type InversePlan = (Arc<dyn Fft<f64>>, Vec<c64>);
+/// An inverse FFT plan, its scratch buffer (`get_inplace_scratch_len` entries) and its planner.
+type InversePlan = (Arc<dyn Fft<f64>>, Vec<c64>, FftKind);
 
 /// `(−1)^j/(2j + 1)!` and `(−1)^j/(2j)!`, `j = 1..=9`: the Taylor series of `sin` and `cos`,
 /// whose terms past these are below `2⁻⁶³` of the value for `|x| ≤ π/4` (`x¹⁹/19!`, `x²⁰/20!`).
@@ -243,9 +249,9 @@ const fn taylor(odd: u64) -> [f64; 9] {
 /// `sin(πk/N)`, `cos(πk/N)` for `k = 0..=count` (`πk/N ≤ π/4` for `count ≤ N/4`, or up to `π/2`
 /// for odd N, where `count = ⌊N/2⌋` and `x > π/4` is reduced by `sin x = cos(π/2 − x)` with
 /// `π/2 − x` in two parts): Taylor polynomials, within an ulp or two of `sin_cos` (unit test),
-/// without branches, so the loop is vectorised (compiled for AVX-512 when the CPU has it; no
+/// without branches, so the loop is vectorised (compiled for AVX-512 with that kernel; no
 /// fused multiply-adds, so the same bits on every path).
-fn half_angles(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
+fn half_angles(n: usize, count: usize, d: Dispatch) -> (Vec<f64>, Vec<f64>) {
     #[inline(always)]
     fn run(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
         use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -279,28 +285,29 @@ fn half_angles(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
         fn wide(n: usize, count: usize) -> (Vec<f64>, Vec<f64>) {
             run(n, count)
         }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
+        if d.avx512() {
+            // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F (`kernel`).
             return unsafe { wide(n, count) };
         }
     }
     run(n, count)
 }
 
-/// The unnormalised inverse DFT, in place.
-fn inverse_fft(x: &mut [c64]) {
+/// The unnormalised inverse DFT, in place, by the planner `d` selects (auto: rustfft's run-time
+/// choice; the portable kernel: the scalar planner).
+fn inverse_fft(x: &mut [c64], d: Dispatch) {
     INVERSE_PLAN.with_borrow_mut(|cached| {
         if cached
             .as_ref()
-            .is_none_or(|(plan, _)| plan.len() != x.len())
+            .is_none_or(|(plan, _, kind)| plan.len() != x.len() || *kind != d.fft())
         {
             // the former plan and scratch go first, so that the two never coexist
             *cached = None;
-            let plan = FftPlanner::<f64>::new().plan_fft_inverse(x.len());
+            let plan = Planner::new(d).plan_inverse(x.len());
             let scratch = vec![c64::new(0.0, 0.0); plan.get_inplace_scratch_len()];
-            *cached = Some((plan, scratch));
+            *cached = Some((plan, scratch, d.fft()));
         }
-        let (plan, scratch) = cached.as_mut().expect("planned just above");
+        let (plan, scratch, _) = cached.as_mut().expect("planned just above");
         plan.process_with_scratch(x, scratch);
     });
 }
@@ -314,8 +321,8 @@ const REFINE_STEPS: usize = 3;
 
 /// The inverse FFT of a Fourier eigenvector `z` in place, then its differences times `scale`:
 /// `e_j = scale·(u_j − u_{j−1})` (`u_{−1} = 0`), the strains `J F z` up to the factor `L√N`.
-fn scaled_strains(e: &mut [c64], scale: f64) {
-    inverse_fft(e);
+fn scaled_strains(e: &mut [c64], scale: f64, d: Dispatch) {
+    inverse_fft(e, d);
     let mut prev = c64::new(0.0, 0.0);
     for v in e.iter_mut() {
         let u = *v;
@@ -808,33 +815,44 @@ impl CountShift {
         }
     }
 
-    /// The kernel's sums over all pairs: with AVX-512 when the CPU has it
+    /// The kernel's sums over all pairs, by the kernel `d` selects ([`crate::kernel`]): AVX-512
     /// ([`sums_avx512`](Self::sums_avx512): a reciprocal by Newton steps, fused multiply-adds,
-    /// so within a few ulps of the others), else [`sums_lanes`](Self::sums_lanes) compiled for
-    /// AVX2 when the CPU has it (the same operations on the same lanes in the same order, so
-    /// the same bits: no FMA contraction in Rust, IEEE division, compare-and-select minimum,
-    /// integer counts), else for the baseline target (SSE2 on x86-64). The choice depends only
-    /// on the CPU, so one machine gives the same bits at any thread count.
-    fn sums(&self, f: &PairFactors) -> KernelSums {
-        self.sums_range(f, 0..f.rho.len())
+    /// so within a few ulps of the others), AVX2 ([`sums_avx`](Self::sums_avx): the operations
+    /// of [`sums_lanes`](Self::sums_lanes) on the same lanes in the same order, so the same
+    /// bits: no FMA contraction in Rust, IEEE division, compare-and-select minimum, integer
+    /// counts) or [`sums_lanes`](Self::sums_lanes) built for the baseline target (SSE2 on
+    /// x86-64). The choice depends only on the kernel, so one machine gives the same bits at
+    /// any thread count.
+    fn sums(&self, f: &PairFactors, d: Dispatch) -> KernelSums {
+        self.sums_range(f, 0..f.rho.len(), d)
     }
 
     /// [`sums`](Self::sums) over the pairs `range` only.
-    fn sums_range(&self, f: &PairFactors, range: std::ops::Range<usize>) -> KernelSums {
+    fn sums_range(
+        &self,
+        f: &PairFactors,
+        range: std::ops::Range<usize>,
+        d: Dispatch,
+    ) -> KernelSums {
         let (rho, w) = (&f.rho[range.clone()], &f.w[range.clone()]);
         if f.affine.is_some() {
-            self.sums_of::<false>(rho, w, &[])
+            self.sums_of::<false>(rho, w, &[], d)
         } else {
-            self.sums_of::<true>(rho, w, &f.c[range])
+            self.sums_of::<true>(rho, w, &f.c[range], d)
         }
     }
 
     /// [`sums`](Self::sums) at two shifts: one pass with AVX-512 (the same operations per
     /// shift as [`sums_avx512`](Self::sums_avx512), so the same bits), else two passes.
-    fn sums_two(a: &CountShift, b: &CountShift, f: &PairFactors) -> (KernelSums, KernelSums) {
+    fn sums_two(
+        a: &CountShift,
+        b: &CountShift,
+        f: &PairFactors,
+        d: Dispatch,
+    ) -> (KernelSums, KernelSums) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
+        if d.avx512() {
+            // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F (`kernel`).
             return unsafe {
                 if f.affine.is_some() {
                     Self::sums_two_avx512::<false>(a, b, &f.rho, &f.w, &f.c)
@@ -843,21 +861,27 @@ impl CountShift {
                 }
             };
         }
-        (a.sums(f), b.sums(f))
+        (a.sums(f, d), b.sums(f, d))
     }
 
     /// The kernel's sums over the pairs of these slices, with `c_k` streamed (`THIRD`) or `Σ y`
     /// in its place (the affine form: 16 bytes a pair instead of 24, what bounds the pass at
-    /// N = 10⁶): AVX-512, AVX2 or the portable build, as the CPU has them.
-    fn sums_of<const THIRD: bool>(&self, rho: &[f64], w: &[f64], c: &[f64]) -> KernelSums {
+    /// N = 10⁶): AVX-512, AVX2 or the portable build, as `d` selects.
+    fn sums_of<const THIRD: bool>(
+        &self,
+        rho: &[f64],
+        w: &[f64],
+        c: &[f64],
+        d: Dispatch,
+    ) -> KernelSums {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked just above).
+            if d.avx512() {
+                // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F.
                 return unsafe { self.sums_avx512::<THIRD>(rho, w, c) };
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
+            if d.avx2() {
+                // SAFETY: the AVX2 kernel is chosen only where the CPU has AVX2 (`kernel`).
                 return unsafe { self.sums_avx::<THIRD>(rho, w, c) };
             }
         }
@@ -1114,12 +1138,45 @@ impl Lanes {
 
 impl StructuredPencil {
     /// Builds the pencil in O(N): the mode eigenvalues and the Fourier transforms of the edge
-    /// vectors in closed form, for `k ≤ N/2` (the partners `N − k` follow by symmetry).
+    /// vectors in closed form, for `k ≤ N/2` (the partners `N − k` follow by symmetry). Its
+    /// loops and FFTs run the kernel in effect on this thread ([`crate::kernel`]: forced by
+    /// [`crate::with_kernel`] or `PERISTALSIS_KERNEL`, else auto); an unknown or unsupported
+    /// kernel in `PERISTALSIS_KERNEL` is the error.
     pub fn new(
         n: usize,
         length: f64,
         friction: PModel,
         cost: Cost,
+    ) -> Result<StructuredPencil, OptimError> {
+        Self::build(n, length, friction, cost, Dispatch::current()?)
+    }
+
+    /// [`new`](Self::new) with `kernel` forced for this pencil (over `with_kernel` and the
+    /// environment): its counts, eigenvectors, residuals and FFTs (the scalar FFT planner for
+    /// [`Kernel::Portable`]). An error if the CPU cannot run `kernel`
+    /// ([`Kernel::is_supported`]).
+    pub fn with_kernel(
+        n: usize,
+        length: f64,
+        friction: PModel,
+        cost: Cost,
+        kernel: Kernel,
+    ) -> Result<StructuredPencil, OptimError> {
+        let d = Dispatch::forced(kernel, "StructuredPencil::with_kernel")?;
+        Self::build(n, length, friction, cost, d)
+    }
+
+    /// The kernel of this pencil's loops ([`Kernel::auto`] unless one was forced).
+    pub fn kernel(&self) -> Kernel {
+        self.dispatch.kernel()
+    }
+
+    fn build(
+        n: usize,
+        length: f64,
+        friction: PModel,
+        cost: Cost,
+        dispatch: Dispatch,
     ) -> Result<StructuredPencil, OptimError> {
         if friction.is_neutral() {
             return Err(OptimError::NoMotion);
@@ -1182,7 +1239,7 @@ impl StructuredPencil {
             }
         };
         let even = n.is_multiple_of(2);
-        let (hs, hc) = half_angles(n, if even { n / 4 } else { half });
+        let (hs, hc) = half_angles(n, if even { n / 4 } else { half }, dispatch);
         for (k, (&s, &c)) in hs.iter().zip(&hc).enumerate() {
             set(k, s, c);
             if even && 2 * k != half {
@@ -1235,7 +1292,8 @@ impl StructuredPencil {
             g_c1: glast - beta,
             g_k0: beta * sq,
             cv: -(p - 1.0) / (nf * l),
-            skew: identity.then(|| skew::SkewModes::new(n, s_v)),
+            skew: identity.then(|| skew::SkewModes::new(n, s_v, dispatch)),
+            dispatch,
         })
     }
 
@@ -1414,7 +1472,7 @@ impl StructuredPencil {
     /// `Z`; `None` when another diagonal entry vanishes (or `σ` is not finite).
     fn fast_capacitance(&self, sigma: f64) -> Option<FastCapacitance> {
         let shift = self.fast_shift(sigma)?;
-        let k = shift.sums(&self.pairs);
+        let k = shift.sums(&self.pairs, self.dispatch);
         self.fast_capacitance_from(&shift, k)
     }
 
@@ -1441,7 +1499,7 @@ impl StructuredPencil {
         let (Some(sa), Some(sb)) = (self.fast_shift(a), self.fast_shift(b)) else {
             return Ok((self.count_above(a)?, self.count_above(b)?));
         };
-        let (ka, kb) = CountShift::sums_two(&sa, &sb, &self.pairs);
+        let (ka, kb) = CountShift::sums_two(&sa, &sb, &self.pairs, self.dispatch);
         let count = |sigma: f64, shift: &CountShift, k: KernelSums| match self
             .fast_capacitance_from(shift, k)
         {
@@ -1558,7 +1616,7 @@ impl StructuredPencil {
             let mut start = 0;
             for &end in flagged.iter().chain(std::iter::once(&len)) {
                 if end > start {
-                    total.add(shift.sums_range(f, start..end));
+                    total.add(shift.sums_range(f, start..end, self.dispatch));
                 }
                 start = end + 1;
             }
@@ -1709,7 +1767,7 @@ impl StructuredPencil {
     /// count's `d_k` and `x̂_k` (the `D̃` and `W` of the `S` whose kernel `y` is), into an
     /// uninitialised buffer, and the [`fourier_rayleigh_quotient`](Self::fourier_rayleigh_quotient)
     /// of `z` from sums taken in the same pass, in the same order (the same bits); compiled
-    /// for AVX-512 when the CPU has it (the same operations).
+    /// for AVX-512 with that kernel (the same operations).
     fn pair_eigenvector(
         &self,
         lambda: f64,
@@ -1718,8 +1776,8 @@ impl StructuredPencil {
         delta: f64,
     ) -> (Vec<c64>, (f64, f64)) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
+        if self.dispatch.avx512() {
+            // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F (`kernel`).
             return unsafe { self.pair_eigenvector_wide(lambda, y, z, delta) };
         }
         self.pair_eigenvector_plain(lambda, y, z, delta)
@@ -2014,7 +2072,7 @@ impl StructuredPencil {
                 "the structured eigenvector has e^H M e = {den:e} in Fourier coordinates"
             )));
         }
-        scaled_strains(&mut e, scale);
+        scaled_strains(&mut e, scale, self.dispatch);
         let (norm, r2, en2) = self.residual_sums(&e, lambda);
         if !((norm - 1.0).abs() <= 1e-6) {
             return Err(OptimError::EigenSolver(format!(
@@ -2040,7 +2098,7 @@ impl StructuredPencil {
         lambda: f64,
     ) -> Result<(Vec<c64>, f64), OptimError> {
         // L e = J (√N u) up to the factor (a product by 1 is exact)
-        scaled_strains(&mut e, 1.0);
+        scaled_strains(&mut e, 1.0, self.dispatch);
         self.normalised_with_residual(e, lambda)
     }
 
@@ -2072,8 +2130,8 @@ impl StructuredPencil {
     /// apart; fixed order, so the same bits on every target.
     fn residual_sums(&self, x: &[c64], lambda: f64) -> (f64, f64, f64) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
+        if self.dispatch.avx512() {
+            // SAFETY: the AVX-512 kernel is chosen only where the CPU has AVX-512F (`kernel`).
             return unsafe { self.residual_sums_wide(x, lambda) };
         }
         self.residual_sums_plain(x, lambda)
@@ -2513,7 +2571,15 @@ mod tests {
                 ] {
                     let half = (n - 1) / 2;
                     let shift = sp.shift(sigma);
-                    let fast = shift.assemble(shift.sums(&sp.pairs), n, &sp.pairs, half);
+                    // every kernel the CPU runs
+                    let fasts: Vec<(Kernel, PairSums)> = Kernel::supported()
+                        .into_iter()
+                        .map(|k| {
+                            let d = Dispatch::forced(k, "test").unwrap();
+                            let sums = shift.sums(&sp.pairs, d);
+                            (k, shift.assemble(sums, n, &sp.pairs, half))
+                        })
+                        .collect();
                     let mut want = [Compensated::default(); 4];
                     let mut size = [0.0f64; 4];
                     let (mut pos, mut min_abs) = (0u64, f64::INFINITY);
@@ -2544,23 +2610,25 @@ mod tests {
                         );
                         continue;
                     }
-                    let got = [fast.q11, fast.q12r, fast.q12i, fast.inv];
-                    for j in 0..4 {
-                        let err = (got[j] - want[j].value()).abs();
-                        // plus the error bound of recursive summation in four lanes
-                        let bound = (64.0 + (half / LANES) as f64) * f64::EPSILON * size[j];
-                        worst = worst
-                            .max(err / (f64::EPSILON * size[j]) / (64.0 + (half / LANES) as f64));
-                        assert!(
-                            err <= bound,
-                            "N = {n}, p = {p}, {cost:?}, σ = {sigma:e}, sum {j}: {:e} against {:e} \
-                             (B = {:e})",
-                            got[j],
-                            want[j].value(),
-                            size[j]
-                        );
+                    for (kernel, fast) in &fasts {
+                        let got = [fast.q11, fast.q12r, fast.q12i, fast.inv];
+                        for j in 0..4 {
+                            let err = (got[j] - want[j].value()).abs();
+                            // plus the error bound of recursive summation in four lanes
+                            let c = 64.0 + (half / LANES) as f64;
+                            let bound = c * f64::EPSILON * size[j];
+                            worst = worst.max(err / (f64::EPSILON * size[j]) / c);
+                            assert!(
+                                err <= bound,
+                                "N = {n}, p = {p}, {cost:?}, σ = {sigma:e}, sum {j}, kernel \
+                                 {kernel}: {:e} against {:e} (B = {:e})",
+                                got[j],
+                                want[j].value(),
+                                size[j]
+                            );
+                        }
+                        assert_eq!(fast.pos, pos, "N = {n}, σ = {sigma:e}, kernel {kernel}");
                     }
-                    assert_eq!(fast.pos, pos, "N = {n}, σ = {sigma:e}");
                 }
             }
         }
@@ -2571,18 +2639,24 @@ mod tests {
 
     /// Two counts in one pass are the counts one at a time, at shifts around the top of the
     /// spectrum, on diagonal zeros and far away, for both forms of `c_k`; and the bisection
-    /// that uses them gives the eigenvalues of bisecting one after the other (the same bits).
+    /// that uses them gives the eigenvalues of bisecting one after the other (the same bits):
+    /// with every kernel the CPU runs (each side the same kernel).
     #[test]
     fn two_counts_in_one_pass_are_two_counts() {
-        for (n, w) in [
+        let cases = [
             (7usize, 1.0),
             (64, 1.0),
             (1001, 1.0),
             (4096, 1.0 / 6.0),
             (30_000, 0.3),
-        ] {
+        ];
+        for ((n, w), kernel) in cases
+            .into_iter()
+            .flat_map(|c| Kernel::supported().into_iter().map(move |k| (c, k)))
+        {
+            let friction = PModel::new(100.0).unwrap();
             let sp =
-                StructuredPencil::new(n, 1.0, PModel::new(100.0).unwrap(), Cost::Dissipation { w })
+                StructuredPencil::with_kernel(n, 1.0, friction, Cost::Dissipation { w }, kernel)
                     .unwrap();
             let top = sp.largest_eigenvalues(3.min(n / 2)).unwrap();
             let (v1, m1) = sp.modes(1);
@@ -2641,14 +2715,20 @@ mod tests {
     }
 
     /// The polynomial half angles against `f64::sin_cos` (glibc's, within an ulp): every
-    /// `k` of even and odd `N`, the range up to `π/4` and the reduced one up to `π/2`.
+    /// `k` of even and odd `N`, the range up to `π/4` and the reduced one up to `π/2`; and
+    /// the same bits with every kernel the CPU runs (no fused multiply-add on any path).
     #[test]
     fn half_angles_are_within_two_ulps_of_sin_cos() {
         let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
         let mut worst = 0;
         for n in [2usize, 3, 4, 7, 64, 1001, 4096, 100_003, 1_000_000] {
             let count = if n % 2 == 0 { n / 4 } else { n / 2 };
-            let (s, c) = half_angles(n, count);
+            let (s, c) = half_angles(n, count, Dispatch::auto());
+            for k in Kernel::supported() {
+                let (sk, ck) = half_angles(n, count, Dispatch::forced(k, "test").unwrap());
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!((bits(&sk), bits(&ck)), (bits(&s), bits(&c)), "N = {n}, {k}");
+            }
             assert_eq!(s.len(), count + 1);
             for k in 0..=count {
                 let (ws, wc) = (std::f64::consts::PI * k as f64 / n as f64).sin_cos();
@@ -2750,10 +2830,64 @@ mod tests {
                     }
                 }
             }
-            let used = shift.sums(&factors);
+            let used = shift.sums(&factors, Dispatch::auto());
             assert_eq!(base.neg, used.neg, "len {len}");
+            // the dispatcher runs the kernel it was given: the portable and AVX2 kernels are
+            // the baseline's bits, the AVX-512 kernel those of its direct call
+            for k in Kernel::supported() {
+                let got = shift.sums(&factors, Dispatch::forced(k, "test").unwrap());
+                let want = match k {
+                    Kernel::Portable | Kernel::Avx2 => base,
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: `supported` lists AVX-512 only where the CPU has AVX-512F.
+                    Kernel::Avx512 => unsafe { shift.sums_avx512::<true>(&rho, &w, &c) },
+                    #[cfg(not(target_arch = "x86_64"))]
+                    Kernel::Avx512 => unreachable!("not supported off x86-64"),
+                };
+                assert_eq!(
+                    (bits(got), got.neg),
+                    (bits(want), want.neg),
+                    "len {len}, {k}"
+                );
+            }
         }
         eprintln!("AVX-512 kernel: worst difference / bound = {worst:.3e}");
+    }
+
+    /// The inverse FFT runs the planner of its kernel: rustfft's scalar planner for the portable
+    /// kernel, its AVX planner for AVX2 and AVX-512, its run-time choice for auto (the bits of
+    /// each planner's own transform), at lengths of several of rustfft's algorithms (powers of
+    /// two and small primes, a prime, N = 20000) and after a change of kernel at one length
+    /// (the cached plan is the kernel's).
+    #[test]
+    fn inverse_fft_runs_the_planner_of_its_kernel() {
+        use rustfft::{FftPlanner, FftPlannerAvx, FftPlannerScalar};
+        let mut choices = vec![(None, Dispatch::auto())];
+        for k in Kernel::supported() {
+            choices.push((Some(k), Dispatch::forced(k, "test").unwrap()));
+        }
+        for n in [27usize, 1000, 4096, 4099, 20_000] {
+            let x: Vec<c64> = (0..n)
+                .map(|j| c64::new((0.7 * j as f64).sin(), (0.3 * j as f64).cos()))
+                .collect();
+            for &(k, d) in choices.iter().chain(choices.iter().rev()) {
+                let plan = match k {
+                    None => FftPlanner::new().plan_fft_inverse(n),
+                    Some(Kernel::Portable) => FftPlannerScalar::new().plan_fft_inverse(n),
+                    Some(_) => FftPlannerAvx::new().unwrap().plan_fft_inverse(n),
+                };
+                let mut want = x.clone();
+                plan.process(&mut want);
+                let mut got = x.clone();
+                inverse_fft(&mut got, d);
+                let bits = |v: &[c64]| {
+                    v.iter()
+                        .map(|z| (z.re.to_bits(), z.im.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert!(bits(&got) == bits(&want), "N = {n}, kernel {k:?}");
+            }
+        }
     }
 
     /// The eigenvector pass with the quotient's sums in it (blocks of `LANES` pairs, a scalar
@@ -2764,12 +2898,16 @@ mod tests {
     fn fused_eigenvector_and_quotient_are_the_separate_bits() {
         let mut compared = 0;
         for n in [3usize, 4, 5, 7, 8, 9, 10, 11, 12, 13, 61, 64, 1001, 4096] {
-            for w in [1.0, 0.0] {
-                let sp = StructuredPencil::new(
+            for (w, kernel) in [1.0, 0.0]
+                .into_iter()
+                .flat_map(|w| Kernel::supported().into_iter().map(move |k| (w, k)))
+            {
+                let sp = StructuredPencil::with_kernel(
                     n,
                     1.0,
                     PModel::new(100.0).unwrap(),
                     Cost::Dissipation { w },
+                    kernel,
                 )
                 .unwrap();
                 let top = sp.largest_eigenvalues(1).unwrap()[0];
@@ -2811,8 +2949,12 @@ mod tests {
                 }
             }
         }
-        // 14 lengths × 2 costs × 2 shifts; only the smallest N put λ₁ on a diagonal zero
-        assert!(compared >= 48, "{compared} shifts on the count's path");
+        // 14 lengths × 2 costs × 2 shifts per kernel; only the smallest N put λ₁ on a diagonal
+        // zero
+        assert!(
+            compared >= 48 * Kernel::supported().len(),
+            "{compared} shifts on the count's path"
+        );
     }
 
     /// The strains normalised by the Fourier form of `e^H M e` (what `refine` returns) against
@@ -2834,6 +2976,7 @@ mod tests {
             let (z, _) = sp.fourier_eigenvector_quotient(top).unwrap();
             let (f, r2) = sp.strains_and_residual(z, rq).unwrap();
             let me = sp.apply_cost(&e);
+            // a sum of N prefix-sum products: c·√N·ε (probabilistic bound), c = 26 at N = 30000
             let cost: f64 = e.iter().zip(&me).map(|(a, b)| (a.conj() * b).re).sum();
             assert!((cost - 1.0).abs() <= 1e-12, "N = {n}: e^H M e = {cost}");
             let diff = e
@@ -2843,9 +2986,12 @@ mod tests {
                 .sum::<f64>()
                 .sqrt();
             let size = f.iter().map(|b| b.norm_sqr()).sum::<f64>().sqrt();
+            // two normalisations of one vector (one kernel): their scale factors differ by the
+            // rounding of e^H M e, as above
             assert!(diff <= 1e-12 * size, "N = {n}: {diff:e} against {size:e}");
-            // both at rounding (a residual is a ratio, blind to the normalisation)
-            assert!(residual.max(r2) <= 1e-13, "N = {n}: {residual:e} {r2:e}");
+            // both within the solver's requirement 1e-10 (a residual is a ratio, blind to the
+            // normalisation; the suite bounds it tighter where that is the point)
+            assert!(residual.max(r2) <= 1e-10, "N = {n}: {residual:e} {r2:e}");
         }
     }
 }

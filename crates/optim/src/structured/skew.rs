@@ -56,6 +56,7 @@
 
 use super::{CompensatedLanes, LANES, half_angles, inverse_fft, positive};
 use crate::OptimError;
+use crate::kernel::Dispatch;
 use faer::c64;
 
 /// The twisted Fourier modes of `iV` (module docs), stored as pairs `(k, N − 1 − k)`,
@@ -77,12 +78,14 @@ pub(super) struct SkewModes {
     /// `m = 0..=⌊N/2⌋`, the other angles by symmetry.
     tab_sin: Vec<f64>,
     tab_cos: Vec<f64>,
+    /// The kernel of the table's loop and of the FFT (the pencil's).
+    dispatch: Dispatch,
 }
 
 impl SkewModes {
-    pub(super) fn new(n: usize, s: f64) -> SkewModes {
+    pub(super) fn new(n: usize, s: f64, dispatch: Dispatch) -> SkewModes {
         let nf = n as f64;
-        let (tab_sin, tab_cos) = half_angles(2 * n, n / 2);
+        let (tab_sin, tab_cos) = half_angles(2 * n, n / 2, dispatch);
         let pairs = n / 2;
         let mut m = SkewModes {
             n,
@@ -94,6 +97,7 @@ impl SkewModes {
             rho_max: 0.0,
             tab_sin,
             tab_cos,
+            dispatch,
         };
         for k in 0..pairs {
             let (sh, ch) = m.angle(2 * k + 1);
@@ -312,7 +316,7 @@ impl SkewModes {
                 "the identity-cost eigenvector at λ = {lambda} is not finite (λ on a mode eigenvalue)"
             )));
         }
-        inverse_fft(&mut x);
+        inverse_fft(&mut x, self.dispatch);
         for (j, v) in x.iter_mut().enumerate() {
             let (sj, cj) = self.angle(2 * j);
             *v *= c64::new(cj, sj);
@@ -346,7 +350,7 @@ mod tests {
     fn closed_forms_match_their_definitions() {
         for n in [2usize, 3, 4, 7, 16, 61, 200] {
             let s = 0.37;
-            let m = SkewModes::new(n, s);
+            let m = SkewModes::new(n, s, Dispatch::auto());
             let nf = n as f64;
             let mut sum_a2 = 0.0;
             let mut sum_a2mu = 0.0;
@@ -380,7 +384,7 @@ mod tests {
     fn decomposition_rebuilds_iv() {
         for n in [2usize, 5, 12, 33] {
             let (v_entry, s) = v_with_scale(n, -0.8);
-            let m = SkewModes::new(n, s);
+            let m = SkewModes::new(n, s, Dispatch::auto());
             let nf = n as f64;
             let u = |j: usize, k: usize| {
                 let a = std::f64::consts::PI * ((2 * k + 1) * j) as f64 / nf;
@@ -430,7 +434,7 @@ mod tests {
         for n in [2usize, 3, 4, 9, 30, 61] {
             for s in [0.37, -0.8] {
                 let (v_entry, s) = v_with_scale(n, s);
-                let m = SkewModes::new(n, s);
+                let m = SkewModes::new(n, s, Dispatch::auto());
                 let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, v_entry(i, j)));
                 let ev = h.self_adjoint_eigenvalues(Side::Lower).unwrap();
                 let scale = ev.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
