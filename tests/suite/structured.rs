@@ -1,15 +1,73 @@
 //! The structured O(N log N) solver (issue 7) against dense linear algebra: its pieces (mode
 //! eigenvalues of the circulants, edge vectors) against the dense u-matrices, its eigenvalue
 //! counts against a dense eigensolve at many shifts (including shifts on a diagonal zero), and
-//! its top eigenpairs against the dense solver.
+//! its top eigenpairs against the dense solver, with every kernel the CPU runs.
+//!
+//! Tolerances come from stated error bounds, never from one CPU's last bits (the kernels and
+//! rustfft's planners round differently): the solver's accuracy requirement
+//! [`RESIDUAL_BOUND`], a-posteriori eigenvalue bounds from residuals ([`eigenvalue_bound`]),
+//! or rounding bounds `c·N·ε` whose constant is given where they are used.
 
 use faer::{Mat, Side, c64};
 use peristalsis_optim::matrices::{g_matrix, v_matrix};
 use peristalsis_optim::periodic::{j_finite, j_periodic};
 use peristalsis_optim::structured::ldl_inertia;
-use peristalsis_optim::{Cost, StructuredPencil, largest_eigenpair};
+use peristalsis_optim::{Cost, Kernel, StructuredPencil, largest_eigenpair, with_kernel};
 use peristalsis_suite::pmodel;
 use proptest::prelude::*;
+
+/// The accuracy the structured solver is built to, for every N, kernel and CPU: the relative
+/// residual `‖(iV − λM)e‖ / (‖V‖_F ‖e‖) ≤ 1e-10` of its eigenpairs. Rounding leaves 2e-16 to
+/// 2e-13 up to N = 8·10⁴ with the portable and AVX2 kernels (printed by
+/// `every_kernel_solves_the_representative_problems` and `near_pole_eigenpairs_are_refined`).
+const RESIDUAL_BOUND: f64 = 1e-10;
+
+/// A tenth of [`RESIDUAL_BOUND`], for the eigenpairs next to a mode eigenvalue (N = 20000,
+/// p = 100, L = 1, w = 1): the defect the refinement cures (a wrong count next to the pole,
+/// the first eigenvector's residual 3.8e-10) lies 38 times above it, rounding (≤ 1.8e-13 on
+/// the kernels measured) 50 times below.
+const NEAR_POLE_BOUND: f64 = RESIDUAL_BOUND / 10.0;
+
+/// An a-posteriori bound on `|λ − λ_j|` for the eigenvalue `λ_j` of `(iV, M)` nearest `lambda`,
+/// from the vector `e` (any normalisation) and `μ ≤ λ_min(M)` (`w` for `G = D(0) + wI`, whose
+/// `D(0)` is positive semidefinite; 1 for `I`). With `M = LLᴴ` the Hermitian `L⁻¹(iV)L⁻ᴴ`
+/// has, for `x = Lᴴe` and `r = iVe − λMe`, an eigenvalue within
+/// `δ = ‖L⁻¹r‖/‖x‖ ≤ ‖r‖/√(μ eᴴMe)` of `λ` (the residual bound for Hermitian matrices); when
+/// `lambda` is the Rayleigh quotient of `e` and `gap` a lower bound on its distance to every
+/// other eigenvalue, within `δ²/gap` (Kato–Temple). `‖r‖` is the O(N) residual sweep's plus
+/// a bound on that sweep's rounding, `8√N·ε(‖Ve‖ + |λ|‖Me‖)` (its prefix sums and products:
+/// the probabilistic bound `√N·ε` of a sum of N terms, Higham & Mary 2019, with a constant 8
+/// for the two products and the difference); `16ε|λ|` covers the rounding of `λ` itself (the
+/// Rayleigh quotient's compensated sums).
+fn eigenvalue_bound(
+    sp: &StructuredPencil,
+    lambda: f64,
+    e: &[c64],
+    mu: f64,
+    gap: Option<f64>,
+) -> f64 {
+    let norm = |x: &[c64]| x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+    let (ve, me) = (sp.apply_v(e), sp.apply_cost(e));
+    let ehme: f64 = e.iter().zip(&me).map(|(a, b)| (a.conj() * b).re).sum();
+    let en = norm(e);
+    let rounding =
+        8.0 * (e.len() as f64).sqrt() * f64::EPSILON * (norm(&ve) + lambda.abs() * norm(&me));
+    let r = sp.residual(lambda, e) * sp.v_frobenius() * en + rounding;
+    let delta = r / (mu * ehme).sqrt();
+    let q = match gap {
+        Some(g) if g > 0.0 => delta.min(delta * delta / g),
+        _ => delta,
+    };
+    q + 16.0 * f64::EPSILON * lambda.abs()
+}
+
+/// `μ ≤ λ_min(M)` of [`eigenvalue_bound`].
+fn cost_floor(cost: Cost) -> f64 {
+    match cost {
+        Cost::Dissipation { w } => w,
+        Cost::Identity => 1.0,
+    }
+}
 
 fn cost_matrix(n: usize, l: f64, cost: Cost) -> Mat<f64> {
     match cost {
@@ -62,7 +120,11 @@ fn pieces_match_the_dense_u_matrices() {
             let scale_v = entry_max(&v) / (l * l);
             let scale_m = entry_max(&m) / (l * l);
             let (dv, dm) = sp.mode_eigenvalues();
-            // f_k^H C f_k / N for the dense circulants, all k at once: diag(F^H C F)
+            // Bounds of this test: the closed forms are the same bits on every kernel, the dense
+            // references are sums of N (or N²) products of entries ≤ scale, so their rounding is
+            // ≤ N·ε·scale per sum (Higham, Accuracy and Stability, §3.1); 1e-12·N·scale (and
+            // 1e-12·scale for the few-term entries of JᵀVJ) leave a factor ≥ 15 over that at
+            // N ≤ 300. f_k^H C f_k / N for the dense circulants, all k at once: diag(F^H C F)
             let f = Mat::<c64>::from_fn(n, n, |i, k| {
                 c64::from_polar(1.0, std::f64::consts::TAU * ((i * k) % n) as f64 / n as f64)
             });
@@ -144,6 +206,8 @@ fn pieces_match_the_dense_u_matrices() {
                     "N={n} Mx[{i}]"
                 );
             }
+            // a plain sum of N² positive terms (the same bits on every CPU): its rounding is
+            // ≤ N·ε relative by the probabilistic bound (Higham & Mary 2019), 6.7e-14 at N = 300
             let vf: f64 = (0..n)
                 .flat_map(|i| (0..n).map(move |j| (i, j)))
                 .map(|(i, j)| v[(i, j)].powi(2))
@@ -171,7 +235,10 @@ fn counts_match_dense_eigenvalues_at_many_shifts() {
             shifts.extend((1..n).filter(|&k| dm[k] > 0.0).map(|k| dv[k] / dm[k]));
             let mut checked = 0;
             for s in shifts {
-                // skip shifts within rounding of an eigenvalue of the pencil
+                // skip shifts within rounding of an eigenvalue of the pencil: the dense
+                // eigenvalues are within c·N·ε·top of the exact ones (a backward-stable Hermitian
+                // eigensolve after the reduction), 1e-9·top is c = 4.5e4 at N = 101; farther
+                // shifts have exact counts
                 if ev.iter().any(|&e| (e - s).abs() <= 1e-9 * top) {
                     continue;
                 }
@@ -197,15 +264,35 @@ fn top_eigenpairs_match_the_dense_solver() {
             let v = v_matrix(n, l, pmodel(p)).unwrap();
             let m = cost_matrix(n, l, cost);
             let d = largest_eigenpair(&v, &m, "M").unwrap();
+            // λ against λ within the two a-posteriori bounds (`eigenvalue_bound`), with
+            // μ ≤ λ_min(M) from a dense eigensolve of M less its error bound N·ε·‖M‖₂ (w = 0
+            // has no simpler floor)
+            let mu = match cost {
+                Cost::Identity => 1.0,
+                Cost::Dissipation { w } => {
+                    let ev = m.self_adjoint_eigenvalues(Side::Lower).unwrap();
+                    let floor = ev[0] - n as f64 * f64::EPSILON * ev[n - 1];
+                    floor.max(w)
+                }
+            };
+            assert!(mu > 0.0, "N={n} p={p} {cost:?}: no floor for λ_min(M)");
+            let bs = eigenvalue_bound(&sp, s.lambda, &s.vector, mu, Some(s.lambda - s.second));
+            let bd = eigenvalue_bound(&sp, d.lambda, &d.vector, mu, None);
             let rel = (s.lambda - d.lambda).abs() / d.lambda;
             assert!(
-                rel <= 1e-12,
-                "N={n} p={p} {cost:?}: λ {} vs {} ({rel:.1e})",
+                (s.lambda - d.lambda).abs() <= bs + bd,
+                "N={n} p={p} {cost:?}: λ {} vs {} ({rel:.1e}; bounds {bs:.1e}, {bd:.1e})",
                 s.lambda,
                 d.lambda
             );
-            // λ₂ from the full dense spectrum (the SᵀS route of the dense solver loses half the
-            // digits of a zero eigenvalue)
+            // and the bound is sharp enough to tell λ₁ from λ₂
+            assert!(
+                bs + bd < 0.5 * (s.lambda - s.second),
+                "N={n} p={p} {cost:?}"
+            );
+            // λ₂ from the full dense spectrum: a backward-stable Hermitian eigensolve of the
+            // reduced matrix H (‖H‖ = λ₁) is within c·N·ε·λ₁ of each eigenvalue (Weyl), the
+            // bisected λ₂ within 2ε; 1e-11 is c = 225 at N = 200
             if n <= 200 {
                 let ev = dense_eigenvalues(&v, &m);
                 assert!(
@@ -215,6 +302,8 @@ fn top_eigenpairs_match_the_dense_solver() {
                     ev[n - 2]
                 );
             } else {
+                // the dense solver's λ₂ = √(λ₂²) from SᵀS, whose eigenvalues are within
+                // c·N·ε·λ₁²: relative error c·N·ε/2 for λ₂ ≈ λ₁; 1e-10 is c = 900 at N = 1000
                 assert!(
                     (s.second - d.second).abs() <= 1e-10 * d.lambda,
                     "N={n}: λ₂ {} vs {}",
@@ -223,12 +312,14 @@ fn top_eigenpairs_match_the_dense_solver() {
                 );
             }
             assert!(
-                s.residual <= 1e-10,
+                s.residual <= RESIDUAL_BOUND,
                 "N={n} p={p} {cost:?}: residual {:.1e}",
                 s.residual
             );
             // both eigenvectors are M-normalised; they agree up to a phase within the bound the
-            // gap allows: 1 − |e_s^H M e_d| ≤ (‖r‖/(gap·λ))² with r the M⁻¹-norm residual
+            // gap allows (Davis–Kahan): 1 − |e_s^H M e_d| ≤ (‖r‖/(gap·λ))² with r the M⁻¹-norm
+            // residual, here with the factor 1e3 for ‖M^{-1/2}‖ and both vectors, and a floor
+            // 1e-6 (an angle of 1.4e-3) for the dense vector, whose residual is not used
             let md: Vec<c64> = (0..n)
                 .map(|i| (0..n).map(|j| d.vector[j] * m[(i, j)]).sum())
                 .collect();
@@ -269,6 +360,8 @@ fn the_fused_residual_is_the_residual_of_the_eigenvector() {
                 // the skew-circulant form (`identity_cost_eigenpairs_stay_at_rounding`)
                 if !matches!(cost, Cost::Identity) {
                     let want = sp.eigenvector(shift).unwrap();
+                    // one kernel on both sides: the two vectors differ by the rounding of their
+                    // normalisations (a few ε), 1e-13 leaves a factor ~100
                     let diff: f64 = e.iter().zip(&want).map(|(a, b)| (a - b).norm_sqr()).sum();
                     let size: f64 = want.iter().map(|b| b.norm_sqr()).sum();
                     assert!(
@@ -284,7 +377,7 @@ fn the_fused_residual_is_the_residual_of_the_eigenvector() {
                 let bounded = n <= 1000 || !matches!(cost, Cost::Identity);
                 if shift == top && n <= 2000 && bounded {
                     assert!(
-                        r <= 1e-10 && r_want <= 1e-10,
+                        r <= RESIDUAL_BOUND && r_want <= RESIDUAL_BOUND,
                         "N={n} p={p} {cost:?}: {r:e} {r_want:e}"
                     );
                 }
@@ -296,7 +389,9 @@ fn the_fused_residual_is_the_residual_of_the_eigenvector() {
                 }
                 // rounding-level residuals (~1e-15, growing with N through the prefix sums,
                 // which the fused sweep adds in eight ranges and `residual` in one) may differ
-                // by any factor; larger ones agree
+                // by any factor; larger ones agree. Both sweeps evaluate one vector with the same
+                // operations on every kernel; the floor is 0.045·N·ε (N ≥ 1000), within the
+                // worst-case bound N·ε of the sweeps' sums
                 let floor = 1e-14 * (n as f64 / 1000.0).max(1.0);
                 assert!(
                     (r - r_want).abs() <= 1e-4 * r_want + floor,
@@ -337,6 +432,9 @@ fn identity_cost_eigenpairs_stay_at_rounding() {
     ] {
         let sp = StructuredPencil::new(n, l, pmodel(p), Cost::Identity).unwrap();
         let top = sp.largest_eigenpair().unwrap();
+        // closed-form entries (a few ε each, one FFT) and a residual sweep of prefix sums over
+        // N terms: the probabilistic bound c·√N·ε (Higham & Mary 2019), c = 4.5 (1e-15 ≈ 4.5ε),
+        // from N = 100 on (10·ε·4.5 below)
         let bound = 1e-15 * (n as f64).sqrt().max(10.0);
         assert!(
             top.residual <= bound,
@@ -345,6 +443,8 @@ fn identity_cost_eigenpairs_stay_at_rounding() {
         );
         // the returned vector is normalised, and the separate residual sweep is at rounding too
         let norm: f64 = top.vector.iter().map(|z| z.norm_sqr()).sum();
+        // the normalisation's sum of N squares: ≤ c·√N·ε relative (probabilistic bound), 1e-12
+        // is c = 4.5 at N = 10⁶
         assert!((norm - 1.0).abs() <= 1e-12, "N={n}: e^H e = {norm}");
         let r = sp.residual(top.lambda, &top.vector);
         assert!(r <= bound, "N={n}: residual sweep {r:e}");
@@ -358,10 +458,18 @@ fn identity_cost_eigenpairs_stay_at_rounding() {
         if n <= 2000 {
             let v = v_matrix(n, l, pmodel(p)).unwrap();
             let d = largest_eigenpair(&v, &Mat::identity(n, n), "I").unwrap();
-            let rel = (top.lambda - d.lambda).abs() / d.lambda;
+            // within the two a-posteriori bounds (`eigenvalue_bound`, μ = 1)
+            let bs = eigenvalue_bound(
+                &sp,
+                top.lambda,
+                &top.vector,
+                1.0,
+                Some(top.lambda - top.second),
+            );
+            let bd = eigenvalue_bound(&sp, d.lambda, &d.vector, 1.0, None);
             assert!(
-                rel <= 1e-13,
-                "N={n} p={p}: λ {} vs {}",
+                (top.lambda - d.lambda).abs() <= bs + bd,
+                "N={n} p={p}: λ {} vs {} (bounds {bs:.1e}, {bd:.1e})",
                 top.lambda,
                 d.lambda
             );
@@ -371,6 +479,9 @@ fn identity_cost_eigenpairs_stay_at_rounding() {
             coefficients.push((n, (limit - top.lambda) / limit * (n * n) as f64));
         }
     }
+    // C = N²(limit − λ)/limit moves by N²·δλ/λ: with δλ ≤ 4ε·λ (a bisection to 2ε, the
+    // compensated quotient; the identity cost's counts and quotient do not depend on the
+    // kernel) 2.1e-7·C at N = 2·10⁴ and 5.3e-4·C at 10⁶, below 1e-5 and 1e-3
     let (c0, c1) = (coefficients[0].1, coefficients[1].1);
     assert!(
         c0 > 0.0 && (c1 - c0).abs() <= 1e-5 * c0,
@@ -381,8 +492,13 @@ fn identity_cost_eigenpairs_stay_at_rounding() {
     assert!((c2 - c0).abs() <= 1e-3 * c0, "C(N): {coefficients:?}");
 }
 
-/// The optimal gait of every (A, B) combination is the same with either solver: eigenvalue,
-/// harmonic, moduli and phases, predicted displacement.
+/// The optimal gait of every (A, B) combination is the same with either solver, the structured
+/// one with every kernel the CPU runs: eigenvalue, harmonic, moduli and phases, predicted
+/// displacement. Bounds: λ and Δx0 to 1e-12 relative (at these N both eigenvalues'
+/// a-posteriori bounds, `eigenvalue_bound`, are ~1e-14 relative: N = 27 in
+/// `every_kernel_solves_the_representative_problems`); moduli and phases to 1e-8 (Davis–Kahan:
+/// the eigenvector's angle is at most that bound over the relative gap, ~1e-3 at N = 64 for G:
+/// ~1e-11).
 #[test]
 fn structured_gaits_match_dense_gaits_for_every_cost() {
     use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
@@ -391,7 +507,10 @@ fn structured_gaits_match_dense_gaits_for_every_cost() {
         CostMatrix::Identity,
         CostMatrix::Dissipation,
     ];
-    for n in [4usize, 15, 64] {
+    for (n, kernel) in [4usize, 15, 64]
+        .into_iter()
+        .flat_map(|n| Kernel::supported().into_iter().map(move |k| (n, k)))
+    {
         for a in kinds {
             for b in kinds {
                 if a == CostMatrix::Zero && b == CostMatrix::Zero {
@@ -408,8 +527,10 @@ fn structured_gaits_match_dense_gaits_for_every_cost() {
                     b,
                 };
                 let d = problem.solve_with(Solver::Dense).unwrap();
-                let s = problem.solve_with(Solver::Structured).unwrap();
-                let tag = format!("N={n} a={a:?} b={b:?}");
+                let s = with_kernel(kernel, || problem.solve_with(Solver::Structured))
+                    .unwrap()
+                    .unwrap();
+                let tag = format!("N={n} a={a:?} b={b:?} kernel {kernel}");
                 assert_eq!(d.harmonic, s.harmonic, "{tag}");
                 assert!(
                     (d.eigen.lambda - s.eigen.lambda).abs() <= 1e-12 * d.eigen.lambda,
@@ -460,6 +581,9 @@ fn the_band_of_near_optimal_gaits_agrees_between_solvers() {
             b,
         };
         let k = 5;
+        // Bounds: the band's eigenvalues to 1e-11·λ₁ (the dense ones from a backward-stable
+        // Hermitian eigensolve, within c·N·ε·λ₁ by Weyl: c = 1100 at N = 40; the bisected ones
+        // within 2ε); residuals against RESIDUAL_BOUND; moduli as in the test above
         let d = problem.band(k, Solver::Dense).unwrap();
         let s = problem.band(k, Solver::Structured).unwrap();
         let opt = problem.solve().unwrap();
@@ -471,7 +595,10 @@ fn the_band_of_near_optimal_gaits_agrees_between_solvers() {
                 (x - y).abs() <= 1e-11 * opt.eigen.lambda,
                 "N={n} j={j}: {x} vs {y}"
             );
-            assert!(s.gaits[j].eigen.residual <= 1e-10 && d.gaits[j].eigen.residual <= 1e-10);
+            assert!(
+                s.gaits[j].eigen.residual <= RESIDUAL_BOUND
+                    && d.gaits[j].eigen.residual <= RESIDUAL_BOUND
+            );
             if j > 0 {
                 assert!(x < d.gaits[j - 1].eigen.lambda);
             }
@@ -541,7 +668,10 @@ proptest! {
             prop_assert_eq!(sp.count_above(s).unwrap(), expected, "N={} p={} L={} σ={}", n, p, l, s);
         }
         let pair = sp.largest_eigenpair();
-        // a degenerate top pair (the dense spectrum tells) is reported, not hidden
+        // a degenerate top pair (the dense spectrum tells) is reported, not hidden. λ to
+        // 1e-12·top: the dense eigenvalues are within c·N·ε·top (Weyl, backward-stable
+        // Hermitian eigensolve), c = 50 at N = 90; the residual as in
+        // `identity_cost_eigenpairs_stay_at_rounding` (4.5·√N·ε from N = 100, 1e-14 below)
         if ev.len() >= 2 && (ev[n - 1] - ev[n - 2]) / ev[n - 1] <= 1e-12 {
             prop_assert!(pair.is_err());
         } else {
@@ -631,8 +761,11 @@ proptest! {
 /// them is wrong (`det S` of the count loses ~12 digits to the dominant mode), and the first
 /// Rayleigh quotient's eigenvector had residual 3.8e-10 and λ 4.9e-12 low. The refinement's
 /// further steps restore both. Checked independently of the counts: the residual by the O(N)
-/// ε-space products, the ε-space Rayleigh quotient, and λ₁·N, which is the same to ~1e-14
-/// at N = 20000, 40000 and 80000 (the continuum limit of issue 7 at fixed L/N spacing).
+/// ε-space products against [`NEAR_POLE_BOUND`] (1e-11, which the unrefined eigenpair exceeds
+/// 38-fold), the ε-space Rayleigh quotient, and λ₁·N, which is the same to ~1e-14 at
+/// N = 20000, 40000 and 80000 (the continuum limit at fixed L/N spacing). With the kernel in
+/// effect (auto unless `PERISTALSIS_KERNEL` forces one); every kernel the CPU runs solves the
+/// N = 20000 case in `every_kernel_solves_the_representative_problems`.
 #[test]
 fn near_pole_eigenpairs_are_refined() {
     let mut scaled = Vec::new();
@@ -641,8 +774,13 @@ fn near_pole_eigenpairs_are_refined() {
             StructuredPencil::new(n, 1.0, pmodel(100.0), Cost::Dissipation { w: 1.0 }).unwrap();
         let top = sp.largest_eigenpair().unwrap();
         let r = sp.residual(top.lambda, &top.vector);
+        eprintln!(
+            "N = {n}, kernel {}: residual {:.3e}, by the sweep {r:.3e}",
+            sp.kernel(),
+            top.residual
+        );
         assert!(
-            top.residual <= 1e-13 && r <= 1e-13,
+            top.residual <= NEAR_POLE_BOUND && r <= NEAR_POLE_BOUND,
             "N = {n}: residuals {:e}, {r:e}",
             top.residual
         );
@@ -659,8 +797,12 @@ fn near_pole_eigenpairs_are_refined() {
             .zip(&me)
             .map(|(e, m)| (e.conj() * m).re)
             .sum();
+        // the two quotients of one vector differ by rounding: the ε-space sums are N terms of
+        // O(N) prefix-sum products, ≤ N·ε relative to first order (a wrong term: O(1))
+        let rq_error = (num / den - top.lambda).abs() / top.lambda;
+        eprintln!("N = {n}: ε-space Rayleigh quotient {rq_error:.3e} away");
         assert!(
-            (num / den - top.lambda).abs() <= 1e-12 * top.lambda,
+            rq_error <= n as f64 * f64::EPSILON,
             "N = {n}: {} against {}",
             num / den,
             top.lambda
@@ -674,12 +816,153 @@ fn near_pole_eigenpairs_are_refined() {
             top.lambda * n as f64
         );
     }
+    // λ₁N: the unrefined λ was 4.9e-12 (relative) low at N = 20000, rounding and the
+    // continuum limit's corrections leave ~6e-15 (portable and AVX2 kernels): 1e-12 between
     for s in &scaled {
         assert!(
             (s - scaled[1]).abs() <= 1e-12 * scaled[1],
             "λ₁N: {scaled:?}"
         );
     }
+}
+
+/// The structured solver with each kernel forced (`StructuredPencil::with_kernel`; a kernel the
+/// CPU cannot run is skipped with a note, so AVX-512 is tested where the CPU has it) on the
+/// representative problems: N = 27, 1000 and 20000 (the near-pole case: p = 100, L = 1,
+/// w = 1) with the cost G, and the identity cost at the same N. Residuals (reported and by
+/// the O(N) sweep) against [`RESIDUAL_BOUND`] ([`NEAR_POLE_BOUND`] next to the pole), the top
+/// eigenvalue against the dense solver's (N ≤ 1000) and against every other kernel's (all N),
+/// each within the sum of the two a-posteriori bounds of [`eigenvalue_bound`]; and a gait
+/// solved under `with_kernel` (the thread-local override) has the eigenpair of the pencil
+/// built with that kernel, to the bit (both sides run the same kernel).
+#[test]
+fn every_kernel_solves_the_representative_problems() {
+    use peristalsis_optim::{CostMatrix, GaitProblem, Solver};
+    let problems = [
+        (27usize, Cost::Dissipation { w: 1.0 }),
+        (1000, Cost::Dissipation { w: 1.0 }),
+        (20_000, Cost::Dissipation { w: 1.0 }),
+        (27, Cost::Identity),
+        (1000, Cost::Identity),
+        (20_000, Cost::Identity),
+    ];
+    // (problem, kernel, λ, its bound)
+    let mut solved: Vec<(usize, Kernel, f64, f64)> = Vec::new();
+    for kernel in Kernel::ALL {
+        if !kernel.is_supported() {
+            eprintln!("kernel {kernel}: this CPU cannot run it, skipped");
+            assert!(
+                StructuredPencil::with_kernel(27, 1.0, pmodel(100.0), Cost::Identity, kernel)
+                    .is_err()
+            );
+            continue;
+        }
+        for (i, &(n, cost)) in problems.iter().enumerate() {
+            let sp = StructuredPencil::with_kernel(n, 1.0, pmodel(100.0), cost, kernel).unwrap();
+            assert_eq!(sp.kernel(), kernel);
+            let top = sp.largest_eigenpair().unwrap();
+            let r = sp.residual(top.lambda, &top.vector);
+            let near_pole = n == 20_000 && cost != Cost::Identity;
+            let bound = if near_pole {
+                NEAR_POLE_BOUND
+            } else {
+                RESIDUAL_BOUND
+            };
+            eprintln!(
+                "kernel {kernel}, N = {n}, {cost:?}: λ = {:.17e}, residual {:.3e} (sweep {r:.3e})",
+                top.lambda, top.residual
+            );
+            assert!(
+                top.residual <= bound && r <= bound,
+                "kernel {kernel}, N = {n}, {cost:?}: residuals {:e}, {r:e}",
+                top.residual
+            );
+            // λ is the Rayleigh quotient of its vector; λ₂ (from the counts) bounds the gap
+            let mu = cost_floor(cost);
+            let b = eigenvalue_bound(
+                &sp,
+                top.lambda,
+                &top.vector,
+                mu,
+                Some(top.lambda - top.second),
+            );
+            eprintln!(
+                "  λ within {:.2e} (relative), gap {:.2e}",
+                b / top.lambda,
+                top.relative_gap
+            );
+            if n <= 1000 {
+                let v = v_matrix(n, 1.0, pmodel(100.0)).unwrap();
+                let d = largest_eigenpair(&v, &cost_matrix(n, 1.0, cost), "M").unwrap();
+                // the dense λ need not be its vector's Rayleigh quotient: the first-order bound
+                let bd = eigenvalue_bound(&sp, d.lambda, &d.vector, mu, None);
+                assert!(
+                    (top.lambda - d.lambda).abs() <= b + bd,
+                    "kernel {kernel}, N = {n}, {cost:?}: λ {} against dense {} (bounds {b:e}, {bd:e})",
+                    top.lambda,
+                    d.lambda
+                );
+            }
+            solved.push((i, kernel, top.lambda, b));
+        }
+        // the thread-local override reaches the pencil a gait builds (A = 0, B = G, T = 1,
+        // c = 1, L = 1: the gait's eigenpair is the pencil's)
+        let problem = GaitProblem {
+            segments: 1000,
+            length: 1.0,
+            friction: pmodel(100.0),
+            w: 1.0,
+            period: 1.0,
+            cost: 1.0,
+            a: CostMatrix::Zero,
+            b: CostMatrix::Dissipation,
+        };
+        let gait = with_kernel(kernel, || problem.solve_with(Solver::Structured))
+            .unwrap()
+            .unwrap();
+        let sp = StructuredPencil::with_kernel(
+            1000,
+            1.0,
+            pmodel(100.0),
+            Cost::Dissipation { w: 1.0 },
+            kernel,
+        )
+        .unwrap();
+        let top = sp.largest_eigenpair().unwrap();
+        let bits = |v: &[c64]| {
+            v.iter()
+                .map(|z| (z.re.to_bits(), z.im.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            gait.eigen.lambda.to_bits(),
+            top.lambda.to_bits(),
+            "{kernel}"
+        );
+        assert!(
+            bits(&gait.eigen.vector) == bits(&top.vector),
+            "kernel {kernel}: the gait's eigenvector is not the pencil's"
+        );
+    }
+    // across kernels, problem by problem
+    for (a, x) in solved.iter().enumerate() {
+        for y in &solved[a + 1..] {
+            if x.0 == y.0 {
+                assert!(
+                    (x.2 - y.2).abs() <= x.3 + y.3,
+                    "N = {}, {:?}: λ {} ({}) against {} ({})",
+                    problems[x.0].0,
+                    problems[x.0].1,
+                    x.2,
+                    x.1,
+                    y.2,
+                    y.1
+                );
+            }
+        }
+    }
+    // the portable kernel runs everywhere
+    assert!(solved.len() >= problems.len());
 }
 
 /// Gaits at lengths far from 1 (both solvers work at L = 1 with `w/L³` and rescale,
@@ -714,11 +997,13 @@ fn structured_gaits_are_invariant_under_length_scaling() {
         let g = problem.solve_with(Solver::Structured).unwrap();
         let sp = StructuredPencil::new(n, l, pmodel(p), Cost::Dissipation { w }).unwrap();
         let r = sp.residual(g.eigen.lambda, &g.eigen.vector);
+        // a tenth of the requirement: the pencil built at the length L gave 1.0e-10 here
         assert!(
-            r <= 1e-11 && g.eigen.residual <= 1e-11,
+            r <= RESIDUAL_BOUND / 10.0 && g.eigen.residual <= RESIDUAL_BOUND / 10.0,
             "N = {n}, L = {l}: residual {r:e}"
         );
-        // B = G at T = 1: the gait's eigenvector has e^H G e = 1
+        // B = G at T = 1: the gait's eigenvector has e^H G e = 1, to the rounding of a sum of
+        // N prefix-sum products, c·√N·ε (probabilistic bound): 1e-12 is c = 32 at N = 20000
         let me = sp.apply_cost(&g.eigen.vector);
         let cost: f64 = g
             .eigen
@@ -734,15 +1019,42 @@ fn structured_gaits_are_invariant_under_length_scaling() {
         if n <= 1001 {
             let d = problem.solve_with(Solver::Dense).unwrap();
             dense_compared += 1;
-            let rel = (d.eigen.lambda - g.eigen.lambda).abs() / d.eigen.lambda;
+            // within the two a-posteriori bounds at the length L (`eigenvalue_bound`), μ from a
+            // dense eigensolve of G less its error bound N·ε·‖G‖₂
+            let ev = g_matrix(n, l, w)
+                .unwrap()
+                .self_adjoint_eigenvalues(Side::Lower)
+                .unwrap();
+            let mu = (ev[0] - n as f64 * f64::EPSILON * ev[n - 1]).max(w);
+            assert!(mu > 0.0, "N = {n}, L = {l}: no floor for λ_min(G)");
+            let bs = eigenvalue_bound(
+                &sp,
+                g.eigen.lambda,
+                &g.eigen.vector,
+                mu,
+                Some(g.eigen.lambda - g.eigen.second),
+            );
+            let bd = eigenvalue_bound(&sp, d.eigen.lambda, &d.eigen.vector, mu, None);
+            eprintln!(
+                "N = {n}, L = {l}: λ {:.2e} apart, bounds {:.2e} {:.2e} (relative), gap {:.2e}",
+                (d.eigen.lambda - g.eigen.lambda).abs() / d.eigen.lambda,
+                bs / d.eigen.lambda,
+                bd / d.eigen.lambda,
+                g.eigen.relative_gap
+            );
             assert!(
-                rel <= 1e-12,
+                (d.eigen.lambda - g.eigen.lambda).abs() <= bs + bd,
                 "N = {n}, L = {l}: λ {} against dense {}",
                 g.eigen.lambda,
                 d.eigen.lambda
             );
             let rd = sp.residual(d.eigen.lambda, &d.eigen.vector);
-            assert!(rd <= 1e-13, "N = {n}, L = {l}: dense residual {rd:e}");
+            // the dense solver at the given length gave residual 2.3e-7 here before the
+            // unit-length scaling; at unit length it meets the requirement
+            assert!(
+                rd <= RESIDUAL_BOUND,
+                "N = {n}, L = {l}: dense residual {rd:e}"
+            );
         }
     }
     assert!(

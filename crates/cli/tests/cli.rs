@@ -638,10 +638,92 @@ fn gait_solvers_band_and_summary() {
         "json",
     ]);
     assert_eq!(id["solver"], "structured");
-    assert!(num(&id, "residual") <= 1e-13, "{}", id["residual"]);
+    // closed-form entries and a residual sweep over N terms: the probabilistic rounding bound
+    // c·√N·ε with c = 4.5 (the suite's `identity_cost_eigenpairs_stay_at_rounding`)
+    assert!(
+        num(&id, "residual") <= 1e-15 * (n as f64).sqrt(),
+        "{}",
+        id["residual"]
+    );
     let limit = 99.0 / (2.0 * 2.455_643_862_879_44);
     let rel = (limit - num(&id, "eigenvalue")) / limit;
     assert!(rel > 0.0 && rel <= 2.0 / (n * n) as f64, "{rel:e}");
+}
+
+/// `PERISTALSIS_KERNEL` forces the structured solver's kernel: every kernel this CPU runs gives
+/// the gait of auto (λ within 1e-12 relative: at N = 1000 each kernel's eigenvalue lies within
+/// 3.6e-15 of the exact one by the suite's a-posteriori bound; residual within the solver's
+/// requirement 1e-10); a kernel the CPU lacks and an unknown name are clear errors.
+#[test]
+fn gait_kernel_is_chosen_by_the_environment() {
+    use peristalsis_optim::{KERNEL_ENV, Kernel};
+    let args = [
+        "gait",
+        "--segments",
+        "1000",
+        "--length",
+        "1",
+        "--p",
+        "100",
+        "--w",
+        "1",
+        "--solver",
+        "structured",
+        "--summary",
+        "--format",
+        "json",
+    ];
+    let with = |value: &str| {
+        common::bin()
+            .env(KERNEL_ENV, value)
+            .args(args)
+            .output()
+            .expect("spawn peristalsis")
+    };
+    let parse = |out: &std::process::Output| -> Value {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
+    };
+    let auto = parse(&with("auto"));
+    let lambda = num(&auto, "eigenvalue");
+    for kernel in Kernel::ALL {
+        let out = with(kernel.name());
+        if kernel.is_supported() {
+            let v = parse(&out);
+            let l = num(&v, "eigenvalue");
+            assert!(
+                (l - lambda).abs() <= 1e-12 * lambda,
+                "{kernel}: {l} vs {lambda}"
+            );
+            assert!(num(&v, "residual") <= 1e-10, "{kernel}: {}", v["residual"]);
+        } else {
+            assert!(!out.status.success(), "{kernel} should fail here");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(!err.contains("panicked"), "{err}");
+            for needle in [KERNEL_ENV, kernel.name(), "this CPU cannot run"] {
+                assert!(
+                    err.contains(needle),
+                    "{kernel}: message lacks `{needle}`: {err}"
+                );
+            }
+            assert!(out.stdout.is_empty(), "{kernel}: wrote to stdout");
+        }
+    }
+    let out = with("sse9");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    for needle in [
+        "PERISTALSIS_KERNEL",
+        "\"sse9\"",
+        "auto, portable, avx2, avx512",
+    ] {
+        assert!(err.contains(needle), "message lacks `{needle}`: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]
