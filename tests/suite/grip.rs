@@ -304,3 +304,130 @@ fn perfect_grip_ignores_a_force_and_free_slip_refuses_one() {
     // without a force the extended body still moves by its lowest segment
     assert!(exact_period_displacement(&c, &ext, 0.0).is_ok());
 }
+
+#[test]
+fn identical_segments_with_rounded_phases_keep_their_whole_group_and_the_ode_runs() {
+    // Δφ = π, N = 1000: segments of one parity are identical, but their phases nπ are rounded
+    // differently, so the crossings at t = 0 (and T/2) of different pairs land a few ulp of
+    // T apart: a sliver of grip at the start and end of the period. Its group must still be
+    // the whole parity class, and the ODE path must get over it (it used to fail with
+    // "Stop time is at the current state time").
+    let n = 1000;
+    let h = Harmonics::peristalsis(n, 0.3, PI, 1.0).unwrap();
+    let c = grip(n, 1.0);
+    let schedule = GripSchedule::new(&h).unwrap();
+    for iv in schedule.intervals() {
+        assert_eq!(iv.group.len(), n / 2, "[{}, {})", iv.start, iv.end);
+        let parity = iv.group[0] % 2;
+        assert!(iv.group.iter().all(|g| g % 2 == parity));
+    }
+    let samples: Vec<f64> = (0..=8).map(|k| k as f64 * 0.25).collect();
+    let (x, _) = integrate(&c, &h, &|_| 0.0, &samples, &SimulationOptions::default()).unwrap();
+    let traj = simulate(
+        &c,
+        &h,
+        0.0,
+        2,
+        &SimulationOptions {
+            samples_per_period: 4,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let s = scale(1.0, &vec![0.0; n], &vec![0.3; n]);
+    for (k, xk) in x.iter().enumerate() {
+        assert!(
+            (xk - traj.x0[k]).abs() <= 1e-8 * s,
+            "t = {}: ODE {xk} vs exact {}",
+            samples[k],
+            traj.x0[k]
+        );
+    }
+}
+
+#[test]
+fn segments_equal_on_a_table_piece_share_the_grip() {
+    // two linear-table segments equal on [0.25, 0.5] (not identical elsewhere): the equal
+    // weights of every finite p share the grip there, so the limit does too
+    let rows = vec![
+        vec![0.0, 0.1],
+        vec![-0.1, -0.1],
+        vec![-0.2, -0.2],
+        vec![0.0, -0.1],
+    ];
+    let times = vec![0.0, 0.25, 0.5, 0.75];
+    let tab = Tabulated::new(times.clone(), rows, 1.0, Interpolation::Linear).unwrap();
+    let c = grip(2, 1.0);
+    let schedule = GripSchedule::new(&tab).unwrap();
+    assert_eq!(schedule.group_at(0.3), &[0, 1]);
+    let exact = exact_period_displacement(&c, &tab, 0.0).unwrap();
+    // the reference shares the grip between segments equal at a piece's middle
+    let mut events = times.clone();
+    events.extend(sampled_pair_roots(&tab, 40000));
+    let reference = grip_displacement_reference(&tab, 1.0, &events, 0.0);
+    assert!((exact - reference).abs() <= 1e-14, "{exact} vs {reference}");
+    // and the finite-p law converges to it (error O(1/p))
+    let finite = Crawler::new(2, 1.0, pmodel(1e5), 1.0).unwrap();
+    let d = period_displacement(&finite, &tab, 0.0, 1e-13).unwrap();
+    assert!(
+        (d - exact).abs() < 1e-3 * exact.abs(),
+        "p = 1e5: {d} vs {exact}"
+    );
+
+    // three segments, t0 ≠ 0, crossings and a tie starting at knots
+    let rows = vec![
+        vec![0.0, 0.0, 0.1],
+        vec![0.1, -0.1, 0.0],
+        vec![-0.1, 0.1, -0.1],
+        vec![0.05, 0.05, 0.05],
+        vec![0.0, 0.2, 0.1],
+    ];
+    let times = vec![0.3, 0.5, 0.9, 1.2, 1.6];
+    let tab = Tabulated::new(times.clone(), rows, 2.0, Interpolation::Linear).unwrap();
+    let c = grip(3, 1.0);
+    let exact = exact_period_displacement(&c, &tab, 0.0).unwrap();
+    let mut events = times;
+    events.extend(sampled_pair_roots(&tab, 40000));
+    let reference = grip_displacement_reference(&tab, 1.0, &events, 0.0);
+    assert!((exact - reference).abs() <= 1e-14, "{exact} vs {reference}");
+    let finite = Crawler::new(3, 1.0, pmodel(1e5), 1.0).unwrap();
+    let d = period_displacement(&finite, &tab, 0.0, 1e-13).unwrap();
+    assert!(
+        (d - exact).abs() < 1e-3 * exact.abs(),
+        "p = 1e5: {d} vs {exact}"
+    );
+}
+
+#[test]
+fn compliance_sees_a_zero_piece_and_a_short_free_slip_window() {
+    // one segment, ε = 0 on [0, 1/4] and negative on (1/4, 1): q = 1/(μL) on the zero piece
+    let tab = Tabulated::new(
+        vec![0.0, 0.25, 0.5, 0.75],
+        vec![vec![0.0], vec![0.0], vec![-0.1], vec![-0.05]],
+        1.0,
+        Interpolation::Linear,
+    )
+    .unwrap();
+    let (mu, length) = (2.0, 0.5);
+    let c = Crawler::new(1, length, pmodel(f64::INFINITY), mu).unwrap();
+    let line = peristalsis_dynamics::load_line(&c, &tab, 1e-12).unwrap();
+    assert!(
+        (line.compliance - 0.25 / (mu * length)).abs() <= 1e-15,
+        "{line:?}"
+    );
+    // −0.1 + 0.1000001 sin: positive on a window of 4.5e-4 T, between the 65 samples of the
+    // interval; the certified check (rate bound) finds it
+    let h =
+        Harmonics::with_mean(vec![-0.1, 0.05], vec![0.1000001, 0.01], vec![0.1, 0.0], 1.0).unwrap();
+    assert!(matches!(
+        exact_period_displacement(&grip(2, 1.0), &h, 1.0),
+        Err(peristalsis_dynamics::DynamicsError::FreeSlip { .. })
+    ));
+    // touching 0 at one instant (to rounding) is not free slip
+    let h = Harmonics::with_mean(vec![-0.1, 0.05], vec![0.1, 0.01], vec![0.1, 0.0], 1.0).unwrap();
+    let free = exact_period_displacement(&grip(2, 1.0), &h, 0.0).unwrap();
+    assert_eq!(
+        exact_period_displacement(&grip(2, 1.0), &h, 1.0).unwrap(),
+        free
+    );
+}

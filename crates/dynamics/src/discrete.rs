@@ -13,8 +13,9 @@
 //! independently by adaptive Gauss–Legendre quadrature, which the tests compare.
 
 use crate::DynamicsError;
-use crate::grip::{GripSchedule, exact_compliance, exact_samples};
+use crate::grip::{GripSchedule, exact_compliance, exact_samples, grip_potential};
 use crate::quadrature::Adaptive;
+use diffsol::error::{DiffsolError, OdeSolverError};
 use diffsol::{NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{StrainHistory, check_admissible};
@@ -415,9 +416,36 @@ fn integrate_grip(
             .tsit45()
             .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
         solver.config_mut().maximum_number_timesteps = opts.max_steps;
-        solver
-            .set_stop_time(t_b)
-            .map_err(|e| DynamicsError::Integrator(e.to_string()))?;
+        match solver.set_stop_time(t_b) {
+            Ok(()) => {}
+            // a sliver of grip (two switches within the solver's time round-off
+            // `100 ε (|t| + |h|)`, e.g. switches of identical segments whose phases `nΔφ`
+            // are rounded differently): too short to step, so it gets the exact interval sum
+            Err(DiffsolError::OdeSolverError(OdeSolverError::StopTimeAtCurrentTime)) => {
+                let (e, r) = &mut *scratch.borrow_mut();
+                history.eval(t_a, e, r);
+                let phi_a = grip_potential(crawler.length, e, group);
+                let mut x_at = |t: f64| -> Result<f64, DynamicsError> {
+                    history.eval(t, e, r);
+                    let phi = grip_potential(crawler.length, e, group);
+                    let f = force(t);
+                    let q = if f == 0.0 {
+                        0.0
+                    } else {
+                        crawler.grip_compliance(e[group[0]], group.len(), f)?
+                    };
+                    Ok(start - (phi - phi_a) + f * q * (t - t_a))
+                };
+                while col < samples.len() && samples[col] <= t_b {
+                    out[col] = x_at(samples[col])?;
+                    col += 1;
+                }
+                x_a = x_at(t_b)?;
+                t_a = t_b;
+                continue;
+            }
+            Err(e) => return Err(DynamicsError::Integrator(e.to_string())),
+        }
         loop {
             let reason = solver
                 .step()

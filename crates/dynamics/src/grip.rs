@@ -27,6 +27,7 @@
 
 use crate::DynamicsError;
 use crate::discrete::Crawler;
+use peristalsis_kinematics::envelope::time_resolution;
 use peristalsis_kinematics::{LowestInterval, StrainHistory, lowest_segments};
 
 /// The lower envelope of a history over one period: who grips when at `p = ∞`.
@@ -118,12 +119,17 @@ impl Crawler {
     }
 }
 
-/// Samples per interval at which the lowest strain's sign is checked when a force acts.
+/// Samples per piece at which the lowest strain is tested for being identically 0.
 const SIGN_SAMPLES: usize = 64;
 
-/// The compliance `∫ q dt` over `[a, b]` with the grip on `group`: 0 when the lowest strain is
-/// negative at the interval's ends and at 64 interior points; `(b − a)/(μLk)` when it is
-/// identically 0 there; [`DynamicsError::FreeSlip`] when it is positive somewhere.
+/// The compliance `∫ q dt` over `[a, b]` with the grip on `group`, piece by piece between the
+/// history's breakpoints (a table's lowest strain can be 0 on some pieces and negative on
+/// others): `(piece length)/(μLk)` on a piece where the lowest strain is 0 at its ends and 64
+/// interior points (identically 0 for a linear or analytic piece), 0 where it is negative,
+/// [`DynamicsError::FreeSlip`] where it is positive. "Negative" is certified with the rate
+/// bound `R ≥ |ε̇|`: on `[u, v]` with end values `ε(u), ε(v) ≤ 0` the strain stays below
+/// `(ε(u) + ε(v) + R (v − u))/2`, and pieces where that is not negative are halved down to
+/// the envelope's time resolution, so a positive window longer than that is not missed.
 fn interval_compliance(
     crawler: &Crawler,
     history: &dyn StrainHistory,
@@ -133,20 +139,77 @@ fn interval_compliance(
     r: &mut [f64],
 ) -> Result<f64, DynamicsError> {
     let g = iv.group[0];
-    let mut all_zero = true;
-    for j in 0..=SIGN_SAMPLES {
-        let t = iv.start + (iv.end - iv.start) * j as f64 / SIGN_SAMPLES as f64;
-        history.eval(t, e, r);
-        if e[g] > 0.0 {
-            return Err(DynamicsError::FreeSlip { force });
+    let mut cuts = vec![iv.start];
+    cuts.extend(
+        history
+            .breakpoints()
+            .into_iter()
+            .filter(|&t| t > iv.start && t < iv.end),
+    );
+    cuts.push(iv.end);
+    let rate = history.rate_bound();
+    let resolution = time_resolution(history.period());
+    let mut zero_time = 0.0;
+    for w in cuts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        // the lowest strain, and the rounding of the strains (a value within it of 0 counts
+        // as 0, as in the envelope)
+        let mut lowest = |t: f64| {
+            history.eval(t, e, r);
+            let noise = 8.0 * f64::EPSILON * e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            (e[g], noise)
+        };
+        let mut all_zero = true;
+        let mut values = Vec::with_capacity(SIGN_SAMPLES + 1);
+        let mut tol: f64 = 0.0;
+        for j in 0..=SIGN_SAMPLES {
+            let t = a + (b - a) * j as f64 / SIGN_SAMPLES as f64;
+            let (v, noise) = lowest(t);
+            tol = tol.max(noise);
+            if v > noise {
+                return Err(DynamicsError::FreeSlip { force });
+            }
+            all_zero &= v == 0.0;
+            values.push((t, v));
         }
-        all_zero &= e[g] == 0.0;
+        if all_zero {
+            zero_time += b - a;
+            continue;
+        }
+        if rate.is_finite() {
+            let mut f = |t: f64| lowest(t).0;
+            for s in values.windows(2) {
+                if !never_positive(&mut f, s[0], s[1], (rate, tol), resolution, 0) {
+                    return Err(DynamicsError::FreeSlip { force });
+                }
+            }
+        }
     }
-    Ok(if all_zero {
-        (iv.end - iv.start) / (crawler.mu() * crawler.length() * iv.group.len() as f64)
-    } else {
-        0.0
-    })
+    Ok(zero_time / (crawler.mu() * crawler.length() * iv.group.len() as f64))
+}
+
+/// Whether `f ≤ tol` on `[u, v]` (`f(u), f(v) ≤ tol` given), `|f'| ≤ rate`, to the
+/// resolution: the bound `(f(u) + f(v) + rate (v − u))/2` proves it, a value `> tol` refutes
+/// it, otherwise the interval is halved.
+fn never_positive(
+    f: &mut dyn FnMut(f64) -> f64,
+    (u, fu): (f64, f64),
+    (v, fv): (f64, f64),
+    (rate, tol): (f64, f64),
+    resolution: f64,
+    depth: usize,
+) -> bool {
+    if fu + fv + rate * (v - u) <= 2.0 * tol || v - u <= resolution || depth >= 64 {
+        return true;
+    }
+    let m = 0.5 * (u + v);
+    if !(m > u && m < v) {
+        return true;
+    }
+    let fm = f(m);
+    fm <= tol
+        && never_positive(f, (u, fu), (m, fm), (rate, tol), resolution, depth + 1)
+        && never_positive(f, (m, fm), (v, fv), (rate, tol), resolution, depth + 1)
 }
 
 /// `x0(t) − x0(0)` at the sorted times `samples ⊂ [0, T]` and the displacement per period

@@ -113,6 +113,12 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
     let period = h.period();
     let delta = time_resolution(period);
     let two_rate = 2.0 * h.rate_bound();
+    // Piecewise histories (tables) can have two segments equal on a whole piece without being
+    // identical: the limit of equal weights shares the grip there too. The sweep stops at
+    // every breakpoint so that such a tie starts and ends at an event, and a segment level
+    // with the lowest at an event joins the group when it is equal to it at 4 points of the
+    // interval to the next event (inside one cubic or linear piece: equal throughout).
+    let breakpoints = h.breakpoints();
     // the lowest segment just after 0
     let mut g = 0;
     for k in 1..n {
@@ -121,11 +127,16 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
         }
     }
     let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let (mut e2, mut r2) = (vec![0.0; n], vec![0.0; n]);
+    // identity classes found on the way (union–find), to complete every group at the end
+    let mut parent: Vec<usize> = (0..n).collect();
     let mut out: Vec<LowestInterval> = Vec::new();
     let mut t = 0.0;
-    // each change of the lowest group consumes a falling crossing of some pair
-    let limit = 16 * n * n + 64;
+    // each change of the lowest group consumes a falling crossing of some pair (or a
+    // breakpoint)
+    let limit = 16 * n * n + 64 + breakpoints.len();
     let mut pending: Vec<(usize, f64)> = Vec::new();
+    let mut level: Vec<usize> = Vec::new();
     for _ in 0..limit {
         h.eval(t, &mut e, &mut r);
         let noise = 8.0 * f64::EPSILON * e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
@@ -139,7 +150,12 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
             .collect();
         let mut group = vec![g];
         pending.clear();
-        let mut t_next = period;
+        level.clear();
+        let mut t_next = breakpoints
+            .iter()
+            .copied()
+            .find(|&b| b > t + delta)
+            .unwrap_or(period);
         while let Some(Earliest { bound, k }) = heap.pop() {
             if !(bound <= t_next + delta) {
                 break;
@@ -147,10 +163,34 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
             let c = h.crossings(k, g);
             if c == Crossings::Identical {
                 group.push(k);
-            } else if let Some(tau) = c.next_fall(t, delta) {
+                union(&mut parent, k, g);
+                continue;
+            }
+            if !breakpoints.is_empty() && (e[k] - e[g]).abs() <= noise {
+                level.push(k);
+            }
+            if let Some(tau) = c.next_fall(t, delta) {
                 pending.push((k, tau));
                 t_next = t_next.min(tau);
             }
+        }
+        if !level.is_empty() {
+            // equal to the lowest at t, t_next and two points between: tied on [t, t_next]
+            let mut tied = vec![true; level.len()];
+            for frac in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
+                h.eval(t + frac * (t_next - t), &mut e2, &mut r2);
+                let noise2 = 8.0 * f64::EPSILON * e2.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                for (j, &k) in level.iter().enumerate() {
+                    tied[j] &= (e2[k] - e2[g]).abs() <= noise.max(noise2);
+                }
+            }
+            group.extend(
+                level
+                    .iter()
+                    .zip(&tied)
+                    .filter(|(_, t)| **t)
+                    .map(|(k, _)| *k),
+            );
         }
         group.sort_unstable();
         match out.last_mut() {
@@ -162,7 +202,7 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
             }),
         }
         if t_next >= period {
-            return Ok(out);
+            return Ok(complete_groups(out, &mut parent));
         }
         // the lowest just after t_next, among the segments falling below g there
         let mut best = g;
@@ -181,6 +221,60 @@ pub fn lowest_segments(h: &dyn StrainHistory) -> Result<Vec<LowestInterval>, Kin
         value: n as f64,
         allowed: "a history whose lowest segment changes finitely often (more changes than its pairwise crossings allow)",
     })
+}
+
+fn find(parent: &mut [usize], mut k: usize) -> usize {
+    while parent[k] != k {
+        parent[k] = parent[parent[k]];
+        k = parent[k];
+    }
+    k
+}
+
+fn union(parent: &mut [usize], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra != rb {
+        parent[ra.max(rb)] = ra.min(rb);
+    }
+}
+
+/// Every group with all the segments identical to one of its members. A group is collected
+/// from the segments that could reach the lowest one before the next switch, so on a sliver
+/// (two switches closer than the rounding of the strains, e.g. crossings at `t = 0` of
+/// phases `nΔφ` rounded differently) an identical segment whose rounded strain is a few ulp
+/// higher may be missing; its identity was seen on a longer interval. Adjacent intervals
+/// that become equal are merged.
+fn complete_groups(intervals: Vec<LowestInterval>, parent: &mut [usize]) -> Vec<LowestInterval> {
+    let n = parent.len();
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for k in 0..n {
+        let root = find(parent, k);
+        if root != k {
+            members[root].push(k);
+        }
+    }
+    let mut out: Vec<LowestInterval> = Vec::with_capacity(intervals.len());
+    for mut iv in intervals {
+        let mut roots: Vec<usize> = iv.group.iter().map(|&k| find(parent, k)).collect();
+        roots.sort_unstable();
+        roots.dedup();
+        let extra = roots.iter().map(|&r| members[r].len() + 1).sum::<usize>();
+        if extra > iv.group.len() {
+            let mut g: Vec<usize> = iv.group.clone();
+            for &r in &roots {
+                g.push(r);
+                g.extend_from_slice(&members[r]);
+            }
+            g.sort_unstable();
+            g.dedup();
+            iv.group = g;
+        }
+        match out.last_mut() {
+            Some(last) if last.group == iv.group => last.end = iv.end,
+            _ => out.push(iv),
+        }
+    }
+    out
 }
 
 /// A heap entry: segment `k` cannot cross the lowest one before `bound` (min-heap on it).
