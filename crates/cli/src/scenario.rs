@@ -4,6 +4,7 @@
 use crate::args::{
     FangArgs, Format, GaitArgs, LoadCurveArgs, OptimizeArgs, RunArgs, SimulateArgs, WaveArgs,
 };
+use crate::output::Computed;
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
@@ -93,32 +94,60 @@ overrides!(
     LoadCurveArgs
 );
 
-/// Parses the scenario as the options of one subcommand, applies the command-line overrides
-/// and runs it.
-fn dispatch<T: serde::de::DeserializeOwned + Overrides>(
-    src: &Source,
-    r: RunArgs,
-    run: fn(T, Option<&Source>) -> Result<()>,
-) -> Result<()> {
-    let mut a: T = parse(src)?;
-    let (format, out) = a.outputs();
-    if let Some(f) = r.format {
-        *format = f;
-    }
-    if r.out.is_some() {
-        *out = r.out;
-    }
-    run(a, Some(src))
+/// A scenario's options, parsed as the subcommand its `command` key names.
+#[derive(Debug, Clone)]
+pub enum Scenario {
+    Wave(WaveArgs),
+    Simulate(SimulateArgs),
+    Gait(GaitArgs),
+    Fang(FangArgs),
+    Optimize(OptimizeArgs),
+    LoadCurve(LoadCurveArgs),
 }
 
-pub fn run(r: RunArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&r.file)
-        .map_err(|e| anyhow!("cannot read scenario {}: {e}", r.file.display()))?;
-    let src = Source {
-        path: r.file.clone(),
-        text,
-    };
-    let table: toml::Table = parse(&src)?;
+impl Scenario {
+    /// The shared output options (`format`, `out`) of whichever subcommand this is.
+    pub fn outputs(&mut self) -> (&mut Format, &mut Option<PathBuf>) {
+        match self {
+            Self::Wave(a) => a.outputs(),
+            Self::Simulate(a) => a.outputs(),
+            Self::Gait(a) => a.outputs(),
+            Self::Fang(a) => a.outputs(),
+            Self::Optimize(a) => a.outputs(),
+            Self::LoadCurve(a) => a.outputs(),
+        }
+    }
+
+    /// The subcommand's computation (no printing, no files): its JSON summary and, when
+    /// `tables`, its CSV tables.
+    pub fn compute(&self, src: Option<&Source>, tables: bool) -> Result<Computed> {
+        match self {
+            Self::Wave(a) => crate::wave::compute(a, src, tables),
+            Self::Simulate(a) => crate::simulate::compute(a, src, tables),
+            Self::Gait(a) => crate::gait::compute(a, src, tables),
+            Self::Fang(a) => crate::fang::compute(a, src, tables),
+            Self::Optimize(a) => crate::optimize::compute(a, src, tables),
+            Self::LoadCurve(a) => crate::load_curve::compute(a, src, tables),
+        }
+    }
+
+    /// Runs the subcommand as its own `run` does: compute, print, write `out`.
+    fn run(self, src: &Source) -> Result<()> {
+        match self {
+            Self::Wave(a) => crate::wave::run(a, Some(src)),
+            Self::Simulate(a) => crate::simulate::run(a, Some(src)),
+            Self::Gait(a) => crate::gait::run(a, Some(src)),
+            Self::Fang(a) => crate::fang::run(a, Some(src)),
+            Self::Optimize(a) => crate::optimize::run(a, Some(src)),
+            Self::LoadCurve(a) => crate::load_curve::run(a, Some(src)),
+        }
+    }
+}
+
+/// Parses a scenario text as `peristalsis run` does: refuses a sweep (`[grid]`), dispatches on
+/// `command` and parses the other keys as that subcommand's options. Nothing is computed.
+pub fn parse_scenario(src: &Source) -> Result<Scenario> {
+    let table: toml::Table = parse(src)?;
     if table.contains_key("grid") {
         bail!(
             "{}: this file has a [grid]: it is a sweep; run it with `peristalsis sweep {}`",
@@ -139,17 +168,35 @@ pub fn run(r: RunArgs) -> Result<()> {
             src.path.display()
         ),
     };
-    match command.as_str() {
-        "wave" => dispatch(&src, r, crate::wave::run),
-        "simulate" => dispatch(&src, r, crate::simulate::run),
-        "gait" => dispatch(&src, r, crate::gait::run),
-        "fang" => dispatch(&src, r, crate::fang::run),
-        "optimize" => dispatch(&src, r, crate::optimize::run),
-        "load-curve" => dispatch(&src, r, crate::load_curve::run),
+    Ok(match command.as_str() {
+        "wave" => Scenario::Wave(parse(src)?),
+        "simulate" => Scenario::Simulate(parse(src)?),
+        "gait" => Scenario::Gait(parse(src)?),
+        "fang" => Scenario::Fang(parse(src)?),
+        "optimize" => Scenario::Optimize(parse(src)?),
+        "load-curve" => Scenario::LoadCurve(parse(src)?),
         other => bail!(
             "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\", \"fang\", \"optimize\", \"load-curve\"",
             src.key_position("command")
                 .unwrap_or_else(|| src.path.display().to_string())
         ),
+    })
+}
+
+pub fn run(r: RunArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&r.file)
+        .map_err(|e| anyhow!("cannot read scenario {}: {e}", r.file.display()))?;
+    let src = Source {
+        path: r.file.clone(),
+        text,
+    };
+    let mut scenario = parse_scenario(&src)?;
+    let (format, out) = scenario.outputs();
+    if let Some(f) = r.format {
+        *format = f;
     }
+    if r.out.is_some() {
+        *out = r.out;
+    }
+    scenario.run(&src)
 }
