@@ -449,6 +449,22 @@ impl Tabulated {
         }
         let mut rel: Vec<f64> = times[..m].iter().map(|t| t - t0).collect();
         rel.push(period);
+        // distinct times can round to one relative time (t0 large and negative), and the last
+        // sample can round onto t0 + T: every interval must keep a positive length
+        if let Some(j) = (1..=m).find(|&j| !(rel[j] > rel[j - 1])) {
+            return Err(bad(
+                j.min(m - 1),
+                format!(
+                    "time {} is too close to the {} (t0 = {t0}, T = {period}): the interval between them rounds to zero",
+                    if j < m { times[j] } else { times[m - 1] },
+                    if j < m {
+                        "previous row"
+                    } else {
+                        "end of the period t0 + T"
+                    }
+                ),
+            ));
+        }
         let values: Vec<Vec<f64>> = (0..n)
             .map(|k| {
                 let mut v: Vec<f64> = rows[..m].iter().map(|r| r[k]).collect();
@@ -456,10 +472,20 @@ impl Tabulated {
                 v
             })
             .collect();
-        let second = match interpolation {
+        let second: Vec<Vec<f64>> = match interpolation {
             Interpolation::Linear => Vec::new(),
             Interpolation::CubicSpline => values.iter().map(|v| periodic_spline(&rel, v)).collect(),
         };
+        if let Some((j, k)) = overflowing_piece(&rel, &values, &second) {
+            return Err(bad(
+                j,
+                format!(
+                    "eps_{} between t = {} and the next sample: the interpolated strain or its rate overflows (the strains are too large for samples this close in time)",
+                    k + 1,
+                    t0 + rel[j]
+                ),
+            ));
+        }
         Ok(Self {
             t0,
             times: rel,
@@ -501,6 +527,42 @@ impl Tabulated {
             }
         }
     }
+}
+
+/// The first piece `(interval j, segment k)` on which `eval_piece` could overflow: each term
+/// it forms — `y/h`, the slope, `M h`, `M h²` and `M h³` — is bounded here, with a factor 16 of
+/// headroom for the sums of a few of them. The data terms are checked on every piece before
+/// the spline's (whose second derivatives spread an overflow over the whole period), so the
+/// piece named is next to the offending sample. `None` when every piece is finite everywhere.
+fn overflowing_piece(
+    rel: &[f64],
+    values: &[Vec<f64>],
+    second: &[Vec<f64>],
+) -> Option<(usize, usize)> {
+    let pieces = rel.len() - 1;
+    let h = |j: usize| rel[j + 1] - rel[j];
+    let data = |j: usize, v: &[f64]| {
+        let y = v[j].abs() + v[j + 1].abs();
+        y + y / h(j)
+    };
+    let spline = |j: usize, m: &[f64]| {
+        let mh = (m[j].abs() + m[j + 1].abs()) * h(j);
+        mh + mh * h(j) + mh * h(j) * h(j)
+    };
+    let over = |b: f64| !(16.0 * b).is_finite();
+    (0..pieces)
+        .find_map(|j| {
+            (0..values.len())
+                .find(|&k| over(data(j, &values[k])))
+                .map(|k| (j, k))
+        })
+        .or_else(|| {
+            (0..pieces).find_map(|j| {
+                (0..second.len())
+                    .find(|&k| over(spline(j, &second[k])))
+                    .map(|k| (j, k))
+            })
+        })
 }
 
 /// Second derivatives of the periodic cubic spline through `(x_j, y_j)`, `y_m = y_0`
@@ -801,6 +863,73 @@ mod tests {
             Tabulated::new(t, rows, 1.0, Interpolation::Linear),
             Err(KinematicsError::BadTable { row: 2, .. })
         ));
+    }
+
+    /// Fuzz finding (`strain_csv`, FUZZING.md): strains near 1e307 sampled 0.05 apart made the
+    /// slopes and the spline's second derivatives infinite, and `eval` returned NaN.
+    #[test]
+    fn tables_whose_interpolant_overflows_are_refused() {
+        let times: Vec<f64> = (0..6).map(|j| j as f64 * 0.05).collect();
+        let mut rows = vec![vec![0.1, -0.2]; 6];
+        rows[3][1] = 2.1e307;
+        for interp in [Interpolation::Linear, Interpolation::CubicSpline] {
+            match Tabulated::new(times.clone(), rows.clone(), 0.3, interp) {
+                Err(KinematicsError::BadTable { row, reason }) => {
+                    assert_eq!(row, 2, "{interp:?}: {reason}");
+                    assert!(
+                        reason.contains("eps_2") && reason.contains("overflows"),
+                        "{reason}"
+                    );
+                }
+                other => panic!("{interp:?}: expected BadTable, got {other:?}"),
+            }
+        }
+        // samples a subnormal time apart: y/h overflows
+        let r = Tabulated::new(
+            vec![0.0, 1e-310, 0.5],
+            vec![vec![0.5], vec![0.4], vec![0.1]],
+            1.0,
+            Interpolation::Linear,
+        );
+        assert!(
+            matches!(r, Err(KinematicsError::BadTable { row: 0, .. })),
+            "{r:?}"
+        );
+    }
+
+    /// Seen while fixing the overflow above (not a fuzzer input): distinct times can round to
+    /// one relative time when t0 is large and negative (here 0.5 and 0.75 both become 1e16 after `t − t0`), an interval of
+    /// length zero and a division by it.
+    #[test]
+    fn times_that_round_together_are_refused() {
+        let r = Tabulated::new(
+            vec![-1e16, 0.5, 0.75],
+            vec![vec![0.1], vec![0.2], vec![0.3]],
+            2e16,
+            Interpolation::Linear,
+        );
+        match r {
+            Err(KinematicsError::BadTable { row: 2, reason }) => {
+                assert!(reason.contains("rounds to zero"), "{reason}")
+            }
+            other => panic!("expected BadTable at row 2, got {other:?}"),
+        }
+    }
+
+    /// Large strains far from the overflow threshold are still accepted and evaluate finite.
+    #[test]
+    fn large_but_finite_tables_are_accepted() {
+        let times = vec![0.0, 1.0, 2.0, 3.0];
+        let rows = vec![vec![1e300], vec![-1e300], vec![5e299], vec![0.0]];
+        for interp in [Interpolation::Linear, Interpolation::CubicSpline] {
+            let tab = Tabulated::new(times.clone(), rows.clone(), 4.0, interp).unwrap();
+            let (mut e, mut r) = ([0.0], [0.0]);
+            for t in [0.0, 0.3, 1.5, 2.9, 3.7] {
+                tab.eval(t, &mut e, &mut r);
+                assert!(e[0].is_finite() && r[0].is_finite(), "{interp:?} t = {t}");
+            }
+            assert!(tab.minima()[0].value.is_finite());
+        }
     }
 
     #[test]
