@@ -428,8 +428,12 @@ fn float_of(v: &toml::Value, what: &str) -> Result<f64, String> {
     }
 }
 
-/// The values of one generator table.
-fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
+/// The most points a sweep may have (and so the most values of one axis).
+pub const MAX_POINTS: usize = 100_000_000;
+
+/// The values of one generator table; more than `room` of them is an error (checked before
+/// they are made).
+fn generator(t: &toml::Table, room: usize) -> Result<(Vec<toml::Value>, bool), String> {
     const KINDS: &str = "`range = [from, to]` or `[from, to, step]`, `linspace = [from, to, points]`, `logspace = [from, to, points]`, `list = [..]`";
     if t.len() != 1 {
         let keys: Vec<&String> = t.keys().collect();
@@ -465,13 +469,17 @@ fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
                     "range [{from}, {to}] is reversed (empty): from must be ≤ to"
                 ));
             }
-            let count = (to - from) / step + 1;
-            if count > 100_000_000 {
-                return Err(format!("range [{from}, {to}] has {count} values: too many"));
+            // in i128: `to − from` overflows i64 for bounds of opposite signs
+            let count = (to as i128 - from as i128) / step as i128 + 1;
+            if count > room as i128 {
+                return Err(format!(
+                    "range [{from}, {to}] has {count} values: too many (at most {room} fit here)"
+                ));
             }
+            // from + i·step lies in [from, to], but i·step alone may not fit an i64
             Ok((
                 (0..count)
-                    .map(|i| toml::Value::Integer(from + i * step))
+                    .map(|i| toml::Value::Integer((from as i128 + i * step as i128) as i64))
                     .collect(),
                 false,
             ))
@@ -491,8 +499,10 @@ fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
                     "{kind}: points = {n} must be ≥ 2 (use a list for one value)"
                 ));
             }
-            if n > 100_000_000 {
-                return Err(format!("{kind}: points = {n}: too many"));
+            if n as u64 > room as u64 {
+                return Err(format!(
+                    "{kind}: points = {n}: too many (at most {room} fit here)"
+                ));
             }
             if !(from < to) {
                 return Err(format!(
@@ -539,9 +549,10 @@ fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
     }
 }
 
-fn axis(name: &str, v: &toml::Value) -> Result<Axis, String> {
+/// One axis of at most `max` values.
+fn axis(name: &str, v: &toml::Value, max: usize) -> Result<Axis, String> {
     let (values, log) = match v {
-        toml::Value::Table(t) => generator(t)?,
+        toml::Value::Table(t) => generator(t, max)?,
         toml::Value::Array(items) => {
             let mut values = Vec::new();
             let mut log = false;
@@ -549,7 +560,7 @@ fn axis(name: &str, v: &toml::Value) -> Result<Axis, String> {
                 match item {
                     toml::Value::Integer(_) | toml::Value::Float(_) => values.push(item.clone()),
                     toml::Value::Table(t) => {
-                        let (v, l) = generator(t)?;
+                        let (v, l) = generator(t, max.saturating_sub(values.len()))?;
                         log |= l;
                         values.extend(v);
                     }
@@ -572,20 +583,43 @@ fn axis(name: &str, v: &toml::Value) -> Result<Axis, String> {
     if values.is_empty() {
         return Err("the axis is empty".into());
     }
-    for (i, x) in values.iter().enumerate() {
-        if let Some(f) = number(x)
-            && f.is_nan()
-        {
+    if values.len() > max {
+        return Err(format!(
+            "{} values: too many (at most {max} fit here)",
+            values.len()
+        ));
+    }
+    // the first entry that is NaN or repeats an earlier one (numerically: 3 = 3.0, 0.0 = -0.0),
+    // found in O(n log n): entries sorted by value then position, the second of each run of
+    // equal values is a repeat of the first
+    let nan = values
+        .iter()
+        .position(|x| number(x).is_some_and(f64::is_nan));
+    let mut order: Vec<(f64, usize)> = values
+        .iter()
+        .enumerate()
+        .filter_map(|(i, x)| number(x).filter(|f| !f.is_nan()).map(|f| (f + 0.0, i)))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let repeat = order
+        .windows(2)
+        .enumerate()
+        .filter(|(r, w)| w[0].0 == w[1].0 && (*r == 0 || order[r - 1].0 != w[0].0))
+        .map(|(_, w)| (w[1].1, w[0].1))
+        .min();
+    match (nan, repeat) {
+        (Some(n), r) if r.is_none_or(|(i, _)| n < i) => {
             return Err("NaN is not a grid value".into());
         }
-        if let Some(j) = values[..i].iter().position(|y| number(y) == number(x)) {
+        (_, Some((i, j))) => {
             return Err(format!(
                 "value {} appears twice (entries {} and {}); each grid point must be distinct",
-                text_of(x),
+                text_of(&values[i]),
                 j + 1,
                 i + 1
             ));
         }
+        _ => {}
     }
     Ok(Axis {
         name: name.to_string(),
@@ -630,6 +664,56 @@ fn load(path: &Path) -> Result<Sweep> {
 }
 
 fn from_source(src: Source) -> Result<Sweep> {
+    from_source_with(src, MAX_POINTS)
+}
+
+/// `from_source` with at most `max_points` grid points.
+fn from_source_with(src: Source, max_points: usize) -> Result<Sweep> {
+    let sweep = build(src, max_points)?;
+    // every point must at least parse as the command's options: fail before any file is written
+    if let Some((i, (message, key))) = first_bad_point(&sweep) {
+        let at = match &key {
+            Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
+                format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
+            }
+            Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
+            None => sweep.src.path.display().to_string(),
+        };
+        bail!(
+            "{at}: at {} of the grid: {message}",
+            sweep.describe_point(i)
+        );
+    }
+    Ok(sweep)
+}
+
+/// The first point, in grid order, whose options do not parse, with the message and the key
+/// at fault. The options parse key by key, so whether a point parses depends on each of its
+/// coordinates alone: point 0, then each axis's values with the other coordinates at their
+/// first value, decide every point in Σ (axis lengths) checks instead of Π. The first failing
+/// point is then point 0 if it fails, else the first bad value of the innermost axis that has
+/// one (with every other coordinate at 0).
+#[allow(clippy::type_complexity)]
+fn first_bad_point(sweep: &Sweep) -> Option<(usize, (String, Option<String>))> {
+    let fail = |i: usize| {
+        sweep
+            .command
+            .check(&sweep.table_at(i))
+            .err()
+            .map(|e| (i, e))
+    };
+    fail(0).or_else(|| {
+        let mut stride = 1; // points between consecutive values of an axis (row-major)
+        sweep.axes.iter().rev().find_map(|axis| {
+            let bad = (1..axis.values.len()).find_map(|j| fail(j * stride));
+            stride *= axis.values.len();
+            bad
+        })
+    })
+}
+
+/// A sweep file parsed, its axes expanded; the points are not checked yet.
+fn build(src: Source, max_points: usize) -> Result<Sweep> {
     let mut table: toml::Table = crate::scenario::parse(&src)?;
     let command = match table.remove("command") {
         Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
@@ -697,7 +781,10 @@ fn from_source(src: Source) -> Result<Sweep> {
             );
         }
     }
-    let mut axes = Vec::new();
+    let mut axes: Vec<Axis> = Vec::new();
+    // the product of the axis lengths may not exceed max_points: each axis gets the room the
+    // axes before it leave, so that no axis is expanded beyond what the grid can hold
+    let mut product = 1usize;
     for (name, v) in &grid {
         let at = || key_in(&src, "grid", name);
         if !command.numeric().contains(&name.as_str()) {
@@ -715,7 +802,9 @@ fn from_source(src: Source) -> Result<Sweep> {
                 key_in(&src, "", name)
             );
         }
-        let a = axis(name, v).map_err(|e| anyhow!("{}: grid axis `{name}`: {e}", at()))?;
+        let a = axis(name, v, max_points / product)
+            .map_err(|e| anyhow!("{}: grid axis `{name}`: {e}", at()))?;
+        product *= a.values.len();
         if command.integer(name)
             && let Some(x) = a
                 .values
@@ -734,7 +823,7 @@ fn from_source(src: Source) -> Result<Sweep> {
         .iter()
         .try_fold(1usize, |acc, a| acc.checked_mul(a.values.len()));
     match count {
-        Some(c) if c <= 100_000_000 => {}
+        Some(c) if c <= max_points => {}
         _ => bail!("{}: the grid has too many points", src.path.display()),
     }
     let heatmap = heatmap.unwrap_or_else(|| command.default_heatmap(&table).to_string());
@@ -758,22 +847,6 @@ fn from_source(src: Source) -> Result<Sweep> {
         checkpoint_every,
         fingerprint,
     };
-    // every point must at least parse as the command's options: fail before any file is written
-    for i in 0..sweep.points() {
-        if let Err((message, key)) = sweep.command.check(&sweep.table_at(i)) {
-            let at = match &key {
-                Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
-                    format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
-                }
-                Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
-                None => sweep.src.path.display().to_string(),
-            };
-            bail!(
-                "{at}: at {} of the grid: {message}",
-                sweep.describe_point(i)
-            );
-        }
-    }
     Ok(sweep)
 }
 
@@ -987,6 +1060,44 @@ pub fn evaluate(src: Source) -> Result<Evaluated> {
         rows,
         heatmap: heatmap_of(&sweep, &done),
     })
+}
+
+/// A sweep file parsed and checked as `peristalsis sweep` checks it before it writes anything
+/// (the file, the `[grid]` and `[sweep]` tables, and every point against the command's
+/// options), with no point run: for fuzzing and tests.
+pub struct Plan(Sweep);
+
+impl Plan {
+    /// The number of grid points.
+    pub fn points(&self) -> usize {
+        self.0.points()
+    }
+    /// The options of point `i` (`i < points()`, grid order): fixed keys and axis values.
+    pub fn point(&self, i: usize) -> toml::Table {
+        self.0.table_at(i)
+    }
+    /// The axes in declaration order: name and number of values.
+    pub fn axes(&self) -> Vec<(&str, usize)> {
+        self.0
+            .axes
+            .iter()
+            .map(|a| (a.name.as_str(), a.values.len()))
+            .collect()
+    }
+    /// The column a 2D heatmap draws.
+    pub fn heatmap(&self) -> &str {
+        &self.0.heatmap
+    }
+    /// The fingerprint `manifest.json` records.
+    pub fn fingerprint(&self) -> &str {
+        &self.0.fingerprint
+    }
+}
+
+/// Parses and checks the sweep text `src` (see [`Plan`]) as `peristalsis sweep` does, but
+/// with at most `max_points` points instead of [`MAX_POINTS`] (a fuzzer's size cap).
+pub fn plan(src: Source, max_points: usize) -> Result<Plan> {
+    from_source_with(src, max_points.min(MAX_POINTS)).map(Plan)
 }
 
 /// The heatmap of a complete 2D sweep (SVG and PNG), if the grid is 2D.
@@ -1410,12 +1521,12 @@ mod tests {
             "a = { range = [3, 9, 3] }\nb = [0.0, { logspace = [0.01, 100.0, 5] }]\nc = { linspace = [0.0, 1.0, 5] }",
         )
         .unwrap();
-        let a = axis("a", &t["a"]).unwrap();
+        let a = axis("a", &t["a"], MAX_POINTS).unwrap();
         assert_eq!(
             a.values.iter().map(text_of).collect::<Vec<_>>(),
             ["3", "6", "9"]
         );
-        let b = axis("b", &t["b"]).unwrap();
+        let b = axis("b", &t["b"], MAX_POINTS).unwrap();
         let bv: Vec<f64> = b.values.iter().map(|v| number(v).unwrap()).collect();
         assert_eq!(bv[0], 0.0);
         assert_eq!(bv[1], 0.01);
@@ -1424,7 +1535,7 @@ mod tests {
             assert!((x / e - 1.0).abs() < 1e-14, "{x} vs {e}");
         }
         assert!(b.log);
-        let c = axis("c", &t["c"]).unwrap();
+        let c = axis("c", &t["c"], MAX_POINTS).unwrap();
         let cv: Vec<f64> = c.values.iter().map(|v| number(v).unwrap()).collect();
         assert_eq!(cv, [0.0, 0.25, 0.5, 0.75, 1.0]);
     }
@@ -1445,7 +1556,7 @@ mod tests {
             ("a = \"x\"", "axis"),
         ] {
             let t: toml::Table = toml::from_str(text).unwrap();
-            let e = axis("a", &t["a"]).unwrap_err();
+            let e = axis("a", &t["a"], MAX_POINTS).unwrap_err();
             assert!(e.contains(needle), "{text}: {e}");
         }
     }
@@ -1469,6 +1580,137 @@ mod tests {
         assert_eq!(pts[5], ("3.0".into(), "5".into()));
         assert_eq!(key_in(&src(text), "grid", "segments"), "t.toml:6:1");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Fuzz harness, by review (FUZZING.md): `to − from` overflowed i64 for bounds of
+    /// opposite signs (a panic with overflow checks, a wrong "axis is empty" without), and so
+    /// could `i · step`.
+    #[test]
+    fn ranges_with_bounds_of_opposite_signs() {
+        let t: toml::Table = toml::from_str(
+            "a = { range = [-9223372036854775808, 9223372036854775807] }\n\
+             b = { range = [-9000000000000000000, 9000000000000000000, 9000000000000000000] }",
+        )
+        .unwrap();
+        let e = axis("a", &t["a"], MAX_POINTS).unwrap_err();
+        assert!(e.contains("18446744073709551616 values: too many"), "{e}");
+        let b = axis("b", &t["b"], MAX_POINTS).unwrap();
+        let bv: Vec<String> = b.values.iter().map(text_of).collect();
+        assert_eq!(bv, ["-9000000000000000000", "0", "9000000000000000000"]);
+    }
+
+    /// The first NaN or repeated entry, by the pairwise scan the O(n log n) search replaced.
+    fn pairwise(values: &[toml::Value]) -> Option<String> {
+        for (i, x) in values.iter().enumerate() {
+            if number(x).is_some_and(f64::is_nan) {
+                return Some("NaN is not a grid value".into());
+            }
+            if let Some(j) = values[..i].iter().position(|y| number(y) == number(x)) {
+                return Some(format!(
+                    "value {} appears twice (entries {} and {}); each grid point must be distinct",
+                    text_of(x),
+                    j + 1,
+                    i + 1
+                ));
+            }
+        }
+        None
+    }
+
+    /// Fuzz finding (`sweep`): the repeat check compared every pair of values (a range of
+    /// 30000 took 80 s in the fuzz build); the sorted search must report what the scan did.
+    #[test]
+    fn repeats_and_nan_are_reported_as_the_pairwise_scan_did() {
+        let pool = [
+            toml::Value::Integer(3),
+            toml::Value::Float(3.0),
+            toml::Value::Float(0.0),
+            toml::Value::Float(-0.0),
+            toml::Value::Integer(0),
+            toml::Value::Float(f64::NAN),
+            toml::Value::Float(2.5),
+            toml::Value::Integer(-7),
+        ];
+        // every sequence of up to 4 entries from the pool
+        let mut seqs: Vec<Vec<usize>> = vec![vec![]];
+        let mut checked = 0;
+        for _ in 0..4 {
+            seqs = seqs
+                .iter()
+                .flat_map(|s| (0..pool.len()).map(move |k| [s.clone(), vec![k]].concat()))
+                .collect();
+            for s in &seqs {
+                let values: Vec<toml::Value> = s.iter().map(|&k| pool[k].clone()).collect();
+                let got = axis("a", &toml::Value::Array(values.clone()), MAX_POINTS).err();
+                assert_eq!(got, pairwise(&values), "{values:?}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 8 + 64 + 512 + 4096);
+        // and a long axis, repeating its 3rd value at the end
+        let t: toml::Table = toml::from_str("a = [{ range = [0, 999999] }, 2]").unwrap();
+        let e = axis("a", &t["a"], MAX_POINTS).unwrap_err();
+        assert!(
+            e.contains("value 2 appears twice (entries 3 and 1000001)"),
+            "{e}"
+        );
+    }
+
+    /// Fuzz finding (`sweep`): the points were checked one by one, Π (axis lengths) parses of
+    /// the options (the Figure 10 sweep, 49 600 points, took 13 s in the fuzz build). Now Σ:
+    /// this grid of 464³ ≈ 10⁸ points is checked in 1 390 parses.
+    #[test]
+    fn a_grid_is_checked_axis_by_axis() {
+        let text = "command = \"gait\"\nlength = 1.0\nw = 1.0\n[grid]\n\
+                    segments = { range = [3, 466] }\np = { linspace = [2.0, 50.0, 464] }\n\
+                    period = { logspace = [0.1, 10.0, 464] }\n";
+        let s = from_source(src(text)).unwrap();
+        assert_eq!(s.points(), 464 * 464 * 464);
+    }
+
+    /// The point the axis-by-axis check names is the first failing one in grid order, the one
+    /// checking every point finds.
+    #[test]
+    fn the_first_failing_point_is_the_one_a_full_scan_finds() {
+        // bad values: segments −1 (not a count), p −2 (p < 0) and a period that is a string
+        // is not possible on an axis, so two kinds of failures on three axes
+        let cases = [
+            ("[4, 5, -1, 6]", "[2.0, 3.0]", "[1.0, 2.0, 3.0]"),
+            ("[4, 5, -1, 6]", "[2.0, -2.0, 3.0]", "[1.0, 2.0]"),
+            ("[-1, 5]", "[2.0, 3.0]", "[1.0, 2.0]"),
+            ("[4, 5]", "[2.0, 3.0, -2.0]", "[1.0, 2.0]"),
+            ("[4, 5]", "[2.0, 3.0]", "[1.0, 2.0]"),
+        ];
+        for (seg, p, period) in cases {
+            let text = format!(
+                "command = \"gait\"\nlength = 1.0\nw = 1.0\n[grid]\nsegments = {seg}\np = {p}\nperiod = {period}\n"
+            );
+            let sweep = build(src(&text), MAX_POINTS).unwrap();
+            let full = (0..sweep.points()).find_map(|i| {
+                sweep
+                    .command
+                    .check(&sweep.table_at(i))
+                    .err()
+                    .map(|e| (i, e))
+            });
+            assert_eq!(first_bad_point(&sweep), full, "{text}");
+        }
+    }
+
+    /// A grid may not expand an axis beyond the points the axes before it leave.
+    #[test]
+    fn an_axis_gets_the_room_the_earlier_axes_leave() {
+        let text = "command = \"gait\"\nlength = 1.0\np = 3\nw = 1.0\n[grid]\n\
+                    segments = { range = [3, 102] }\nperiod = [0.5, { linspace = [1.0, 2.0, 10] }]\n";
+        let e = match from_source_with(src(text), 1000) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("a grid of 1100 points passed a limit of 1000"),
+        };
+        assert!(
+            e.contains("grid axis `period`") && e.contains("at most 9 fit here"),
+            "{e}"
+        );
+        assert!(from_source_with(src(text), 1100).is_ok());
     }
 
     #[test]
