@@ -431,3 +431,23 @@ fn compliance_sees_a_zero_piece_and_a_short_free_slip_window() {
         free
     );
 }
+
+#[test]
+fn large_p_quadrature_sees_a_switch_next_to_its_grid() {
+    // the lowest segment changes at t_c = 1/16 + 1e-4, next to a point of the quadrature's
+    // 16-piece grid: at p ≥ 10⁵ the O(1/p) transition there is invisible to a Gauss–Legendre
+    // rule on a piece straddling it unless the partition contains the switch
+    let tc = 1.0 / 16.0 + 1e-4;
+    let phi = -TAU * tc;
+    let h = Harmonics::new(vec![0.2, -0.2, 0.1], vec![phi, phi, 1.0], 1.0).unwrap();
+    let exact = exact_period_displacement(&grip(3, 1.0), &h, 0.0).unwrap();
+    let s = scale(1.0, &[0.0; 3], &[0.2, 0.2, 0.1]);
+    let mut last = f64::INFINITY;
+    for p in [1e3, 1e4, 1e5, 1e6] {
+        let c = Crawler::new(3, 1.0, pmodel(p), 1.0).unwrap();
+        let err = (period_displacement(&c, &h, 0.0, 1e-13).unwrap() - exact).abs() / s;
+        assert!(err < last, "p = {p}: error {err}, was {last} at p/10");
+        last = err;
+    }
+    assert!(last < 1e-6, "p = 1e6: relative error {last}");
+}

@@ -576,17 +576,48 @@ pub fn simulate(
 }
 
 /// The quadrature partition of one period: 16 equal pieces, the breakpoints of the history
-/// and, at `p = ∞`, the switches of the grip `schedule`.
-fn partition(history: &dyn StrainHistory, schedule: Option<&GripSchedule>) -> Vec<f64> {
+/// and the times at which the lowest segment changes ([`switch_points`]).
+fn partition(history: &dyn StrainHistory, switches: Vec<f64>) -> Vec<f64> {
     let period = history.period();
     let mut pts: Vec<f64> = (0..=16).map(|j| j as f64 * period / 16.0).collect();
     pts.extend(history.breakpoints());
-    if let Some(s) = schedule {
-        pts.extend(s.switches());
-    }
+    pts.extend(switches);
     pts.sort_by(f64::total_cmp);
     pts.dedup();
     pts
+}
+
+/// From this `p` on, the weights of eq. (11) switch between segments within a time of order
+/// `1/p` around each change of the lowest segment; the quadrature partition then contains
+/// those changes, or Gauss–Legendre on a piece that straddles one misses it (a 9-segment gait
+/// at p = 10⁵ was 9.5e-5 off its p = ∞ limit, at p = 10⁴ 2.8e-9).
+const SHARP_P: f64 = 1e3;
+
+/// Graded panels toward every partition point for `p ≥ SHARP_P` (`log₂ p + 6` levels: the
+/// switch layers are `O(1/p)` wide, as in the continuous crawler).
+fn grading(crawler: &Crawler) -> Option<usize> {
+    match crawler.friction().exponent() {
+        peristalsis_friction::Exponent::Finite(p) if p >= SHARP_P => {
+            Some(((p.log2()).ceil() as usize + 6).min(40))
+        }
+        _ => None,
+    }
+}
+
+/// The changes of the lowest group: the grip schedule's at `p = ∞`, the lower envelope's for
+/// `p ≥ SHARP_P`, none below.
+fn switch_points(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    schedule: Option<&GripSchedule>,
+) -> Result<Vec<f64>, DynamicsError> {
+    Ok(match (schedule, crawler.friction().exponent()) {
+        (Some(s), _) => s.switches(),
+        (None, peristalsis_friction::Exponent::Finite(p)) if p >= SHARP_P => {
+            GripSchedule::new(history)?.switches()
+        }
+        _ => Vec::new(),
+    })
 }
 
 /// The grip schedule when the crawler is at `p = ∞`.
@@ -641,8 +672,8 @@ pub fn period_displacement(
             }
         }
     };
-    let pts = partition(history, schedule.as_ref());
-    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
+    let pts = partition(history, switch_points(crawler, history, schedule.as_ref())?);
+    let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, grading(crawler))?;
     if let Some(err) = failure {
         return Err(err);
     }
@@ -700,7 +731,7 @@ pub fn load_line(
                 }
             }
         };
-        let pts = partition(history, Some(&schedule));
+        let pts = partition(history, schedule.switches());
         let v = Adaptive::new(rel_tol).integrate(&mut f, &pts, None)?;
         if let Some(err) = failure {
             return Err(err);
@@ -740,7 +771,11 @@ pub fn load_line(
             }
         }
     };
-    let v = Adaptive::new(rel_tol).integrate(&mut f, &partition(history, None), None)?;
+    let v = Adaptive::new(rel_tol).integrate(
+        &mut f,
+        &partition(history, switch_points(crawler, history, None)?),
+        grading(crawler),
+    )?;
     if let Some(err) = failure {
         return Err(err);
     }
