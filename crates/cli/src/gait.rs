@@ -109,6 +109,8 @@ fn periodic_gait(
         .collect();
     let ipd = peristalsis_optim::ipd_fit(&moduli, &phase_steps);
     let mu = opt.eigenvalue;
+    let residual = periodic_residual(n, a.length, friction, a.w, identity, mu, &e)
+        .map_err(|e| explain(e, src))?;
     let mut sorted: Vec<f64> = opt.mode_eigenvalues.iter().map(|m| m.abs()).collect();
     sorted.sort_by(|x, y| y.total_cmp(x));
     // each |μ| appears twice (modes k and N − k); the next distinct value is the gap
@@ -123,7 +125,7 @@ fn periodic_gait(
             vector: e,
             second,
             relative_gap: (mu - second) / mu,
-            residual: 0.0,
+            residual,
         },
         harmonic: 1,
         amplitudes,
@@ -134,6 +136,40 @@ fn periodic_gait(
         predicted_displacement: mu * a.cost * a.period / TAU,
         harmonics_examined: vec![(1, mu * a.cost * a.period / TAU)],
     })
+}
+
+/// The residual of a periodic eigenpair `(λ, e)`, `e` in ε-coordinates with `Σe = 0`:
+/// `‖P(iVe − λMe)‖ / (‖V‖_F ‖e‖)` with `P = I − 11ᵀ/N` (on `Σε = 0` the constraint's multiplier
+/// takes the constant part; `J_perᵀ(iV − λM)J_per u = 0` is `(iV − λM)e ∈ span 1` for
+/// `e = J_per u`). `V` and `M = G` or `I` are the finite crawler's ε-matrices, applied in O(N)
+/// by the structured pencil's products — not the Fourier modes `e` was built from. The
+/// normalisation is that of the finite gaits' residuals.
+fn periodic_residual(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+    identity: bool,
+    lambda: f64,
+    e: &[faer::c64],
+) -> Result<f64, OptimError> {
+    use faer::c64;
+    let cost = if identity {
+        peristalsis_optim::Cost::Identity
+    } else {
+        peristalsis_optim::Cost::Dissipation { w }
+    };
+    let pencil = peristalsis_optim::StructuredPencil::new(n, length, friction, cost)?;
+    let (ve, me) = (pencil.apply_v(e), pencil.apply_cost(e));
+    let r: Vec<c64> = ve
+        .iter()
+        .zip(&me)
+        .map(|(v, m)| c64::new(0.0, 1.0) * v - m * lambda)
+        .collect();
+    let mean = r.iter().sum::<c64>() / n as f64;
+    let r2: f64 = r.iter().map(|z| (z - mean).norm_sqr()).sum();
+    let e2: f64 = e.iter().map(|z| z.norm_sqr()).sum();
+    Ok(r2.sqrt() / (pencil.v_frobenius() * e2.sqrt()).max(f64::MIN_POSITIVE))
 }
 
 /// Relative gap below which the JSON warns that the optimum is nearly degenerate.
@@ -416,4 +452,41 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     };
     tables.push(("field.csv", field));
     Ok(Computed { summary: s, tables })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::c64;
+
+    /// The periodic residual is computed from the finite crawler's products, so it sees a
+    /// wrong eigenvalue or a wrong mode (the Fourier construction cannot check itself).
+    #[test]
+    fn periodic_residual_sees_a_wrong_eigenpair() {
+        let (n, length, w) = (12, 1.0, 1.0);
+        let friction = PModel::new(100.0).unwrap();
+        let opt = peristalsis_optim::periodic_optimum_with(n, length, friction, w, false).unwrap();
+        let k = opt.wavenumber;
+        let mode = |k: usize, sgn: f64| -> Vec<c64> {
+            let theta = TAU * k as f64 / n as f64;
+            (0..n)
+                .map(|j| c64::from_polar(1.0, sgn * theta * j as f64))
+                .collect()
+        };
+        let sgn = if opt.mode_eigenvalues[k] > 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let lambda = opt.eigenvalue;
+        let r = |l: f64, e: &[c64]| periodic_residual(n, length, friction, w, false, l, e).unwrap();
+        let exact = r(lambda, &mode(k, sgn));
+        assert!(exact <= 1e-14, "{exact:e}");
+        // a relative error δ in λ gives a residual of order δ (‖Ge‖ ~ ‖V‖_F ‖e‖ / λN here)
+        let off = r(lambda * (1.0 + 1e-6), &mode(k, sgn));
+        assert!(off > 1e3 * exact && off > 1e-10, "{off:e}");
+        // the mirror mode (eigenvalue −λ) and another wavenumber are not eigenvectors at λ
+        assert!(r(lambda, &mode(k, -sgn)) > 1e-3);
+        assert!(r(lambda, &mode(k % (n / 2) + 1, sgn)) > 1e-3);
+    }
 }

@@ -658,7 +658,7 @@ fn fig9(dir: &Path) -> Result<Section> {
     sec.scenarios.push(FIG9_FINITE.0.into());
     sec.scenarios.push(FIG9_PERIODIC.0.into());
     let (af, cf) = gait_of(FIG9_FINITE)?;
-    let (_, cp) = gait_of(FIG9_PERIODIC)?;
+    let (ap, cp) = gait_of(FIG9_PERIODIC)?;
     let comp = |c: &Computed| -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
         Ok((
             array(&c.summary, "moduli")?,
@@ -752,31 +752,81 @@ fn fig9(dir: &Path) -> Result<Section> {
         .and_then(Value::as_u64)
         .ok_or_else(|| anyhow!("internal: no wavenumber"))? as f64;
     let theta = TAU * k / n as f64;
-    let step_err = sp
+    // the claims are checked on an independent dense solve, not on the Fourier mode that
+    // `gait --periodic` builds: the dense eigenvector's moduli and phase steps, and the
+    // reported gait against it
+    let (lambda, e) = dense_periodic(&ap)?;
+    let dm: Vec<f64> = e.iter().map(|z| z.norm()).collect();
+    let ds: Vec<f64> = e
+        .windows(2)
+        .map(|w| peristalsis_optim::wrap_angle((w[1] * w[0].conj()).arg()))
+        .collect();
+    let angle_off = |x: f64, y: f64| {
+        let d = (x - y).rem_euclid(TAU);
+        d.min(TAU - d)
+    };
+    let step_err = ds
         .iter()
-        .map(|x| {
-            let d = (x.abs() - theta).abs();
-            d.min((TAU - d).abs())
-        })
+        .map(|&x| angle_off(x.abs(), theta))
         .fold(0.0, f64::max);
+    let reported = num(&cp.summary, "eigenvalue")?;
+    let lambda_err = (reported - lambda).abs() / lambda;
+    // the reported gait is the dense one up to a common factor: relative moduli and steps
+    let mean = |m: &[f64]| m.iter().sum::<f64>() / m.len() as f64;
+    let (mr, md) = (mean(&mp), mean(&dm));
+    let moduli_err = mp
+        .iter()
+        .zip(&dm)
+        .map(|(a, b)| (a / mr - b / md).abs())
+        .fold(0.0, f64::max);
+    // ±: the dense solve may return the mirror-image sign convention of the phase steps
+    let steps_err = ["+", "-"]
+        .iter()
+        .map(|sgn| {
+            let s = if *sgn == "+" { 1.0 } else { -1.0 };
+            sp.iter()
+                .zip(&ds)
+                .map(|(a, b)| angle_off(*a, s * b))
+                .fold(0.0, f64::max)
+        })
+        .fold(f64::INFINITY, f64::min);
     sec.number("periodic wavenumber k", k);
-    sec.number("periodic moduli spread (max − min)/max", spread(&mp));
-    sec.number("periodic max |Δϑ_n| − 2πk/N (rad)", step_err);
+    sec.number(
+        "periodic moduli spread (max − min)/max, dense solve",
+        spread(&dm),
+    );
+    sec.number("periodic max |Δϑ_n| − 2πk/N (rad), dense solve", step_err);
+    sec.number(
+        "periodic eigenvalue, relative difference to the dense solve",
+        lambda_err,
+    );
     sec.number("finite moduli spread (max − min)/max", spread(&mf));
     sec.number("finite phase-step spread (rad)", {
         let lo = sf.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = sf.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         hi - lo
     });
+    // a dense eigenvector of an N = 8 pencil is accurate to ~ε·‖S‖/gap (gap ~ 0.1 relative):
+    // 1e-12 leaves two orders of margin over the ~1e-15 observed
     sec.claims.push(claim(
-        "periodic crawler: exact peristalsis, all |e_n| equal",
-        spread(&mp) <= 1e-12,
-        format!("(max − min)/max = {}", sci(spread(&mp))),
+        "periodic crawler: exact peristalsis, all |e_n| equal (dense eigenvector of the pencil on Σε = 0)",
+        spread(&dm) <= 1e-12,
+        format!("(max − min)/max = {}", sci(spread(&dm))),
     ));
     sec.claims.push(claim(
-        "periodic crawler: every phase step equals 2πk/N (a Fourier mode)",
+        "periodic crawler: every phase step equals 2πk/N (a Fourier mode; dense eigenvector)",
         step_err <= 1e-12,
         format!("k = {k}, max deviation {} rad", sci(step_err)),
+    ));
+    sec.claims.push(claim(
+        "the periodic gait reported (Fourier modes) is the dense solution: same eigenvalue, moduli and phase steps",
+        lambda_err <= 1e-12 && moduli_err <= 1e-12 && steps_err <= 1e-12,
+        format!(
+            "eigenvalue {}, moduli {}, phase steps {} rad",
+            sci(lambda_err),
+            sci(moduli_err),
+            sci(steps_err)
+        ),
     ));
     let (fm, fs) = (
         reflection_error(&mf) / mf.iter().copied().fold(0.0, f64::max),
@@ -793,6 +843,42 @@ fn fig9(dir: &Path) -> Result<Section> {
         format!("(max − min)/max = {}", sci(spread(&mf))),
     ));
     Ok(sec)
+}
+
+/// The optimal gait of the periodic crawler by a dense eigensolve, independent of the Fourier
+/// modes `gait --periodic` starts from: the finite crawler's `V` and `G` (closed forms),
+/// restricted to `Σε = 0` by the orthonormal Helmert basis `Q` of `1⊥`
+/// (`q_k = (1, …, 1, −k, 0, …)/√(k(k+1))`), the pencil `(i QᵀVQ, QᵀGQ)` solved by the dense
+/// Cholesky-reduced eigensolver, `e = Q y`. On `Σε = 0` this pencil is congruent to the periodic
+/// u-pencil `(iV_u*, G_u*)` (ε = J_per u), so it has the same eigenvalues.
+fn dense_periodic(a: &GaitArgs) -> Result<(f64, Vec<faer::c64>)> {
+    use faer::{Mat, c64};
+    let friction = PModel::new(a.p.0)?;
+    let n = a.segments;
+    let v = peristalsis_optim::v_matrix(n, a.length, friction)?;
+    let g = peristalsis_optim::g_matrix(n, a.length, a.w)?;
+    let q = Mat::from_fn(n, n - 1, |i, k| {
+        let m = (k + 1) as f64;
+        let norm = (m * (m + 1.0)).sqrt();
+        if i <= k {
+            1.0 / norm
+        } else if i == k + 1 {
+            -m / norm
+        } else {
+            0.0
+        }
+    });
+    let vr = q.transpose() * &v * &q;
+    let gr = q.transpose() * &g * &q;
+    let pair = peristalsis_optim::largest_eigenpair(&vr, &gr, "QᵀGQ")?;
+    let e = (0..n)
+        .map(|i| {
+            (0..n - 1)
+                .map(|k| pair.vector[k] * q[(i, k)])
+                .fold(c64::new(0.0, 0.0), |s, z| s + z)
+        })
+        .collect();
+    Ok((pair.lambda, e))
 }
 
 /// The number in column `k` of a sweep row (`what` names the sweep in the error).
