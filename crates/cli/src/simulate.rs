@@ -14,7 +14,9 @@ use serde_json::{Map, json};
 use std::f64::consts::TAU;
 
 pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
-    let c = compute(&a, src, true)?;
+    // the trajectory only when it is printed or written: the summary is O(1) in the periods
+    let tables = a.out.is_some() || a.format == crate::args::Format::Csv;
+    let c = compute(&a, src, tables)?;
     emit(a.format, c.summary, &c.tables, a.out.as_deref())
 }
 
@@ -105,7 +107,7 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
 }
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
-pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let history = history(a, src)?;
     let n = history.segments();
@@ -126,14 +128,20 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
         }
         other => explain(other, src),
     };
-    let traj =
-        simulate(&crawler, history.as_ref(), a.force, a.periods, &opts).map_err(on_history)?;
+    // x0(t + kT) = x0(t) + kΔx0: without tables one period gives every number of the summary
+    // (the library's `displacement` is `periods · Δx0`, formed the same way below)
+    let simulated = if tables { a.periods } else { a.periods.min(1) };
+    let mut traj =
+        simulate(&crawler, history.as_ref(), a.force, simulated, &opts).map_err(on_history)?;
+    traj.displacement = a.periods as f64 * traj.displacement_per_period;
     let check =
         period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?;
-    let rel_diff = (traj.displacement_per_period - check).abs() / check.abs().max(1e-300);
-    if rel_diff > 1e4 * a.rtol
-        && (traj.displacement_per_period - check).abs() > 1e-14 * a.length * n as f64
-    {
+    // the integrator's attainable accuracy: its absolute tolerance rtol · L · N · max|ε| (the
+    // library's default atol); below it the two values agree and a displacement is zero
+    let floor = a.rtol * natural_scale(history.as_ref(), a.length);
+    let diff = (traj.displacement_per_period - check).abs();
+    let rel_diff = diff / check.abs().max(1e-300);
+    if rel_diff > 1e4 * a.rtol && diff > floor {
         eprintln!(
             "warning: the integrator's displacement per period {} and the quadrature's {check} differ by {rel_diff:.1e} (relative); tighten --rtol",
             traj.displacement_per_period
@@ -175,14 +183,15 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
             );
             if wave != 0.0 {
                 let scale = amp.abs() * a.length * n as f64;
-                s.insert(
-                    "direction".into(),
-                    json!(crate::wave::direction(
-                        traj.displacement_per_period,
-                        wave,
-                        scale
-                    )),
-                );
+                // zero to attainable accuracy: within the integrator's tolerance of 0, or no
+                // farther from 0 than from the quadrature's value (e.g. on either side of 0)
+                let dpp = traj.displacement_per_period;
+                let direction = if dpp.abs() <= floor.max(diff) {
+                    "none"
+                } else {
+                    crate::wave::direction(dpp, wave, scale)
+                };
+                s.insert("direction".into(), json!(direction));
             }
         }
         _ => {}
@@ -203,6 +212,12 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
     );
     s.insert("steps_per_period".into(), json!(traj.steps));
     s.insert("quadrature_displacement_per_period".into(), json!(check));
+    if !tables {
+        return Ok(Computed {
+            summary: s,
+            tables: vec![],
+        });
+    }
     let table = Table {
         header: vec!["t", "x0", "xN", "velocity"],
         rows: (0..traj.times.len())
@@ -220,4 +235,17 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
         summary: s,
         tables: vec![("trajectory.csv", table)],
     })
+}
+
+/// `L · N · max |ε|` over 64 times of a period (at least `L · N · 10⁻⁶`): the natural scale of
+/// `x0`, by which the library sets the integrator's absolute tolerance (`rtol` times this).
+fn natural_scale(history: &dyn StrainHistory, length: f64) -> f64 {
+    let n = history.segments();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut amp: f64 = 0.0;
+    for j in 0..64 {
+        history.eval(j as f64 * history.period() / 64.0, &mut e, &mut r);
+        amp = e.iter().fold(amp, |m, x| m.max(x.abs()));
+    }
+    length * n as f64 * amp.max(1e-6)
 }
