@@ -463,7 +463,12 @@ pub fn from_scenario(
                 (Some(path), _, _) => format!(
                     "Strain log {} ({} interpolation), period T = {}",
                     path.display(),
-                    format!("{:?}", a.interpolation).to_lowercase(),
+                    format!(
+                        "{:?}",
+                        a.interpolation
+                            .unwrap_or(crate::args::InterpolationArg::Cubic)
+                    )
+                    .to_lowercase(),
                     num(a.period)
                 ),
                 (None, Some(amp), Some(dphi)) => format!(
@@ -555,11 +560,13 @@ pub fn run(a: AnimateArgs) -> Result<()> {
         text,
     };
     let (crawler, history, title, caption) = from_scenario(&src, a.max_strain)?;
+    needs(&a, crawler.segments())?.check()?;
     let f = frames(&crawler, history.as_ref(), a.periods, a.frames_per_period)?;
     write(&f, &title, &caption, a.seconds_per_period, &a.out)?;
     let bytes = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
     let last = f.nodes.len() - 1;
-    println!(
+    writeln!(
+        std::io::stdout(),
         "wrote {} ({}, {} frames, {} bytes); x0 moved {} over the frames shown",
         a.out.display(),
         match kind {
@@ -569,8 +576,26 @@ pub fn run(a: AnimateArgs) -> Result<()> {
         f.times.len(),
         bytes,
         f.nodes[last][0] - f.nodes[0][0]
-    );
+    )?;
     Ok(())
+}
+
+/// The memory of an animation of `n` segments: per frame its nodes and strains, its share of
+/// the SVG text (about 56 B per segment and frame for the Figure 7 gait) or of the encoded GIF
+/// (about 4 kB a frame), rounded up.
+fn needs(a: &AnimateArgs, n: usize) -> Result<crate::limits::Need> {
+    let frames = a.periods as f64 * a.frames_per_period as f64;
+    let (key, value) = if a.periods >= a.frames_per_period {
+        ("periods", a.periods)
+    } else {
+        ("frames-per-period", a.frames_per_period)
+    };
+    Ok(crate::limits::Need::new().add(
+        format!("option --{key}"),
+        format!("{key} = {value}"),
+        format!("{frames:e} frames (periods × frames-per-period) of {n} segments"),
+        frames * (n as f64 * 150.0 + 20e3),
+    ))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -96,7 +96,7 @@ pub struct WaveArgs {
     /// Profile shape
     #[arg(long, value_enum)]
     pub shape: Shape,
-    /// Strain amplitude E0 (δ for the square wave); unused for `fourier`
+    /// Strain amplitude E0 (δ for the square wave); not for `fourier`
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     #[serde(default)]
     pub amplitude: f64,
@@ -113,19 +113,19 @@ pub struct WaveArgs {
     /// Friction exponent p ≥ 0, or `inf`
     #[arg(long, allow_negative_numbers = true)]
     pub p: PValue,
-    /// Square wave: length ξ of the extended part of each wavelength
+    /// Square wave only: length ξ of the extended part of each wavelength
     #[arg(long, allow_negative_numbers = true)]
     #[serde(default)]
     pub xi: Option<f64>,
-    /// Fourier profile: mean strain
+    /// Fourier profile only: mean strain
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     #[serde(default)]
     pub mean: f64,
-    /// Fourier profile: cosine coefficients, comma separated
+    /// Fourier profile only: cosine coefficients, comma separated
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     #[serde(default)]
     pub cos: Vec<f64>,
-    /// Fourier profile: sine coefficients, comma separated
+    /// Fourier profile only: sine coefficients, comma separated
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     #[serde(default)]
     pub sin: Vec<f64>,
@@ -137,10 +137,11 @@ pub struct WaveArgs {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     #[serde(default)]
     pub force: f64,
-    /// Final time (x1 is reported from 0 to t-end)
+    /// Final time (x1 is reported from 0 to t-end); at most 100 wave periods λ/|c| (beyond,
+    /// the rounding of the phase X − ct can defeat the quadrature of eq. 5)
     #[arg(long, allow_negative_numbers = true)]
     pub t_end: f64,
-    /// Number of trajectory samples in [0, t-end]
+    /// Number of trajectory samples in [0, t-end] (at most 10⁶: each is a quadrature of eq. 5)
     #[arg(long, default_value_t = 401)]
     #[serde(default = "default_samples")]
     pub samples: usize,
@@ -196,7 +197,8 @@ pub struct SimulateArgs {
     )]
     #[serde(default)]
     pub phase_step: Option<f64>,
-    /// Period T of the gait (for --gait-csv: the period of the log)
+    /// Period T of the gait (for --gait-csv: the period of the log); at least 1e-9 (the ODE
+    /// integrator's smallest step is 2.2e-16 in this time unit)
     #[arg(long, allow_negative_numbers = true)]
     pub period: f64,
     /// Number of periods K to simulate
@@ -215,10 +217,10 @@ pub struct SimulateArgs {
     #[arg(long, conflicts_with_all = ["amplitude", "phase_step"])]
     #[serde(default)]
     pub gait_csv: Option<PathBuf>,
-    /// Interpolation of the strain log
-    #[arg(long, value_enum, default_value_t = InterpolationArg::Cubic)]
-    #[serde(default = "default_interp")]
-    pub interpolation: InterpolationArg,
+    /// Interpolation of the strain log (with --gait-csv only) [default: cubic]
+    #[arg(long, value_enum)]
+    #[serde(default)]
+    pub interpolation: Option<InterpolationArg>,
     /// Relative tolerance of the ODE integrator
     #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
     #[serde(default = "default_rtol")]
@@ -255,9 +257,6 @@ fn one() -> f64 {
 }
 fn default_samples() -> usize {
     401
-}
-fn default_interp() -> InterpolationArg {
-    InterpolationArg::Cubic
 }
 fn default_rtol() -> f64 {
     1e-10
@@ -386,7 +385,7 @@ pub struct FangArgs {
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
-    /// Number of segments N ≥ 2
+    /// Number of segments N, 2 ≤ N ≤ 1000 (each start is O(N³))
     #[arg(long)]
     pub segments: usize,
     /// Reference length L of one segment
@@ -401,7 +400,7 @@ pub struct FangArgs {
     /// Period T
     #[arg(long, allow_negative_numbers = true)]
     pub period: f64,
-    /// Random starts of the phase optimiser (run in parallel)
+    /// Random starts of the phase optimiser (run in parallel; at most 10000)
     #[arg(long, default_value_t = 8)]
     #[serde(default = "default_starts")]
     pub starts: usize,
@@ -432,7 +431,7 @@ pub struct OptimizeArgs {
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
-    /// Number of segments N ≥ 2
+    /// Number of segments N ≥ 2, with N·K ≤ 1000 (the optimizer's Newton steps are O((NK)³))
     #[arg(long)]
     pub segments: usize,
     /// Reference length L of one segment
@@ -447,7 +446,8 @@ pub struct OptimizeArgs {
     /// Exact nonlinear cost c = ∫ ε̇·(D(ε) + wI) ε̇ dt per period (eq. 28)
     #[arg(long, allow_negative_numbers = true)]
     pub cost: f64,
-    /// Harmonics K ≥ 1 per segment: ε_n = Σ_k a_nk cos(2πkt/T) + b_nk sin(2πkt/T)
+    /// Harmonics K ≥ 1 per segment: ε_n = Σ_k a_nk cos(2πkt/T) + b_nk sin(2πkt/T);
+    /// N·K ≤ 1000
     #[arg(long)]
     pub harmonics: usize,
     /// Period T of the gait
@@ -470,7 +470,7 @@ pub struct OptimizeArgs {
     #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Newton iterations per continuation stage
+    /// Newton iterations per continuation stage (at most 10000)
     #[arg(long, default_value_t = 100)]
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
@@ -529,17 +529,17 @@ pub struct LoadCurveArgs {
     #[arg(long, conflicts_with_all = ["amplitude", "phase_step", "coefficients_json"])]
     #[serde(default)]
     pub gait_csv: Option<PathBuf>,
-    /// Interpolation of the strain log
-    #[arg(long, value_enum, default_value_t = InterpolationArg::Cubic)]
-    #[serde(default = "default_interp")]
-    pub interpolation: InterpolationArg,
+    /// Interpolation of the strain log (with --gait-csv only) [default: cubic]
+    #[arg(long, value_enum)]
+    #[serde(default)]
+    pub interpolation: Option<InterpolationArg>,
     /// A gait as Fourier coefficients: the summary.json of `peristalsis optimize` (or any JSON
     /// with "coefficients": {"cos": [[a_nk]], "sin": [[b_nk]]}; key "eigen_gait_coefficients"
     /// with --eigen-gait)
     #[arg(long, conflicts_with_all = ["amplitude", "phase_step"])]
     #[serde(default)]
     pub coefficients_json: Option<PathBuf>,
-    /// With --coefficients-json: use the file's rescaled eigen gait instead of the optimum
+    /// With --coefficients-json only: use the file's rescaled eigen gait instead of the optimum
     #[arg(long)]
     #[serde(default)]
     pub eigen_gait: bool,
@@ -576,8 +576,9 @@ fn default_points() -> usize {
 /// The help of `--solver`, with the measured threshold of `Solver::Auto`.
 fn solver_help() -> String {
     format!(
-        "Eigensolver: dense (O(N³)), structured (Fourier modes + rank-2 edge correction, \
-         O(N log N)) or auto (structured from N ≥ {} segments)",
+        "Eigensolver: dense (O(N³), N ≤ {}), structured (Fourier modes + rank-2 edge \
+         correction, O(N log N)) or auto (structured from N ≥ {} segments); not with --periodic",
+        crate::limits::DENSE_MAX_SEGMENTS,
         peristalsis_optim::AUTO_THRESHOLD
     )
 }

@@ -1,6 +1,7 @@
 //! `peristalsis fang`: Fang et al.'s optimal harmonic phases against the eigen gait (§4.1).
 
 use crate::args::FangArgs;
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
@@ -23,6 +24,40 @@ pub fn direction(steps: &[f64]) -> &'static str {
     if s > 0.0 { "retrograde" } else { "prograde" }
 }
 
+/// The caps on the work (segments, starts; stated in `--help`) and the memory: the dense eigen
+/// gait and the optimiser's matrices, O(N²), and the starts' phases.
+pub fn needs(a: &FangArgs, src: Option<&Source>) -> Result<Need> {
+    use crate::limits::{FANG_MAX_SEGMENTS, FANG_MAX_STARTS, FANG_PER_ENTRY, PER_ROW, cap};
+    cap(
+        &describe(src, "segments"),
+        "segments",
+        a.segments,
+        FANG_MAX_SEGMENTS,
+        "each start optimises N − 1 phases at O(N³) (12 s per start at N = 400)",
+    )?;
+    cap(
+        &describe(src, "starts"),
+        "starts",
+        a.starts,
+        FANG_MAX_STARTS,
+        "every start is a full optimisation (about 25 ms at N = 25, 12 s at N = 400)",
+    )?;
+    let n = a.segments as f64;
+    Ok(Need::new()
+        .add(
+            describe(src, "segments"),
+            format!("segments = {}", a.segments),
+            "the eigen gait and the optimiser's O(N²) matrices",
+            n * n * FANG_PER_ENTRY,
+        )
+        .add(
+            describe(src, "starts"),
+            format!("starts = {}", a.starts),
+            "the phases of every start",
+            a.starts as f64 * n * PER_ROW,
+        ))
+}
+
 pub fn run(a: FangArgs, src: Option<&Source>) -> Result<()> {
     let c = compute(&a, src, true)?;
     emit(a.format, c.summary, &c.tables, a.out.as_deref())
@@ -36,6 +71,7 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
             describe(src, "starts")
         ));
     }
+    needs(a, src)?.check()?;
     let problem = FangProblem::new(a.segments, a.length, friction, a.amplitude, a.period)
         .map_err(|e| explain(e, src))?;
     let c = problem

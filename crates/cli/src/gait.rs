@@ -1,6 +1,7 @@
 //! `peristalsis gait`: the optimal gait of the small-deformation regime (sections 2.2, 3.2).
 
 use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
@@ -172,6 +173,84 @@ fn periodic_residual(
     Ok(r2.sqrt() / (pencil.v_frobenius() * e2.sqrt()).max(f64::MIN_POSITIVE))
 }
 
+/// The solver that runs for `a` (the periodic crawler has its own).
+fn solver_of(a: &GaitArgs) -> Solver {
+    match a.solver {
+        SolverArg::Dense => Solver::Dense,
+        SolverArg::Structured => Solver::Structured,
+        SolverArg::Auto => Solver::Auto,
+    }
+}
+
+/// Checks what needs no computation — options that do not apply, the dense solver's cap —
+/// and returns the memory the gait needs: O(N²) dense or O(N) structured/periodic, the
+/// per-segment arrays of the JSON, the band and the tables.
+pub fn needs(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
+    use crate::limits::*;
+    if a.periodic && a.solver != SolverArg::Auto {
+        return Err(anyhow!(
+            "{}: solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
+            describe(src, "solver")
+        ));
+    }
+    let n = a.segments;
+    let nf = n as f64;
+    let dense = !a.periodic && solver_of(a).resolve(n) == Solver::Dense;
+    if dense && n > DENSE_MAX_SEGMENTS {
+        return Err(anyhow!(
+            "{}: segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}: its work is O(N³) (6.6 s at N = 2000, minutes at {DENSE_MAX_SEGMENTS}; see --help); use solver = structured or auto",
+            describe(src, "segments")
+        ));
+    }
+    let at = || describe(src, "segments");
+    let setting = format!("segments = {n}");
+    let mut need = if dense {
+        Need::new().add(
+            at(),
+            setting.clone(),
+            "the dense pencil and its factors, O(N²)",
+            nf * nf * DENSE_PER_ENTRY,
+        )
+    } else {
+        Need::new().add(
+            at(),
+            setting.clone(),
+            "the solver's O(N) vectors",
+            nf * STRUCTURED_PER_SEGMENT,
+        )
+    };
+    if !a.summary {
+        need = need.add(
+            at(),
+            setting.clone(),
+            "the per-segment arrays of the JSON (--summary leaves them out)",
+            nf * GAIT_JSON_PER_SEGMENT,
+        );
+    }
+    // the library refuses K > N/2 with its own message; the estimate stops there
+    let k = a.band.unwrap_or(0).min(n / 2) as f64;
+    if k > 0.0 {
+        need = need.add(
+            describe(src, "band"),
+            format!("band = {}", a.band.unwrap_or(0)),
+            "the band's gaits",
+            k * nf * (BAND_PER_SEGMENT + if tables { PER_ROW } else { 0.0 }),
+        );
+    }
+    if tables {
+        need = need.add(at(), setting, "gait.csv", nf * PER_ROW);
+        if !a.summary {
+            need = need.add(
+                describe(src, "field-samples"),
+                format!("field-samples = {}", a.field_samples),
+                "field.csv, (field-samples + 1) × N rows",
+                (a.field_samples as f64 + 1.0) * nf * PER_ROW,
+            );
+        }
+    }
+    Ok(need)
+}
+
 /// Relative gap below which the JSON warns that the optimum is nearly degenerate.
 const NEAR_DEGENERATE: f64 = 1e-6;
 
@@ -194,6 +273,7 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
             describe(src, "field-samples")
         ));
     }
+    needs(a, src, tables)?.check()?;
     let problem = GaitProblem {
         segments: a.segments,
         length: a.length,
@@ -204,11 +284,7 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
         a: cost(a.a),
         b: cost(a.b),
     };
-    let solver = match a.solver {
-        SolverArg::Dense => Solver::Dense,
-        SolverArg::Structured => Solver::Structured,
-        SolverArg::Auto => Solver::Auto,
-    };
+    let solver = solver_of(a);
     let gait = if a.periodic {
         periodic_gait(a, friction, src)?
     } else {

@@ -5,6 +5,7 @@
 //! between that line and an independent quadrature of eq. (12) at the ends of the range.
 
 use crate::args::{Format, LoadCurveArgs, SimulateArgs};
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
@@ -62,6 +63,22 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
             })
             .collect()
     };
+    // the gait is optimal for the p and the length it was computed at: another is an error
+    for (key, given) in [("p", a.p.0), ("length", a.length)] {
+        let recorded = match v.get(key) {
+            Some(Value::String(t)) if t == "inf" => Some(f64::INFINITY),
+            Some(x) => x.as_f64(),
+            None => None,
+        };
+        if let Some(r) = recorded
+            && r != given
+        {
+            return Err(anyhow!(
+                "{}: {key} = {given}, but {shown} was computed at {key} = {r}; give {key} = {r} (or recompute the gait at {key} = {given})",
+                describe(src, key)
+            ));
+        }
+    }
     let (cos, sin) = (rows("cos")?, rows("sin")?);
     let n = cos.len();
     if let Some(seg) = a.segments
@@ -92,6 +109,18 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
 
 /// The gait: Fourier coefficients from a JSON file, or what `simulate` accepts.
 fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
+    if a.eigen_gait && a.coefficients_json.is_none() {
+        return Err(anyhow!(
+            "{}: eigen-gait picks the eigen gait of a coefficients-json file; give coefficients-json or drop eigen-gait",
+            describe(src, "eigen-gait")
+        ));
+    }
+    if a.interpolation.is_some() && a.gait_csv.is_none() {
+        return Err(anyhow!(
+            "{}: interpolation applies to a strain log only; give gait-csv or drop interpolation",
+            describe(src, "interpolation")
+        ));
+    }
     if let Some(path) = &a.coefficients_json {
         if a.gait_csv.is_some() || a.amplitude.is_some() || a.phase_step.is_some() {
             return Err(anyhow!(
@@ -146,6 +175,26 @@ fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow:
     }
 }
 
+/// The memory of a load curve: O(N) per evaluation of eq. (11)–(12), and the forces.
+pub fn needs(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Need> {
+    use crate::limits::{PER_FORCE, SIMULATE_PER_SEGMENT};
+    let mut need = Need::new().add(
+        describe(src, "points"),
+        format!("points = {}", a.points),
+        "the forces and displacements, their JSON and table",
+        a.points as f64 * PER_FORCE,
+    );
+    if let Some(n) = a.segments {
+        need = need.add(
+            describe(src, "segments"),
+            format!("segments = {n}"),
+            "the strains and the quadrature's vectors",
+            n as f64 * SIMULATE_PER_SEGMENT,
+        );
+    }
+    Ok(need)
+}
+
 /// The computation behind the subcommand: its JSON summary and the CSV of the curve.
 pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
@@ -156,8 +205,20 @@ pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result
             a.points
         ));
     }
+    needs(a, src)?.check()?;
     let history = history(a, src)?;
     let n = history.segments();
+    if a.segments.is_none() {
+        // the gait's file set N: the estimate again, now with it
+        needs(
+            &LoadCurveArgs {
+                segments: Some(n),
+                ..a.clone()
+            },
+            src,
+        )?
+        .check()?;
+    }
     let crawler =
         Crawler::new(n, a.length, friction, a.mu).map_err(|e| crate::wave::explain(e, src))?;
     let line = load_line(&crawler, history.as_ref(), 1e-12).map_err(|e| explain(e, a, src))?;

@@ -3,6 +3,7 @@
 //! constant load, against the small-deformation eigen gait rescaled to the same cost.
 
 use crate::args::OptimizeArgs;
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
@@ -57,6 +58,40 @@ fn line_of(
     load_line(crawler, &history, 1e-12)
 }
 
+/// The caps on the optimizer's work (N·K, max-iterations; stated in `--help`) and its memory:
+/// dense Hessians and KKT matrices of the 2NK unknowns.
+pub fn needs(a: &OptimizeArgs, src: Option<&Source>) -> Result<Need> {
+    use crate::limits::{OPTIMIZE_MAX_ITERATIONS, OPTIMIZE_MAX_UNKNOWNS, OPTIMIZE_PER_UNKNOWN2};
+    let nk = (a.segments as f64) * (a.harmonics as f64);
+    if nk > OPTIMIZE_MAX_UNKNOWNS as f64 {
+        // name the larger factor: that is the one to lower
+        let key = if a.segments >= a.harmonics {
+            "segments"
+        } else {
+            "harmonics"
+        };
+        return Err(anyhow!(
+            "{}: segments × harmonics = {} × {} = {nk:e} is above the limit of {OPTIMIZE_MAX_UNKNOWNS}: the optimizer's Newton steps are O((NK)³) (15 s at N·K = 320, about 8× per doubling; see --help)",
+            describe(src, key),
+            a.segments,
+            a.harmonics
+        ));
+    }
+    crate::limits::cap(
+        &describe(src, "max-iterations"),
+        "max-iterations",
+        a.max_iterations,
+        OPTIMIZE_MAX_ITERATIONS,
+        "Newton converges in tens of steps; more only delays a failure",
+    )?;
+    Ok(Need::new().add(
+        describe(src, "segments"),
+        format!("segments = {}, harmonics = {}", a.segments, a.harmonics),
+        "the optimizer's dense matrices of 2NK unknowns",
+        nk * nk * OPTIMIZE_PER_UNKNOWN2,
+    ))
+}
+
 /// The optimum of problem (29) for the options of `a`.
 pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimum> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
@@ -66,6 +101,7 @@ pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimu
             describe(src, "max-iterations")
         ));
     }
+    needs(a, src)?.check()?;
     let problem = NonlinearProblem::new(
         a.segments,
         a.length,

@@ -1,6 +1,7 @@
 //! `peristalsis simulate`: the N-segment crawler of section 2.2.
 
 use crate::args::{InterpolationArg, SimulateArgs};
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
@@ -31,6 +32,20 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             a.period
         ));
     }
+    if a.period < crate::limits::SIMULATE_MIN_PERIOD {
+        return Err(anyhow!(
+            "{}: period = {:e} is too small for the ODE integrator, whose smallest step is 2.2e-16 in the period's time unit; the limit is period ≥ {:e} (without a force the motion per period does not depend on the period: give it in a larger unit)",
+            describe(src, "period"),
+            a.period,
+            crate::limits::SIMULATE_MIN_PERIOD
+        ));
+    }
+    if a.gait_csv.is_none() && a.interpolation.is_some() {
+        return Err(anyhow!(
+            "{}: interpolation applies to a strain log only; give gait-csv or drop interpolation",
+            describe(src, "interpolation")
+        ));
+    }
     let history: Box<dyn StrainHistory> = match &a.gait_csv {
         Some(path) => {
             if a.amplitude.is_some() || a.phase_step.is_some() {
@@ -54,7 +69,7 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
                     path.display()
                 ));
             }
-            let interp = match a.interpolation {
+            let interp = match a.interpolation.unwrap_or(InterpolationArg::Cubic) {
                 InterpolationArg::Linear => Interpolation::Linear,
                 InterpolationArg::Cubic => Interpolation::CubicSpline,
             };
@@ -108,6 +123,7 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    needs(a, src, tables)?.check()?;
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let history = history(a, src)?;
     let n = history.segments();
@@ -126,6 +142,13 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
             };
             anyhow!("{}: {e}", describe(src, key))
         }
+        DynamicsError::Integrator(_) => anyhow!(
+            "{e}; the integrator could not follow this history at rtol = {} ({}) and period = {} ({})",
+            a.rtol,
+            describe(src, "rtol"),
+            a.period,
+            describe(src, "period")
+        ),
         other => explain(other, src),
     };
     // x0(t + kT) = x0(t) + kΔx0: without tables one period gives every number of the summary
@@ -158,7 +181,10 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
             s.insert("gait_csv".into(), json!(path.display().to_string()));
             s.insert(
                 "interpolation".into(),
-                json!(format!("{:?}", a.interpolation).to_lowercase()),
+                json!(
+                    format!("{:?}", a.interpolation.unwrap_or(InterpolationArg::Cubic))
+                        .to_lowercase()
+                ),
             );
         }
         (None, Some(amp), Some(dphi)) => {
@@ -248,4 +274,42 @@ fn natural_scale(history: &dyn StrainHistory, length: f64) -> f64 {
         amp = e.iter().fold(amp, |m, x| m.max(x.abs()));
     }
     length * n as f64 * amp.max(1e-6)
+}
+
+/// The memory a simulation needs (checked before anything is allocated): O(N) per evaluation
+/// of eq. (11), one period of samples, and with `tables` the trajectory of every period.
+pub fn needs(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
+    use crate::limits::{PER_SAMPLE, SIMULATE_PER_SEGMENT};
+    let spp = a.samples_per_period as f64;
+    let mut need = Need::new().add(
+        describe(src, "samples-per-period"),
+        format!("samples-per-period = {}", a.samples_per_period),
+        "the samples of one period",
+        (spp + 1.0) * PER_SAMPLE,
+    );
+    if let Some(n) = a.segments {
+        need = need.add(
+            describe(src, "segments"),
+            format!("segments = {n}"),
+            "the strains and the integrator's vectors",
+            n as f64 * SIMULATE_PER_SEGMENT,
+        );
+    }
+    if tables {
+        let samples = a.periods as f64 * spp + 1.0;
+        let (key, value) = if a.periods as f64 >= spp {
+            ("periods", a.periods)
+        } else {
+            ("samples-per-period", a.samples_per_period)
+        };
+        need = need.add(
+            describe(src, key),
+            format!("{key} = {value}"),
+            format!(
+                "a trajectory of {samples:e} samples for --format csv or --out; the JSON and table summaries need none"
+            ),
+            samples * PER_SAMPLE,
+        );
+    }
+    Ok(need)
 }

@@ -1,9 +1,10 @@
 //! `peristalsis wave`: the continuous crawler of section 2.1 under a travelling wave.
 
 use crate::args::{Shape, WaveArgs};
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
 use peristalsis_dynamics::closed_form;
 use peristalsis_dynamics::{ContinuousCrawler, DynamicsError};
 use peristalsis_friction::PModel;
@@ -44,6 +45,7 @@ pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+    needs(a, src)?.check()?;
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let wavelength = a.wavelength.unwrap_or(a.length);
     let profile = match a.shape {
@@ -101,7 +103,16 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
     let crawler = ContinuousCrawler::new(field, friction, a.mu).map_err(|e| explain(e, src))?;
     let traj = crawler
         .trajectory(a.t_end, a.samples, a.force)
-        .map_err(|e| explain(e, src))?;
+        .map_err(|e| match e {
+            DynamicsError::QuadratureNotConverged { .. } => anyhow!(
+                "{e}, evaluating x1 at the {} sample times of [0, {}] ({}; {}); other sample times may avoid the instant at fault",
+                a.samples,
+                a.t_end,
+                describe(src, "samples"),
+                describe(src, "t-end")
+            ),
+            other => explain(other, src),
+        })?;
     let x_final = *traj.x1.last().expect("at least two samples");
 
     let mut s = Map::new();
@@ -161,6 +172,59 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
         summary: s,
         tables: vec![("trajectory.csv", table)],
     })
+}
+
+/// Checks what needs no computation — the options that apply to the shape, the limits on
+/// `samples` and `t-end` — and returns the memory the trajectory needs.
+pub fn needs(a: &WaveArgs, src: Option<&Source>) -> Result<Need> {
+    use crate::limits::{PER_SAMPLE, WAVE_MAX_PERIODS, WAVE_MAX_SAMPLES};
+    // options of another shape are an error, not silently ignored
+    let misplaced: &[(&str, bool, &str)] = &[
+        ("xi", a.xi.is_some(), "square"),
+        ("mean", a.mean != 0.0, "fourier"),
+        ("cos", !a.cos.is_empty(), "fourier"),
+        ("sin", !a.sin.is_empty(), "fourier"),
+    ];
+    let shape = format!("{:?}", a.shape).to_lowercase();
+    for &(key, given, only) in misplaced {
+        if given && shape != only {
+            bail!(
+                "{}: {key} applies to shape = {only} only, not to shape = {shape}; drop {key}",
+                describe(src, key)
+            );
+        }
+    }
+    if a.shape == Shape::Fourier && a.amplitude != 0.0 {
+        bail!(
+            "{}: amplitude does not apply to shape = fourier (its strain is mean + Σ cos_k cos + sin_k sin); drop amplitude",
+            describe(src, "amplitude")
+        );
+    }
+    crate::limits::cap(
+        &describe(src, "samples"),
+        "samples",
+        a.samples,
+        WAVE_MAX_SAMPLES,
+        "each sample is a quadrature of eq. (5), about 0.3 ms",
+    )?;
+    // t-end in wave periods λ/|c|, when both are numbers the library will accept
+    let wavelength = a.wavelength.unwrap_or(a.length);
+    let periods = a.t_end * a.speed.abs() / wavelength;
+    if a.t_end.is_finite() && wavelength > 0.0 && periods > WAVE_MAX_PERIODS {
+        bail!(
+            "{}: t-end = {} is {periods:.3e} wave periods λ/|c| = {}; the limit is {WAVE_MAX_PERIODS} periods (t-end ≤ {}): beyond it the rounding of the phase X − ct moves the field off the quadrature's partition of eq. (5). x1 is periodic plus a drift, so `displacement_per_period` and `mean_velocity` say what a longer run would",
+            describe(src, "t-end"),
+            a.t_end,
+            wavelength / a.speed.abs(),
+            WAVE_MAX_PERIODS * wavelength / a.speed.abs()
+        );
+    }
+    Ok(Need::new().add(
+        describe(src, "samples"),
+        format!("samples = {}", a.samples),
+        "the trajectory and its table",
+        a.samples as f64 * PER_SAMPLE,
+    ))
 }
 
 /// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the
