@@ -6,14 +6,16 @@
 
 use clap::{Parser, Subcommand};
 use peristalsis_cli::{
-    animate, args, fang, gait, load_curve, optimize, reproduce, scenario, simulate, sweep, wave,
+    animate, args, fang, gait, load_curve, optimize, output, progress, reproduce, scenario,
+    simulate, sweep, wave,
 };
+use std::io::Write;
 use std::process::ExitCode;
 
 /// Locomotion of crawling, earthworm-like robots under the p-friction law
 /// (Agostinelli, Alouges & DeSimone 2018).
 #[derive(Debug, Parser)]
-#[command(name = "peristalsis", version, about, long_about = None)]
+#[command(name = "peristalsis", version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -52,6 +54,12 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
 }
 
+/// The exit statuses, as `--help` states them (README "Exit status").
+const EXIT_CODES: &str = "Exit status: 0 success (also when stdout is closed early, e.g. by `| head`); \
+1 error (bad input, a refused limit, a numerical failure, a failed `reproduce` claim); \
+2 command-line usage error; 3 a sweep in which some points failed (its CSV is written, \
+failed points in the `error` column).";
+
 /// mimalloc: it keeps freed pages for the next vectors, where the system allocator returns
 /// them to the kernel and a structured solve at N = 10⁶ spends ~20 % of its time faulting in
 /// and zeroing fresh ones (sweeps, `reproduce`; `benches/README.md`).
@@ -62,24 +70,57 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // single-threaded dense linear algebra: the same input gives the same bytes on any machine
     faer::set_global_parallelism(faer::Par::Seq);
+    // a spinner after a second of work on a terminal (sweeps and reproduce draw their own bars)
+    let busy = |name: &str| progress::Busy::start(format!("peristalsis {name}: computing"));
     let result = match cli.command {
-        Command::Wave(a) => wave::run(a, None),
-        Command::Simulate(a) => simulate::run(a, None),
-        Command::Gait(a) => gait::run(a, None),
-        Command::Fang(a) => fang::run(a, None),
-        Command::Optimize(a) => optimize::run(a, None),
-        Command::LoadCurve(a) => load_curve::run(a, None),
-        Command::Run(r) => scenario::run(r),
+        Command::Wave(a) => {
+            let _b = busy("wave");
+            wave::run(a, None)
+        }
+        Command::Simulate(a) => {
+            let _b = busy("simulate");
+            simulate::run(a, None)
+        }
+        Command::Gait(a) => {
+            let _b = busy("gait");
+            gait::run(a, None)
+        }
+        Command::Fang(a) => {
+            let _b = busy("fang");
+            fang::run(a, None)
+        }
+        Command::Optimize(a) => {
+            let _b = busy("optimize");
+            optimize::run(a, None)
+        }
+        Command::LoadCurve(a) => {
+            let _b = busy("load-curve");
+            load_curve::run(a, None)
+        }
+        Command::Run(r) => {
+            let _b = busy("run");
+            scenario::run(r)
+        }
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => sweep::merge(a),
-        Command::Animate(a) => animate::run(a),
+        Command::Animate(a) => {
+            let _b = busy("animate");
+            animate::run(a)
+        }
         Command::Reproduce(a) => reproduce::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // the reader went away (`| head`): the output it wanted was written; end quietly
+        Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(1)
+            // a closed stderr must not turn an error into a panic
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            if e.downcast_ref::<sweep::PointsFailed>().is_some() {
+                ExitCode::from(3)
+            } else {
+                ExitCode::from(1)
+            }
         }
     }
 }

@@ -32,6 +32,15 @@ impl Table {
     }
 }
 
+/// Whether `e` comes from writing to a closed pipe (`peristalsis … | head -1`): the command
+/// then ends quietly with status 0, as `head` asked for no more.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 /// Shortest round-trip representation (Rust's `Display` for f64 is exact and deterministic).
 pub fn fmt_num(x: f64) -> String {
     if x.is_infinite() {

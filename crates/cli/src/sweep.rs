@@ -36,6 +36,7 @@
 //! directories and writes exactly the CSV of a single run.
 
 use crate::args::{FangArgs, GaitArgs, LoadCurveArgs, OptimizeArgs, SimulateArgs, WaveArgs};
+use crate::limits::SWEEP_MAX_POINTS;
 use crate::output::{fmt_num, write_atomic};
 use crate::scenario::Source;
 use anyhow::{Context, Result, anyhow, bail};
@@ -220,6 +221,165 @@ impl Command {
             Self::LoadCurve => "stall_force",
         }
     }
+    /// The numeric output columns the command's summary can hold (flattened JSON keys), for
+    /// checking `[sweep] heatmap` before anything runs (a test checks that each command's
+    /// numeric outputs are listed).
+    fn outputs(self, fixed: &toml::Table) -> Vec<&'static str> {
+        let mut v: Vec<&'static str> = match self {
+            Self::Gait => vec![
+                "segments",
+                "length",
+                "p",
+                "w",
+                "period",
+                "cost",
+                "eigenvalue",
+                "second_eigenvalue",
+                "relative_gap",
+                "residual",
+                "harmonic",
+                "ipd.rho",
+                "ipd.step",
+                "ipd.theta0",
+                "ipd.max_relative_error",
+                "displacement_per_period",
+            ],
+            Self::Simulate => vec![
+                "segments",
+                "length",
+                "p",
+                "amplitude",
+                "phase_step",
+                "period",
+                "periods",
+                "force",
+                "mu",
+                "rtol",
+                "displacement",
+                "displacement_per_period",
+                "mean_velocity",
+                "steps_per_period",
+                "quadrature_displacement_per_period",
+            ],
+            Self::Wave => vec![
+                "amplitude",
+                "speed",
+                "length",
+                "wavelength",
+                "p",
+                "xi",
+                "mean",
+                "mu",
+                "force",
+                "t_end",
+                "period",
+                "x_final",
+                "mean_velocity",
+                "displacement_per_period",
+                "closed_form.x_final",
+                "closed_form.mean_velocity",
+            ],
+            Self::Fang => vec![
+                "segments",
+                "length",
+                "p",
+                "amplitude",
+                "period",
+                "cost",
+                "fang_speed",
+                "eigen_speed",
+                "gain",
+                "fang_linear_speed",
+                "eigen_linear_speed",
+                "eigenvalue",
+                "symmetry_error",
+                "starts",
+                "starts_at_best",
+                "relative_gradient",
+                "quadrature_check",
+            ],
+            Self::Optimize => vec![
+                "segments",
+                "length",
+                "p",
+                "w",
+                "period",
+                "harmonics",
+                "force",
+                "mu",
+                "margin",
+                "target_cost",
+                "cost",
+                "displacement",
+                "displacement_per_period",
+                "mean_velocity",
+                "eigen_gait_displacement",
+                "gain",
+                "linear_prediction",
+                "multiplier",
+                "gradient_norm",
+                "constraint_residual",
+                "iterations",
+                "continuation_stages",
+                "starts",
+                "starts_agreeing",
+                "quadrature_nodes",
+                "quadrature_check",
+                "check_displacement",
+                "check_difference",
+                "free_displacement",
+                "compliance",
+                "stall_force",
+                "eigen_gait_stall_force",
+                "min_stretch",
+                "ipd_harmonic",
+                "ipd.rho",
+                "ipd.step",
+                "ipd.theta0",
+                "ipd.max_relative_error",
+            ],
+            Self::LoadCurve => vec![
+                "segments",
+                "length",
+                "p",
+                "mu",
+                "period",
+                "free_displacement",
+                "displacement_per_period",
+                "compliance",
+                "stall_force",
+                "force_min",
+                "force_max",
+                "points",
+                "linearity_check",
+            ],
+        };
+        if self == Self::Gait {
+            if fixed.get("periodic") == Some(&toml::Value::Boolean(true)) {
+                v.extend(["wavenumber", "wavenumber_formula"]);
+            } else {
+                v.push("nonlinear_displacement_per_period");
+            }
+            if fixed.contains_key("band") {
+                v.extend(["band.next_eigenvalue", "band.gap_after"]);
+            }
+        }
+        v
+    }
+    /// The command's checks that need no computation (options that do not apply, caps on
+    /// the work) and its memory estimate at one point, without computing.
+    fn needs(self, t: &toml::Table, src: &Source) -> Result<crate::limits::Need> {
+        let value = toml::Value::Table(t.clone());
+        let src = Some(src);
+        match self {
+            Self::Gait => crate::gait::needs(&value.try_into()?, src, false),
+            Self::Simulate => crate::simulate::needs(&value.try_into()?, src, false),
+            Self::Wave => crate::wave::needs(&value.try_into()?, src),
+            Self::Fang => crate::fang::needs(&value.try_into()?, src),
+            Self::Optimize => crate::optimize::needs(&value.try_into()?, src),
+            Self::LoadCurve => crate::load_curve::needs(&value.try_into()?, src),
+        }
+    }
     /// Runs the computation at one point: its scalar outputs as text.
     fn evaluate(self, t: &toml::Table, src: &Source) -> Result<BTreeMap<String, String>> {
         let value = toml::Value::Table(t.clone());
@@ -351,6 +511,8 @@ struct Sweep {
     title: Option<String>,
     checkpoint_every: usize,
     fingerprint: String,
+    /// The memory estimate of the heaviest point checked (see `from_source`).
+    heaviest: crate::limits::Need,
 }
 
 impl Sweep {
@@ -367,6 +529,14 @@ impl Sweep {
             i /= n;
         }
         c
+    }
+
+    /// The index of the point with axis `j` at value `m` and every other axis at `at[..]`.
+    fn index_of(&self, at: &[usize]) -> usize {
+        self.axes
+            .iter()
+            .zip(at)
+            .fold(0, |i, (axis, &m)| i * axis.values.len() + m)
     }
 
     fn table_at(&self, i: usize) -> toml::Table {
@@ -465,10 +635,13 @@ fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
                     "range [{from}, {to}] is reversed (empty): from must be ≤ to"
                 ));
             }
-            let count = (to - from) / step + 1;
-            if count > 100_000_000 {
-                return Err(format!("range [{from}, {to}] has {count} values: too many"));
+            let count = (to as i128 - from as i128) / step as i128 + 1;
+            if count > SWEEP_MAX_POINTS as i128 {
+                return Err(format!(
+                    "range [{from}, {to}] has {count} values, more than the limit of {SWEEP_MAX_POINTS} grid points"
+                ));
             }
+            let count = count as i64;
             Ok((
                 (0..count)
                     .map(|i| toml::Value::Integer(from + i * step))
@@ -491,8 +664,10 @@ fn generator(t: &toml::Table) -> Result<(Vec<toml::Value>, bool), String> {
                     "{kind}: points = {n} must be ≥ 2 (use a list for one value)"
                 ));
             }
-            if n > 100_000_000 {
-                return Err(format!("{kind}: points = {n}: too many"));
+            if n > SWEEP_MAX_POINTS as i64 {
+                return Err(format!(
+                    "{kind}: points = {n} is more than the limit of {SWEEP_MAX_POINTS} grid points"
+                ));
             }
             if !(from < to) {
                 return Err(format!(
@@ -730,12 +905,40 @@ fn from_source(src: Source) -> Result<Sweep> {
         }
         axes.push(a);
     }
+    let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
     let count = axes
         .iter()
         .try_fold(1usize, |acc, a| acc.checked_mul(a.values.len()));
     match count {
-        Some(c) if c <= 100_000_000 => {}
-        _ => bail!("{}: the grid has too many points", src.path.display()),
+        Some(c) if c <= SWEEP_MAX_POINTS => {}
+        Some(c) => bail!(
+            "{}: the grid has {c} points ({}), more than the limit of {SWEEP_MAX_POINTS}; split it into several sweeps",
+            grid_at(&src),
+            sizes.join(" × ")
+        ),
+        None => bail!(
+            "{}: the grid has more than 2⁶⁴ points ({}), more than the limit of {SWEEP_MAX_POINTS}",
+            grid_at(&src),
+            sizes.join(" × ")
+        ),
+    }
+    let columns = command.outputs(&table);
+    if let Some(h) = &heatmap {
+        if axes.len() != 2 {
+            bail!(
+                "{}: [sweep] heatmap applies to a 2D grid; this grid has {} axis(es); drop heatmap",
+                key_in(&src, "sweep", "heatmap"),
+                axes.len()
+            );
+        }
+        if !columns.contains(&h.as_str()) {
+            bail!(
+                "{}: [sweep] heatmap = \"{h}\" is not a numeric output of `{}`; allowed: {}",
+                key_in(&src, "sweep", "heatmap"),
+                command.name(),
+                columns.join(", ")
+            );
+        }
     }
     let heatmap = heatmap.unwrap_or_else(|| command.default_heatmap(&table).to_string());
     let canonical = json!({
@@ -757,10 +960,40 @@ fn from_source(src: Source) -> Result<Sweep> {
         title,
         checkpoint_every,
         fingerprint,
+        heaviest: crate::limits::Need::new(),
     };
-    // every point must at least parse as the command's options: fail before any file is written
-    for i in 0..sweep.points() {
-        if let Err((message, key)) = sweep.command.check(&sweep.table_at(i)) {
+    // Every grid value must parse as the command's option and pass the command's checks that
+    // need no computation (options that do not apply, caps on the work) before any file is
+    // written. The options are independent keys, so each value is checked once, with the
+    // other axes at their first value (Σ of the axis sizes, not their product), and the memory
+    // at the corner where every axis takes its largest value (each estimate grows with the
+    // sizes it is made of).
+    let mut points = Vec::new();
+    for (j, axis) in sweep.axes.iter().enumerate() {
+        for m in 0..axis.values.len() {
+            let mut at = vec![0; sweep.axes.len()];
+            at[j] = m;
+            points.push(sweep.index_of(&at));
+        }
+    }
+    let corner: Vec<usize> = sweep
+        .axes
+        .iter()
+        .map(|a| {
+            (0..a.values.len())
+                .max_by(|&x, &y| {
+                    let v = |i: usize| number(&a.values[i]).unwrap_or(f64::NEG_INFINITY);
+                    v(x).total_cmp(&v(y))
+                })
+                .unwrap_or(0)
+        })
+        .collect();
+    points.push(sweep.index_of(&corner));
+    points.dedup();
+    let mut heaviest = crate::limits::Need::new();
+    for i in points {
+        let t = sweep.table_at(i);
+        if let Err((message, key)) = sweep.command.check(&t) {
             let at = match &key {
                 Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
                     format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
@@ -773,8 +1006,47 @@ fn from_source(src: Source) -> Result<Sweep> {
                 sweep.describe_point(i)
             );
         }
+        match sweep.command.needs(&t, &sweep.src) {
+            Ok(need) if need.total() > heaviest.total() => heaviest = need,
+            Ok(_) => {}
+            Err(e) => bail!("at {} of the grid: {e:#}", sweep.describe_point(i)),
+        }
     }
-    Ok(sweep)
+    Ok(Sweep { heaviest, ..sweep })
+}
+
+/// `FILE:LINE:COL` of the `[grid]` header.
+fn grid_at(src: &Source) -> String {
+    let mut offset = 0;
+    for line in src.text.split_inclusive('\n') {
+        if line.trim_start().starts_with("[grid]") {
+            return format!("{}: [grid]", src.position(offset));
+        }
+        offset += line.len();
+    }
+    format!("{}: [grid]", src.path.display())
+}
+
+/// The memory of a run: the heaviest point once per thread that computes at the same time,
+/// and every point's outputs, held as text until the CSV is written.
+fn check_memory(sweep: &Sweep, threads: usize, todo: usize) -> Result<()> {
+    let at_once = threads.min(todo).max(1);
+    let cells = sweep.command.outputs(&sweep.fixed).len() + sweep.axes.len();
+    let points = sweep.points();
+    sweep
+        .heaviest
+        .clone()
+        .scaled(
+            at_once as f64,
+            &format!("× {at_once} points at once (--threads)"),
+        )
+        .add(
+            grid_at(&sweep.src),
+            format!("the grid's {points} points"),
+            format!("their {cells} outputs each, in memory and in sweep.csv"),
+            points as f64 * cells as f64 * crate::limits::SWEEP_PER_CELL,
+        )
+        .check()
 }
 
 const MANIFEST: &str = "manifest.json";
@@ -1067,6 +1339,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
             .unwrap_or(1),
     };
     let points = sweep.points();
+    // before any file is written: the points this run computes, `threads` of them at once
+    let mine_count = match a.shard {
+        Some(sh) => points.saturating_sub(sh.k).div_ceil(sh.m),
+        None => points,
+    };
+    check_memory(&sweep, threads, mine_count)?;
     let manifest = Manifest {
         fingerprint: sweep.fingerprint.clone(),
         points,
@@ -1125,6 +1403,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let todo: Vec<usize> = (0..points)
         .filter(|i| mine(i) && !done.contains_key(i))
         .collect();
+
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -1214,23 +1493,52 @@ fn report(
         .filter_map(|(i, o)| o.as_ref().err().map(|e| (i, e)))
         .collect();
     let mut out = std::io::stdout().lock();
-    writeln!(out, "{} points -> {}", done.len(), csv.display())?;
-    for f in figures {
-        writeln!(out, "heatmap -> {}", f.display())?;
-    }
+    let mut lines = vec![format!("{} points -> {}", done.len(), csv.display())];
+    lines.extend(
+        figures
+            .iter()
+            .map(|f| format!("heatmap -> {}", f.display())),
+    );
+    let written = lines.iter().try_for_each(|l| writeln!(out, "{l}"));
     if let Some((i, e)) = failed.first() {
-        eprintln!(
-            "warning: {} of {} points failed (see the `error` column); the first, {}: {e}",
-            failed.len(),
-            done.len(),
-            sweep.describe_point(**i)
-        );
-        if failed.len() == done.len() {
-            bail!("every point of the sweep failed");
+        // the CSV is written; the status says that it holds failures (exit status 3)
+        return Err(PointsFailed {
+            failed: failed.len(),
+            total: done.len(),
+            csv: csv.to_path_buf(),
+            first: format!("{}: {e}", sweep.describe_point(**i)),
         }
+        .into());
     }
+    written?;
     Ok(())
 }
+
+/// A sweep that ran to the end with points that failed: its CSV is written (the failed points'
+/// messages in the `error` column) and the command exits with status 3.
+#[derive(Debug)]
+pub struct PointsFailed {
+    pub failed: usize,
+    pub total: usize,
+    pub csv: PathBuf,
+    /// The first failed point and its message.
+    pub first: String,
+}
+
+impl std::fmt::Display for PointsFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} of {} points failed; {} is written, with their messages in the `error` column; the first, {}",
+            self.failed,
+            self.total,
+            self.csv.display(),
+            self.first
+        )
+    }
+}
+
+impl std::error::Error for PointsFailed {}
 
 pub fn merge(a: MergeArgs) -> Result<()> {
     let mut first: Option<(PathBuf, Manifest)> = None;
@@ -1401,6 +1709,64 @@ mod tests {
             t.insert("no-such-option".into(), toml::Value::Float(1.0));
             let (_, key) = cmd.check(&t).unwrap_err();
             assert_eq!(key.as_deref(), Some("no-such-option"));
+        }
+    }
+
+    /// `[sweep] heatmap` is checked against `Command::outputs` before a sweep runs: every
+    /// numeric output of each command must be listed there.
+    #[test]
+    fn every_numeric_output_is_listed() {
+        for (cmd, base) in [
+            (
+                Command::Gait,
+                "segments = 6\nlength = 1.0\np = 3\nw = 1.0\n",
+            ),
+            (
+                Command::Gait,
+                "segments = 8\nlength = 1.0\np = 3\nw = 1.0\nperiodic = true\n",
+            ),
+            (
+                Command::Gait,
+                "segments = 8\nlength = 1.0\np = 3\nw = 1.0\nband = 2\n",
+            ),
+            (
+                Command::Simulate,
+                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nphase-step = 0.5\nperiod = 1.0\nperiods = 1\n",
+            ),
+            (
+                Command::Wave,
+                "shape = \"square\"\namplitude = 0.5\nxi = 0.5\nspeed = 1.0\nlength = 1.0\np = 3\nt-end = 1.0\n",
+            ),
+            (
+                Command::Fang,
+                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\nstarts = 2\n",
+            ),
+            (
+                Command::Optimize,
+                "segments = 4\nlength = 1.0\np = 3\nw = 1.0\ncost = 0.1\nharmonics = 2\nforce = -0.001\n",
+            ),
+            (
+                Command::LoadCurve,
+                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nphase-step = 0.5\nperiod = 1.0\n",
+            ),
+        ] {
+            let t: toml::Table = toml::from_str(base).unwrap();
+            let cells = cmd.evaluate(&t, &src(base)).unwrap();
+            let listed = cmd.outputs(&t);
+            let numeric: Vec<&String> = cells
+                .iter()
+                .filter(|(_, v)| v.parse::<f64>().is_ok())
+                .map(|(k, _)| k)
+                .collect();
+            assert!(numeric.len() >= 10, "{}: {numeric:?}", cmd.name());
+            for k in numeric {
+                assert!(
+                    listed.contains(&k.as_str()),
+                    "{}: `{k}` is not listed",
+                    cmd.name()
+                );
+            }
+            assert!(listed.contains(&cmd.default_heatmap(&t)), "{}", cmd.name());
         }
     }
 

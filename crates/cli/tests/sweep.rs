@@ -4,7 +4,7 @@
 //! with nothing overwritten.
 
 mod common;
-use common::{bin, fails_with, ok};
+use common::{bin, fails_with, ok, run};
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -315,23 +315,98 @@ fn failed_points_are_reported_in_an_error_column() {
         "command = \"gait\"\nperiodic = true\nlength = 1.0\nw = 1.0\n[grid]\np = [0.5, 1.0, 3.0]\nsegments = [6]\n",
     );
     let out = t.path().join("o");
-    let r = ok(&["sweep", s(&f), "--out", s(&out)]);
+    // the CSV is written, and the status says that points failed (3, documented in --help)
+    let r = run(&["sweep", s(&f), "--out", s(&out)]);
     let err = String::from_utf8_lossy(&r.stderr);
-    assert!(err.contains("1 of 3 points failed"), "{err}");
+    assert_eq!(r.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("1 of 3 points failed") && err.contains("error` column"),
+        "{err}"
+    );
+    assert!(err.contains("p = 1"), "{err}");
     let csv = String::from_utf8(read(&out.join("sweep.csv"))).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     assert_eq!(header.last(), Some(&"error"));
     let row = csv.lines().nth(2).unwrap();
     assert!(row.starts_with("1.0,6,") && row.contains("p = 1"), "{row}");
     assert!(!csv.contains("NaN") && !csv.contains("null"));
-    // every point failing is an error
+    // every point failing: the same status, the CSV of errors written
     let g = write(
         t.path(),
         "all.toml",
         "command = \"gait\"\nperiodic = true\nlength = 1.0\nw = 1.0\n[grid]\np = [1.0]\nsegments = [6, 7]\n",
     );
-    fails_with(
-        &["sweep", s(&g), "--out", s(&t.path().join("all"))],
-        &["every point"],
+    let all = t.path().join("all");
+    let r = run(&["sweep", s(&g), "--out", s(&all)]);
+    assert_eq!(r.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("2 of 2 points failed"));
+    assert_eq!(
+        read(&all.join("sweep.csv"))
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count(),
+        3
+    );
+}
+
+/// Issue 16 §3: the whole sweep file is checked before anything is computed or written — the
+/// heatmap column against the command's outputs, every grid value against the command's
+/// checks and caps, the grid size with its count and limit (a misspelled heatmap used to be a
+/// warning after the whole run, with status 0).
+#[test]
+fn the_whole_file_is_checked_before_computing() {
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("o");
+    let case = |name: &str, text: &str, needles: &[&str]| {
+        let f = write(t.path(), name, text);
+        let r = bin()
+            .args(["sweep", s(&f), "--out", s(&out)])
+            .output()
+            .unwrap();
+        assert_eq!(r.status.code(), Some(1), "{name}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        for n in needles {
+            assert!(err.contains(n), "{name}: lacks `{n}`: {err}");
+        }
+        assert!(!out.exists(), "{name}: {} was created", out.display());
+    };
+    case(
+        "typo.toml",
+        &PERIODIC.replace("checkpoint-every = 16", "heatmap = \"wavenumbr\""),
+        &[
+            "typo.toml:10:1",
+            "heatmap = \"wavenumbr\" is not a numeric output of `gait`",
+            "wavenumber",
+        ],
+    );
+    case(
+        "oned.toml",
+        "command = \"gait\"\nperiodic = true\nlength = 1.0\np = 100\nw = 1.0\n[grid]\nsegments = [4, 5]\n[sweep]\nheatmap = \"wavenumber\"\n",
+        &["oned.toml:9:1", "heatmap applies to a 2D grid"],
+    );
+    case(
+        "huge.toml",
+        "command = \"gait\"\nperiodic = true\nlength = 1.0\np = 100\n[grid]\nsegments = { range = [3, 20002] }\nw = { linspace = [0.0, 1.0, 20000] }\n",
+        &[
+            "huge.toml:5:1: [grid]",
+            "400000000 points (20000 × 20000)",
+            "limit of 100000000",
+        ],
+    );
+    // a value deep in an axis, refused by the command's cap (point 2 of 3, not point 0)
+    case(
+        "starts.toml",
+        "command = \"fang\"\nsegments = 5\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\n[grid]\nstarts = [1, 2, 50000000]\n",
+        &[
+            "starts.toml:8:1: key `starts`",
+            "starts = 50000000",
+            "limit of 10000",
+        ],
+    );
+    // an option that does not apply, in the fixed part
+    case(
+        "solver.toml",
+        &PERIODIC.replace("p = 100", "p = 100\nsolver = \"dense\""),
+        &["solver.toml:6:1: key `solver`", "periodic"],
     );
 }
