@@ -1,6 +1,7 @@
 //! `peristalsis gait`: the optimal gait of the small-deformation regime (sections 2.2, 3.2).
 
 use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
@@ -109,6 +110,8 @@ fn periodic_gait(
         .collect();
     let ipd = peristalsis_optim::ipd_fit(&moduli, &phase_steps);
     let mu = opt.eigenvalue;
+    let residual = periodic_residual(n, a.length, friction, a.w, identity, mu, &e)
+        .map_err(|e| explain(e, src))?;
     let mut sorted: Vec<f64> = opt.mode_eigenvalues.iter().map(|m| m.abs()).collect();
     sorted.sort_by(|x, y| y.total_cmp(x));
     // each |μ| appears twice (modes k and N − k); the next distinct value is the gap
@@ -123,7 +126,7 @@ fn periodic_gait(
             vector: e,
             second,
             relative_gap: (mu - second) / mu,
-            residual: 0.0,
+            residual,
         },
         harmonic: 1,
         amplitudes,
@@ -134,6 +137,118 @@ fn periodic_gait(
         predicted_displacement: mu * a.cost * a.period / TAU,
         harmonics_examined: vec![(1, mu * a.cost * a.period / TAU)],
     })
+}
+
+/// The residual of a periodic eigenpair `(λ, e)`, `e` in ε-coordinates with `Σe = 0`:
+/// `‖P(iVe − λMe)‖ / (‖V‖_F ‖e‖)` with `P = I − 11ᵀ/N` (on `Σε = 0` the constraint's multiplier
+/// takes the constant part; `J_perᵀ(iV − λM)J_per u = 0` is `(iV − λM)e ∈ span 1` for
+/// `e = J_per u`). `V` and `M = G` or `I` are the finite crawler's ε-matrices, applied in O(N)
+/// by the structured pencil's products — not the Fourier modes `e` was built from. The
+/// normalisation is that of the finite gaits' residuals.
+fn periodic_residual(
+    n: usize,
+    length: f64,
+    friction: PModel,
+    w: f64,
+    identity: bool,
+    lambda: f64,
+    e: &[faer::c64],
+) -> Result<f64, OptimError> {
+    use faer::c64;
+    let cost = if identity {
+        peristalsis_optim::Cost::Identity
+    } else {
+        peristalsis_optim::Cost::Dissipation { w }
+    };
+    let pencil = peristalsis_optim::StructuredPencil::new(n, length, friction, cost)?;
+    let (ve, me) = (pencil.apply_v(e), pencil.apply_cost(e));
+    let r: Vec<c64> = ve
+        .iter()
+        .zip(&me)
+        .map(|(v, m)| c64::new(0.0, 1.0) * v - m * lambda)
+        .collect();
+    let mean = r.iter().sum::<c64>() / n as f64;
+    let r2: f64 = r.iter().map(|z| (z - mean).norm_sqr()).sum();
+    let e2: f64 = e.iter().map(|z| z.norm_sqr()).sum();
+    Ok(r2.sqrt() / (pencil.v_frobenius() * e2.sqrt()).max(f64::MIN_POSITIVE))
+}
+
+/// The solver that runs for `a` (the periodic crawler has its own).
+fn solver_of(a: &GaitArgs) -> Solver {
+    match a.solver {
+        SolverArg::Dense => Solver::Dense,
+        SolverArg::Structured => Solver::Structured,
+        SolverArg::Auto => Solver::Auto,
+    }
+}
+
+/// Checks what needs no computation — options that do not apply, the dense solver's cap —
+/// and returns the memory the gait needs: O(N²) dense or O(N) structured/periodic, the
+/// per-segment arrays of the JSON, the band and the tables.
+pub fn needs(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
+    use crate::limits::*;
+    if a.periodic && a.solver != SolverArg::Auto {
+        return Err(anyhow!(
+            "{}: solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
+            describe(src, "solver")
+        ));
+    }
+    let n = a.segments;
+    let nf = n as f64;
+    let dense = !a.periodic && solver_of(a).resolve(n) == Solver::Dense;
+    if dense && n > DENSE_MAX_SEGMENTS {
+        return Err(anyhow!(
+            "{}: segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}: its work is O(N³) (6.6 s at N = 2000, minutes at {DENSE_MAX_SEGMENTS}; see --help); use solver = structured or auto",
+            describe(src, "segments")
+        ));
+    }
+    let at = || describe(src, "segments");
+    let setting = format!("segments = {n}");
+    let mut need = if dense {
+        Need::new().add(
+            at(),
+            setting.clone(),
+            "the dense pencil and its factors, O(N²)",
+            nf * nf * DENSE_PER_ENTRY,
+        )
+    } else {
+        Need::new().add(
+            at(),
+            setting.clone(),
+            "the solver's O(N) vectors",
+            nf * STRUCTURED_PER_SEGMENT,
+        )
+    };
+    if !a.summary {
+        need = need.add(
+            at(),
+            setting.clone(),
+            "the per-segment arrays of the JSON (--summary leaves them out)",
+            nf * GAIT_JSON_PER_SEGMENT,
+        );
+    }
+    // the library refuses K > N/2 with its own message; the estimate stops there
+    let k = a.band.unwrap_or(0).min(n / 2) as f64;
+    if k > 0.0 {
+        need = need.add(
+            describe(src, "band"),
+            format!("band = {}", a.band.unwrap_or(0)),
+            "the band's gaits",
+            k * nf * (BAND_PER_SEGMENT + if tables { PER_ROW } else { 0.0 }),
+        );
+    }
+    if tables {
+        need = need.add(at(), setting, "gait.csv", nf * PER_ROW);
+        if !a.summary {
+            need = need.add(
+                describe(src, "field-samples"),
+                format!("field-samples = {}", a.field_samples),
+                "field.csv, (field-samples + 1) × N rows",
+                (a.field_samples as f64 + 1.0) * nf * PER_ROW,
+            );
+        }
+    }
+    Ok(need)
 }
 
 /// Relative gap below which the JSON warns that the optimum is nearly degenerate.
@@ -158,6 +273,7 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
             describe(src, "field-samples")
         ));
     }
+    needs(a, src, tables)?.check()?;
     let problem = GaitProblem {
         segments: a.segments,
         length: a.length,
@@ -168,11 +284,7 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
         a: cost(a.a),
         b: cost(a.b),
     };
-    let solver = match a.solver {
-        SolverArg::Dense => Solver::Dense,
-        SolverArg::Structured => Solver::Structured,
-        SolverArg::Auto => Solver::Auto,
-    };
+    let solver = solver_of(a);
     let gait = if a.periodic {
         periodic_gait(a, friction, src)?
     } else {
@@ -416,4 +528,41 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     };
     tables.push(("field.csv", field));
     Ok(Computed { summary: s, tables })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::c64;
+
+    /// The periodic residual is computed from the finite crawler's products, so it sees a
+    /// wrong eigenvalue or a wrong mode (the Fourier construction cannot check itself).
+    #[test]
+    fn periodic_residual_sees_a_wrong_eigenpair() {
+        let (n, length, w) = (12, 1.0, 1.0);
+        let friction = PModel::new(100.0).unwrap();
+        let opt = peristalsis_optim::periodic_optimum_with(n, length, friction, w, false).unwrap();
+        let k = opt.wavenumber;
+        let mode = |k: usize, sgn: f64| -> Vec<c64> {
+            let theta = TAU * k as f64 / n as f64;
+            (0..n)
+                .map(|j| c64::from_polar(1.0, sgn * theta * j as f64))
+                .collect()
+        };
+        let sgn = if opt.mode_eigenvalues[k] > 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let lambda = opt.eigenvalue;
+        let r = |l: f64, e: &[c64]| periodic_residual(n, length, friction, w, false, l, e).unwrap();
+        let exact = r(lambda, &mode(k, sgn));
+        assert!(exact <= 1e-14, "{exact:e}");
+        // a relative error δ in λ gives a residual of order δ (‖Ge‖ ~ ‖V‖_F ‖e‖ / λN here)
+        let off = r(lambda * (1.0 + 1e-6), &mode(k, sgn));
+        assert!(off > 1e3 * exact && off > 1e-10, "{off:e}");
+        // the mirror mode (eigenvalue −λ) and another wavenumber are not eigenvectors at λ
+        assert!(r(lambda, &mode(k, -sgn)) > 1e-3);
+        assert!(r(lambda, &mode(k % (n / 2) + 1, sgn)) > 1e-3);
+    }
 }

@@ -1,6 +1,7 @@
 //! `peristalsis simulate`: the N-segment crawler of section 2.2.
 
 use crate::args::{InterpolationArg, SimulateArgs};
+use crate::limits::Need;
 use crate::output::{Computed, Table, emit};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
@@ -14,7 +15,9 @@ use serde_json::{Map, json};
 use std::f64::consts::TAU;
 
 pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
-    let c = compute(&a, src, true)?;
+    // the trajectory only when it is printed or written: the summary is O(1) in the periods
+    let tables = a.out.is_some() || a.format == crate::args::Format::Csv;
+    let c = compute(&a, src, tables)?;
     emit(a.format, c.summary, &c.tables, a.out.as_deref())
 }
 
@@ -27,6 +30,20 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             "{}: period = {} is not allowed: a finite number > 0",
             describe(src, "period"),
             a.period
+        ));
+    }
+    if a.period < crate::limits::SIMULATE_MIN_PERIOD {
+        return Err(anyhow!(
+            "{}: period = {:e} is too small for the ODE integrator, whose smallest step is 2.2e-16 in the period's time unit; the limit is period ≥ {:e} (without a force the motion per period does not depend on the period: give it in a larger unit)",
+            describe(src, "period"),
+            a.period,
+            crate::limits::SIMULATE_MIN_PERIOD
+        ));
+    }
+    if a.gait_csv.is_none() && a.interpolation.is_some() {
+        return Err(anyhow!(
+            "{}: interpolation applies to a strain log only; give gait-csv or drop interpolation",
+            describe(src, "interpolation")
         ));
     }
     let history: Box<dyn StrainHistory> = match &a.gait_csv {
@@ -52,7 +69,7 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
                     path.display()
                 ));
             }
-            let interp = match a.interpolation {
+            let interp = match a.interpolation.unwrap_or(InterpolationArg::Cubic) {
                 InterpolationArg::Linear => Interpolation::Linear,
                 InterpolationArg::Cubic => Interpolation::CubicSpline,
             };
@@ -104,6 +121,23 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             )
         }
     };
+    let n = history.segments();
+    if a.p.0.is_infinite() {
+        let key = if a.gait_csv.is_some() {
+            "gait-csv"
+        } else if !a.amplitudes.is_empty() {
+            "amplitudes"
+        } else {
+            "segments"
+        };
+        crate::limits::cap(
+            &describe(src, key),
+            "segments",
+            n,
+            crate::limits::GRIP_MAX_SEGMENTS,
+            "at p = inf the exact envelope of the gripping segments costs O(N²) (about 15 s at N = 10⁴ for IPD peristalsis, whose lowest segment changes N times a period)",
+        )?;
+    }
     Ok(history)
 }
 
@@ -168,7 +202,8 @@ fn per_segment_harmonics(a: &SimulateArgs, src: Option<&Source>) -> Result<Harmo
 }
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
-pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    needs(a, src, tables)?.check()?;
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let history = history(a, src)?;
     let n = history.segments();
@@ -189,16 +224,29 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
             };
             anyhow!("{}: {e}", describe(src, key))
         }
+        DynamicsError::Integrator(_) => anyhow!(
+            "{e}; the integrator could not follow this history at rtol = {} ({}) and period = {} ({})",
+            a.rtol,
+            describe(src, "rtol"),
+            a.period,
+            describe(src, "period")
+        ),
         other => explain(other, src),
     };
-    let traj =
-        simulate(&crawler, history.as_ref(), a.force, a.periods, &opts).map_err(on_history)?;
+    // x0(t + kT) = x0(t) + kΔx0: without tables one period gives every number of the summary
+    // (the library's `displacement` is `periods · Δx0`, formed the same way below)
+    let simulated = if tables { a.periods } else { a.periods.min(1) };
+    let mut traj =
+        simulate(&crawler, history.as_ref(), a.force, simulated, &opts).map_err(on_history)?;
+    traj.displacement = a.periods as f64 * traj.displacement_per_period;
     let check =
         period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?;
-    let rel_diff = (traj.displacement_per_period - check).abs() / check.abs().max(1e-300);
-    if rel_diff > 1e4 * a.rtol
-        && (traj.displacement_per_period - check).abs() > 1e-14 * a.length * n as f64
-    {
+    // the integrator's attainable accuracy: its absolute tolerance rtol · L · N · max|ε| (the
+    // library's default atol); below it the two values agree and a displacement is zero
+    let floor = a.rtol * natural_scale(history.as_ref(), a.length);
+    let diff = (traj.displacement_per_period - check).abs();
+    let rel_diff = diff / check.abs().max(1e-300);
+    if rel_diff > 1e4 * a.rtol && diff > floor {
         eprintln!(
             "warning: the integrator's displacement per period {} and the quadrature's {check} differ by {rel_diff:.1e} (relative); tighten --rtol",
             traj.displacement_per_period
@@ -215,7 +263,10 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
             s.insert("gait_csv".into(), json!(path.display().to_string()));
             s.insert(
                 "interpolation".into(),
-                json!(format!("{:?}", a.interpolation).to_lowercase()),
+                json!(
+                    format!("{:?}", a.interpolation.unwrap_or(InterpolationArg::Cubic))
+                        .to_lowercase()
+                ),
             );
         }
         (None, Some(amp), Some(dphi)) => {
@@ -240,14 +291,15 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
             );
             if wave != 0.0 {
                 let scale = amp.abs() * a.length * n as f64;
-                s.insert(
-                    "direction".into(),
-                    json!(crate::wave::direction(
-                        traj.displacement_per_period,
-                        wave,
-                        scale
-                    )),
-                );
+                // zero to attainable accuracy: within the integrator's tolerance of 0, or no
+                // farther from 0 than from the quadrature's value (e.g. on either side of 0)
+                let dpp = traj.displacement_per_period;
+                let direction = if dpp.abs() <= floor.max(diff) {
+                    "none"
+                } else {
+                    crate::wave::direction(dpp, wave, scale)
+                };
+                s.insert("direction".into(), json!(direction));
             }
         }
         _ if !a.amplitudes.is_empty() => {
@@ -275,6 +327,12 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
     );
     s.insert("steps_per_period".into(), json!(traj.steps));
     s.insert("quadrature_displacement_per_period".into(), json!(check));
+    if !tables {
+        return Ok(Computed {
+            summary: s,
+            tables: vec![],
+        });
+    }
     let table = Table {
         header: vec!["t", "x0", "xN", "velocity"],
         rows: (0..traj.times.len())
@@ -292,4 +350,55 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, _tables: bool) -> Result<
         summary: s,
         tables: vec![("trajectory.csv", table)],
     })
+}
+
+/// `L · N · max |ε|` over 64 times of a period (at least `L · N · 10⁻⁶`): the natural scale of
+/// `x0`, by which the library sets the integrator's absolute tolerance (`rtol` times this).
+fn natural_scale(history: &dyn StrainHistory, length: f64) -> f64 {
+    let n = history.segments();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut amp: f64 = 0.0;
+    for j in 0..64 {
+        history.eval(j as f64 * history.period() / 64.0, &mut e, &mut r);
+        amp = e.iter().fold(amp, |m, x| m.max(x.abs()));
+    }
+    length * n as f64 * amp.max(1e-6)
+}
+
+/// The memory a simulation needs (checked before anything is allocated): O(N) per evaluation
+/// of eq. (11), one period of samples, and with `tables` the trajectory of every period.
+pub fn needs(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
+    use crate::limits::{PER_SAMPLE, SIMULATE_PER_SEGMENT};
+    let spp = a.samples_per_period as f64;
+    let mut need = Need::new().add(
+        describe(src, "samples-per-period"),
+        format!("samples-per-period = {}", a.samples_per_period),
+        "the samples of one period",
+        (spp + 1.0) * PER_SAMPLE,
+    );
+    if let Some(n) = a.segments {
+        need = need.add(
+            describe(src, "segments"),
+            format!("segments = {n}"),
+            "the strains and the integrator's vectors",
+            n as f64 * SIMULATE_PER_SEGMENT,
+        );
+    }
+    if tables {
+        let samples = a.periods as f64 * spp + 1.0;
+        let (key, value) = if a.periods as f64 >= spp {
+            ("periods", a.periods)
+        } else {
+            ("samples-per-period", a.samples_per_period)
+        };
+        need = need.add(
+            describe(src, key),
+            format!("{key} = {value}"),
+            format!(
+                "a trajectory of {samples:e} samples for --format csv or --out; the JSON and table summaries need none"
+            ),
+            samples * PER_SAMPLE,
+        );
+    }
+    Ok(need)
 }

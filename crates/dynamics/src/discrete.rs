@@ -593,6 +593,10 @@ fn partition(history: &dyn StrainHistory, switches: Vec<f64>) -> Vec<f64> {
 /// at p = 10⁵ was 9.5e-5 off its p = ∞ limit, at p = 10⁴ 2.8e-9).
 const SHARP_P: f64 = 1e3;
 
+/// Up to this many segments the switches are added at `p ≥ SHARP_P` (the envelope costs
+/// `O(N)` per switch; beyond, the adaptive rule alone resolves the layers it sees).
+const SHARP_MAX_SEGMENTS: usize = 2000;
+
 /// Graded panels toward every partition point for `p ≥ SHARP_P` (`log₂ p + 6` levels: the
 /// switch layers are `O(1/p)` wide, as in the continuous crawler).
 fn grading(crawler: &Crawler) -> Option<usize> {
@@ -613,7 +617,9 @@ fn switch_points(
 ) -> Result<Vec<f64>, DynamicsError> {
     Ok(match (schedule, crawler.friction().exponent()) {
         (Some(s), _) => s.switches(),
-        (None, peristalsis_friction::Exponent::Finite(p)) if p >= SHARP_P => {
+        (None, peristalsis_friction::Exponent::Finite(p))
+            if p >= SHARP_P && history.segments() <= SHARP_MAX_SEGMENTS =>
+        {
             GripSchedule::new(history)?.switches()
         }
         _ => Vec::new(),
