@@ -853,7 +853,65 @@ fn from_source_with(src: Source, max_points: usize) -> Result<Sweep> {
             sweep.describe_point(i)
         );
     }
-    Ok(sweep)
+    let heaviest = heaviest_point(&sweep)?;
+    Ok(Sweep { heaviest, ..sweep })
+}
+
+/// The memory of the heaviest point, after [`first_bad_point`] found every value valid.
+/// Every grid value must also pass the command's checks that need no computation (options
+/// that do not apply, caps on the work) before any file is written.
+fn heaviest_point(sweep: &Sweep) -> Result<crate::limits::Need> {
+    // Every grid value must parse as the command's option and pass the command's checks that
+    // need no computation (options that do not apply, caps on the work) before any file is
+    // written. The options are independent keys, so each value is checked once, with the
+    // other axes at their first value (Σ of the axis sizes, not their product), and the memory
+    // at the corner where every axis takes its largest value (each estimate grows with the
+    // sizes it is made of).
+    let mut points = Vec::new();
+    for (j, axis) in sweep.axes.iter().enumerate() {
+        for m in 0..axis.values.len() {
+            let mut at = vec![0; sweep.axes.len()];
+            at[j] = m;
+            points.push(sweep.index_of(&at));
+        }
+    }
+    let corner: Vec<usize> = sweep
+        .axes
+        .iter()
+        .map(|a| {
+            (0..a.values.len())
+                .max_by(|&x, &y| {
+                    let v = |i: usize| number(&a.values[i]).unwrap_or(f64::NEG_INFINITY);
+                    v(x).total_cmp(&v(y))
+                })
+                .unwrap_or(0)
+        })
+        .collect();
+    points.push(sweep.index_of(&corner));
+    points.dedup();
+    let mut heaviest = crate::limits::Need::new();
+    for i in points {
+        let t = sweep.table_at(i);
+        if let Err((message, key)) = sweep.command.check(&t) {
+            let at = match &key {
+                Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
+                    format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
+                }
+                Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
+                None => sweep.src.path.display().to_string(),
+            };
+            bail!(
+                "{at}: at {} of the grid: {message}",
+                sweep.describe_point(i)
+            );
+        }
+        match sweep.command.needs(&t, &sweep.src) {
+            Ok(need) if need.total() > heaviest.total() => heaviest = need,
+            Ok(_) => {}
+            Err(e) => bail!("at {} of the grid: {e:#}", sweep.describe_point(i)),
+        }
+    }
+    Ok(heaviest)
 }
 
 /// The first point, in grid order, whose options do not parse, with the message and the key
@@ -1045,57 +1103,7 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
         fingerprint,
         heaviest: crate::limits::Need::new(),
     };
-    // Every grid value must parse as the command's option and pass the command's checks that
-    // need no computation (options that do not apply, caps on the work) before any file is
-    // written. The options are independent keys, so each value is checked once, with the
-    // other axes at their first value (Σ of the axis sizes, not their product), and the memory
-    // at the corner where every axis takes its largest value (each estimate grows with the
-    // sizes it is made of).
-    let mut points = Vec::new();
-    for (j, axis) in sweep.axes.iter().enumerate() {
-        for m in 0..axis.values.len() {
-            let mut at = vec![0; sweep.axes.len()];
-            at[j] = m;
-            points.push(sweep.index_of(&at));
-        }
-    }
-    let corner: Vec<usize> = sweep
-        .axes
-        .iter()
-        .map(|a| {
-            (0..a.values.len())
-                .max_by(|&x, &y| {
-                    let v = |i: usize| number(&a.values[i]).unwrap_or(f64::NEG_INFINITY);
-                    v(x).total_cmp(&v(y))
-                })
-                .unwrap_or(0)
-        })
-        .collect();
-    points.push(sweep.index_of(&corner));
-    points.dedup();
-    let mut heaviest = crate::limits::Need::new();
-    for i in points {
-        let t = sweep.table_at(i);
-        if let Err((message, key)) = sweep.command.check(&t) {
-            let at = match &key {
-                Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
-                    format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
-                }
-                Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
-                None => sweep.src.path.display().to_string(),
-            };
-            bail!(
-                "{at}: at {} of the grid: {message}",
-                sweep.describe_point(i)
-            );
-        }
-        match sweep.command.needs(&t, &sweep.src) {
-            Ok(need) if need.total() > heaviest.total() => heaviest = need,
-            Ok(_) => {}
-            Err(e) => bail!("at {} of the grid: {e:#}", sweep.describe_point(i)),
-        }
-    }
-    Ok(Sweep { heaviest, ..sweep })
+    Ok(sweep)
 }
 
 /// `FILE:LINE:COL` of the `[grid]` header.
@@ -2083,7 +2091,7 @@ mod tests {
             Ok(_) => panic!("a grid of 1100 points passed a limit of 1000"),
         };
         assert!(
-            e.contains("grid axis `period`") && e.contains("at most 9 fit here"),
+            e.contains("grid axis `period`") && e.contains("9 values of this axis fit"),
             "{e}"
         );
         assert!(from_source_with(src(text), 1100).is_ok());
