@@ -922,13 +922,23 @@ impl StrainHistory for Tabulated {
     }
 }
 
-/// Real roots of `a x² + b x + c` (numerically stable form); degenerate cases handled.
+/// Real roots of `a x² + b x + c` (numerically stable form); a = 0 handled. The
+/// coefficients are first scaled by the power of two that brings the largest into [1, 2), so
+/// `b²` and `4ac` cannot overflow (coefficients of 1e154 lost the roots: a fuzz finding); the
+/// scaling is exact, so the roots are those of the unscaled formula bit for bit wherever that
+/// one did not overflow or underflow.
 fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
     let scale = a.abs().max(b.abs()).max(c.abs());
-    if scale == 0.0 {
+    if scale == 0.0 || !scale.is_finite() {
         return Vec::new();
     }
-    if a.abs() <= 1e-14 * scale {
+    let k = power_of_two(-(scale.log2().floor() as i32));
+    let (a, b, c) = (a * k, b * k, c * k);
+    // only an exactly vanishing `a` is linear: a small one still matters where the root is
+    // large (`a x²` with |a| = 1e-14 |c| and x ~ 1e7 is 0.3 c; a fuzz finding), and the stable
+    // form below gives both roots accurately for any a ≠ 0 (the far one ≈ −b/a, the near one
+    // c/q ≈ −c/b)
+    if a == 0.0 {
         return if b != 0.0 { vec![-c / b] } else { Vec::new() };
     }
     let disc = b * b - 4.0 * a * c;
@@ -940,6 +950,11 @@ fn quadratic_roots(a: f64, b: f64, c: f64) -> Vec<f64> {
         return vec![0.0];
     }
     vec![q / a, c / q]
+}
+
+/// `2^e`, exactly, for `e` clamped to the normal exponents [−1022, 1023].
+fn power_of_two(e: i32) -> f64 {
+    f64::from_bits(((e.clamp(-1022, 1023) + 1023) as u64) << 52)
 }
 
 #[cfg(test)]
@@ -1214,6 +1229,89 @@ mod tests {
             }
             assert!(tab.minima()[0].value.is_finite());
         }
+    }
+
+    /// Fuzz finding (`strain_csv`, fuzz/regressions/strain_csv/): with a strain of 1e154 the
+    /// spline's stationary-point quadratic overflowed (`b² = ∞`), its roots were lost and the
+    /// reported minimum was a sample, −2, where the spline dips to about −2e153.
+    #[test]
+    fn spline_minima_of_large_strains_are_the_spline_minima() {
+        let times = vec![1.1, 2.0, 3.0];
+        let rows = vec![vec![0.0], vec![-2.0], vec![1e154]];
+        for period in [2.85, 4.0] {
+            let tab = Tabulated::new(
+                times.clone(),
+                rows.clone(),
+                period,
+                Interpolation::CubicSpline,
+            )
+            .unwrap();
+            let m = tab.minima()[0];
+            let (mut e, mut r) = ([0.0], [0.0]);
+            let mut lowest = f64::INFINITY;
+            for j in 0..20_000 {
+                tab.eval(1.1 + period * j as f64 / 20_000.0, &mut e, &mut r);
+                lowest = lowest.min(e[0]);
+            }
+            // the dense samples cannot go below the minimum (beyond rounding at this scale), and
+            // they come within the curvature of one sampling step of it
+            let scale = 1e154;
+            assert!(
+                m.value <= lowest + 1e-12 * scale,
+                "T = {period}: {m:?} vs {lowest}"
+            );
+            assert!(
+                m.value >= lowest - 1e-6 * scale,
+                "T = {period}: {m:?} vs {lowest}"
+            );
+            tab.eval(m.time, &mut e, &mut r);
+            assert!(
+                (e[0] - m.value).abs() <= 1e-12 * scale,
+                "{m:?}: ε = {}",
+                e[0]
+            );
+        }
+    }
+
+    /// Fuzz finding (`strain_csv`, fuzz/regressions/strain_csv/): one interval of 1.8e7 s
+    /// among intervals of 0.05 s; the spline dips to −3.10e6 inside it, but its stationary
+    /// point was lost (the quadratic's `a` was below 1e-14 of its other coefficients and was
+    /// dropped, while `a x²` at x ~ 7e6 is a third of `c`) and the minimum reported −2.96e6.
+    #[test]
+    fn spline_minima_on_a_long_interval_are_the_spline_minima() {
+        let times = vec![1.75, 1.8, 1.85, 1.9, 17950000.0];
+        let rows: Vec<Vec<f64>> = [0.226777, 0.194499, 0.153948, 0.106644, 0.054559]
+            .iter()
+            .map(|&y| vec![y])
+            .collect();
+        let period = (times[4] - times[0]) * 5.0 / 4.0;
+        let tab = Tabulated::new(times, rows, period, Interpolation::CubicSpline).unwrap();
+        let m = tab.minima()[0];
+        let (mut e, mut r) = ([0.0], [0.0]);
+        let mut lowest = f64::INFINITY;
+        for j in 0..200_000 {
+            tab.eval(1.75 + period * j as f64 / 200_000.0, &mut e, &mut r);
+            lowest = lowest.min(e[0]);
+        }
+        // dense samples cannot go below the minimum; within one sampling step (112 s) of it
+        // the curvature (|M| ≤ 2e-7 on that interval) adds less than 1e-3
+        assert!(m.value <= lowest + 1e-9 * lowest.abs(), "{m:?} vs {lowest}");
+        assert!(m.value >= lowest - 1e-3, "{m:?} vs {lowest}");
+        assert!(m.value < -3.0e6, "{m:?}");
+    }
+
+    #[test]
+    fn quadratic_roots_are_scale_free() {
+        // roots 2 and −3 of (x − 2)(x + 3) = x² + x − 6, at every scale of the coefficients
+        for e in [-1000, -300, -100, 0, 100, 300, 1000] {
+            let k = 2f64.powi(e);
+            let mut r = quadratic_roots(k, k, -6.0 * k);
+            r.sort_by(f64::total_cmp);
+            assert_eq!(r, vec![-3.0, 2.0], "scale 2^{e}");
+        }
+        assert_eq!(power_of_two(0), 1.0);
+        assert_eq!(power_of_two(-1022), f64::MIN_POSITIVE);
+        assert_eq!(power_of_two(1023), 2f64.powi(1023));
     }
 
     #[test]
