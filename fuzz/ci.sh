@@ -4,16 +4,13 @@
 # on a copy of its committed corpus. Exits non-zero on a crash, a timeout (an input slower than
 # FUZZ_TIMEOUT seconds, default 10) or an out-of-memory (over 2048 MB).
 #
-#   fuzz/ci.sh                         # scenario, sweep, strain_csv
-#   FUZZ_TARGETS="scenario_wide" fuzz/ci.sh
-#
-# scenario_wide is not in the default list while its open findings (FUZZING.md) stand: it
-# fails within seconds on them.
+#   fuzz/ci.sh                         # scenario, scenario_wide, sweep, strain_csv
+#   FUZZ_TARGETS="sweep" FUZZ_SECONDS=10 fuzz/ci.sh
 set -euo pipefail
 cd "$(dirname "$0")"
 seconds=${FUZZ_SECONDS:-60}
 timeout=${FUZZ_TIMEOUT:-10}
-targets=${FUZZ_TARGETS:-scenario sweep strain_csv}
+targets=${FUZZ_TARGETS:-scenario scenario_wide sweep strain_csv}
 export CARGO_TERM_COLOR=never
 # only the stable toolchain may be installed: cargo fuzz passes -Z flags (sanitizer, coverage)
 export RUSTC_BOOTSTRAP=1

@@ -179,3 +179,25 @@ fn time_dependent_force_adds_its_integral_over_the_drag() {
     let without = c.displacement(0.0, t1, 0.0).unwrap();
     assert!((with - without - 0.5 * t1.sin() / 2.0).abs() < 1e-12);
 }
+
+/// The fuzzer's hang (issue 16 §5): a square wave with ξ = 0.2 at p = inf, sampled at whole
+/// wave periods, whose reduced times land a few ulps past 0. Every sample against the closed
+/// form of eq. (27), at p = inf and at finite p, to the rounding of the sample times.
+#[test]
+fn square_wave_sampled_at_whole_periods() {
+    for p in [2.0, 100.0, f64::INFINITY] {
+        let crawler = ContinuousCrawler::new(
+            TravellingWave::square(0.6, 0.2, 1.5, 1.0).unwrap(),
+            pmodel(p),
+            1.0,
+        )
+        .unwrap();
+        let traj = crawler.trajectory(8.0, 13, 0.0).unwrap();
+        for (t, x) in traj.times.iter().zip(&traj.x1) {
+            let xe = square_wave_x1(0.6, 0.2, 1.5, 1.0, pmodel(p), *t).unwrap();
+            // |ẋ1| ≤ 2δc = 1.8; t is known to an ulp; the sum over 12 periods to 1e-13
+            let bound = 1.8 * 4.0 * f64::EPSILON * t + 1e-13 * (1.0 + xe.abs());
+            assert!((x - xe).abs() <= bound, "p={p} t={t}: {x} vs {xe}");
+        }
+    }
+}

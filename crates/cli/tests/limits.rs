@@ -792,3 +792,72 @@ fn periodic_gait_reports_a_computed_residual() {
         assert!(r <= 1e-13, "N = {n}: residual {r:e}");
     }
 }
+
+/// Issue 16 §5, the fuzzer's `scenario` timeout: a square wave at p = inf sampled at whole wave
+/// periods hung (the outer quadrature bisected the rounding noise of ẋ1 ≈ 0 on a sliver
+/// `[4.4e-16, 8.9e-16]` of reduced time). Every committed `scenario` finding runs through
+/// `peristalsis run` without a panic; the whole-period one gives the closed form: at p = inf the
+/// contracted band (ε = −δ, length ξ) grips, the body is still while the band is inside and
+/// moves at −2δc once it touches X = 0, so x1(kλ/c) = −2δξk exactly.
+#[test]
+fn fuzzed_scenarios_run_and_square_wave_at_whole_periods_is_exact() {
+    let dir = common::root().join("fuzz/regressions/scenario");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let out = run_guarded(&["run", s(&path), "--format", "json"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            matches!(out.status.code(), Some(0) | Some(1)) && !err.contains("panicked"),
+            "{}: status {:?}: {err}",
+            path.display(),
+            out.status
+        );
+        seen += 1;
+    }
+    assert!(seen >= 2, "the committed findings are missing from {dir:?}");
+    let out = run_guarded(&[
+        "wave",
+        "--shape",
+        "square",
+        "--amplitude",
+        "0.6",
+        "--xi",
+        "0.2",
+        "--speed",
+        "1.5",
+        "--length",
+        "1",
+        "--p",
+        "inf",
+        "--t-end",
+        "8",
+        "--samples",
+        "13",
+        "--format",
+        "csv",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 13);
+    let (delta, xi) = (0.6, 0.2);
+    for (k, row) in rows.iter().enumerate() {
+        let exact = -2.0 * delta * xi * k as f64;
+        // t = 8k/12 carries a rounding error of one ulp of t, moved at |ẋ1| ≤ 2δc
+        let bound = 8.0 * f64::EPSILON * (1.0 + exact.abs()) + 4.0 * f64::EPSILON * 8.0 * 1.8;
+        assert!(
+            (row[1] - exact).abs() <= bound,
+            "k = {k}: x1 = {} vs {exact}",
+            row[1]
+        );
+    }
+}

@@ -283,6 +283,15 @@ impl ContinuousCrawler {
         let mut quad = Adaptive::new(1e-12);
         // ẋ1 is itself a quadrature: its noise is that of the inner rule
         quad.noise = self.velocity_noise();
+        // ẋ1 = −⟨ṡ⟩ is a weighted mean of ṡ = c (h(−ct) − h(X − ct)), so its rounding error
+        // is absolute, ~noise · |c| (max ε − min ε), not relative to ẋ1: where the thrust
+        // cancels (ẋ1 ≈ 0) a relative floor would bisect rounding noise until the panel limit
+        // (`wave --shape square --p inf` sampled at whole periods hung on such a sliver)
+        let (lo, hi) = self.wave.strain_range();
+        let v_scale = self.wave.speed().abs() * (hi - lo);
+        quad.abs_tol = quad
+            .abs_tol
+            .max(50.0 * quad.noise.max(f64::EPSILON) * v_scale * (t1 - t0));
         let v = quad.integrate(&mut f, &pts, None)?;
         if let Some(e) = failure {
             return Err(e);
