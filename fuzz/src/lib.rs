@@ -5,8 +5,8 @@
 //! tables hold finite numbers, an error has a message. Nothing here writes a file.
 
 use libfuzzer_sys::arbitrary::{Result as ArbResult, Unstructured};
-use peristalsis_cli::output::{Computed, check_finite};
-use peristalsis_cli::scenario::{Scenario, Source, parse_scenario};
+use peristalsis::output::{Computed, check_finite};
+use peristalsis::scenario::{Scenario, Source, parse_scenario};
 use peristalsis_kinematics::{Interpolation, StrainHistory, Tabulated};
 use serde_json::Value;
 use std::path::PathBuf;
@@ -276,7 +276,7 @@ pub fn wide_text(u: &mut Unstructured) -> ArbResult<String> {
 }
 
 /// The most grid points the `sweep` target lets a plan have (the CLI allows
-/// `peristalsis_cli::sweep::MAX_POINTS`): every point is expanded, and checked below when the
+/// `peristalsis::sweep::MAX_POINTS`): every point is expanded, and checked below when the
 /// grid is small, so a bigger grid would only make an execution slow.
 pub const SWEEP_POINTS: usize = 4096;
 
@@ -286,7 +286,7 @@ pub const SWEEP_POINTS: usize = 4096;
 /// fingerprint is stable.
 pub fn sweep(text: &str) {
     init();
-    let plan = match peristalsis_cli::sweep::plan(source("fuzz-sweep.toml", text), SWEEP_POINTS) {
+    let plan = match peristalsis::sweep::plan(source("fuzz-sweep.toml", text), SWEEP_POINTS) {
         Ok(p) => p,
         Err(e) => return check_error(&e),
     };
@@ -315,7 +315,7 @@ pub fn sweep(text: &str) {
             panic!("point {i} was accepted by the plan but does not parse: {e:#}\n{text}");
         }
     }
-    let again = peristalsis_cli::sweep::plan(source("fuzz-sweep.toml", text), SWEEP_POINTS)
+    let again = peristalsis::sweep::plan(source("fuzz-sweep.toml", text), SWEEP_POINTS)
         .expect("a sweep that parsed once parses again");
     assert_eq!(
         again.fingerprint(),
@@ -327,7 +327,7 @@ pub fn sweep(text: &str) {
 /// A strain log through `--gait-csv`'s reader and the tabulated history with both
 /// interpolations: minima and values finite, the linear interpolant through the samples.
 pub fn strain_csv(data: &[u8]) {
-    let log = match peristalsis_cli::gait_csv::parse(data, "fuzz.csv".as_ref()) {
+    let log = match peristalsis::gait_csv::parse(data, "fuzz.csv".as_ref()) {
         Ok(l) => l,
         Err(e) => return check_error(&e),
     };

@@ -8,7 +8,7 @@
 mod common;
 use common::{bin, json, num, ok, run};
 
-use peristalsis_cli::limits;
+use peristalsis::limits;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};

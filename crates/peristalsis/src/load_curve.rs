@@ -6,7 +6,7 @@
 
 use crate::args::{Format, LoadCurveArgs, SimulateArgs};
 use crate::limits::Need;
-use crate::output::{Computed, Table, emit};
+use crate::output::{Computed, Table, columns};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, DynamicsError, load_line, period_displacement};
@@ -14,11 +14,6 @@ use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Fourier, StrainHistory};
 use serde_json::{Map, Value, json};
 use std::path::PathBuf;
-
-pub fn run(a: LoadCurveArgs, src: Option<&Source>) -> Result<()> {
-    let c = compute(&a, src, true)?;
-    emit(a.format, c.summary, &c.tables, a.out.as_deref())
-}
 
 /// A gait of Fourier coefficients from the JSON summary of `peristalsis optimize` (keys
 /// `coefficients` or `eigen_gait_coefficients`, `period`).
@@ -301,7 +296,7 @@ pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result
     s.insert("forces".into(), json!(forces));
     s.insert("displacements_per_period".into(), json!(displacements));
     let table = Table {
-        header: vec!["force", "displacement_per_period"],
+        header: columns(&["force", "displacement_per_period"]),
         rows: forces
             .iter()
             .zip(&displacements)
@@ -311,5 +306,7 @@ pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result
     Ok(Computed {
         summary: s,
         tables: vec![("load_curve.csv", table)],
+        files: vec![],
+        warnings: vec![],
     })
 }

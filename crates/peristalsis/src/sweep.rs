@@ -39,43 +39,11 @@ use crate::args::{FangArgs, GaitArgs, LoadCurveArgs, OptimizeArgs, SimulateArgs,
 use crate::output::{fmt_num, write_atomic};
 use crate::scenario::Source;
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
 use rayon::prelude::*;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// `peristalsis sweep`: run a computation over a grid.
-#[derive(Debug, Clone, Args)]
-pub struct SweepArgs {
-    /// The TOML sweep file (`command`, fixed options, `[grid]`, optional `[sweep]`)
-    pub file: PathBuf,
-    /// Output directory: sweep.csv, manifest.json, checkpoint.jsonl, heatmap.svg/.png for a
-    /// 2D grid [default: out/<file stem>]
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Finish an interrupted sweep in --out (refused if that directory holds another sweep)
-    #[arg(long)]
-    pub resume: bool,
-    /// Run the points whose index is K modulo M (0 ≤ K < M), for M machines sharing a sweep
-    #[arg(long, value_name = "K/M")]
-    pub shard: Option<Shard>,
-    /// Worker threads [default: one per core]
-    #[arg(long)]
-    pub threads: Option<usize>,
-}
-
-/// `peristalsis merge`: join the shard directories of one sweep.
-#[derive(Debug, Clone, Args)]
-pub struct MergeArgs {
-    /// The shard directories (each written by `sweep --shard K/M`)
-    #[arg(required = true, num_args = 1..)]
-    pub dirs: Vec<PathBuf>,
-    /// Directory for the merged sweep.csv (and heatmap) [default: the CSV on stdout]
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-}
 
 /// `K/M`: this is shard K of M.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1310,7 +1278,7 @@ pub struct Evaluated {
     /// Per point, in grid order: the axis values and then the outputs, by column name.
     pub rows: Vec<BTreeMap<String, String>>,
     /// The heatmap of a 2D grid.
-    pub heatmap: Option<crate::plot::Heatmap>,
+    pub heatmap: Option<Heatmap>,
 }
 
 /// Runs the sweep text `src` in the current rayon pool. A failed point is an error here: the
@@ -1390,15 +1358,9 @@ pub fn plan(src: Source, max_points: usize) -> Result<Plan> {
     from_source_with(src, max_points.min(MAX_POINTS)).map(Plan)
 }
 
-/// The heatmap of a complete 2D sweep (SVG and PNG), if the grid is 2D.
-fn heatmap(sweep: &Sweep, done: &BTreeMap<usize, Outcome>, dir: &Path) -> Result<Vec<PathBuf>> {
-    match heatmap_of(sweep, done) {
-        Some(map) => crate::plot::write_heatmap(&map, dir, "heatmap"),
-        None => Ok(vec![]),
-    }
-}
-
-fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<crate::plot::Heatmap> {
+/// The data of a 2D sweep's heatmap: `None` for another grid, or when no point has a number
+/// in the heatmap's column (every point failed).
+fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<Heatmap> {
     if sweep.axes.len() != 2 {
         return None;
     }
@@ -1415,9 +1377,6 @@ fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<crate::p
         }
     }
     if !seen {
-        eprintln!(
-            "warning: no point has a numeric column `{column}`; no heatmap (set [sweep] heatmap to one of the CSV's columns)"
-        );
         return None;
     }
     let nums = |a: &Axis| a.values.iter().map(|v| number(v).unwrap_or(0.0)).collect();
@@ -1426,7 +1385,7 @@ fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<crate::p
         .iter()
         .map(|(k, v)| format!("{k} = {}", toml_to_json(v).to_string().trim_matches('"')))
         .collect();
-    let map = crate::plot::Heatmap {
+    let map = Heatmap {
         title: sweep.title.clone().unwrap_or_else(|| {
             format!(
                 "{column} over {} and {}",
@@ -1449,7 +1408,92 @@ fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<crate::p
     Some(map)
 }
 
-fn default_out(file: &Path) -> PathBuf {
+/// The data of a heatmap (a 2D sweep's column over its two axes); the figures crate draws it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Heatmap {
+    pub title: String,
+    pub caption: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// The axis values, one per column / row.
+    pub x_values: Vec<f64>,
+    pub y_values: Vec<f64>,
+    /// The axis holds log-spaced values (cells by index are then a log scale).
+    pub x_log: bool,
+    pub y_log: bool,
+    pub value_label: String,
+    /// Row-major, `ny` rows (y index outer) of `nx` columns; `None` for a failed point.
+    pub values: Vec<Option<f64>>,
+    pub nx: usize,
+    pub ny: usize,
+    /// A diverging blue–white–red map symmetric about 0 (signed data such as a strain) instead
+    /// of viridis over the data range.
+    pub diverging: bool,
+}
+
+/// Progress of a sweep, reported from the worker threads as points complete.
+pub trait Progress: Sync {
+    /// `total` points are about to be computed (after a resume, only the missing ones).
+    fn start(&self, _total: usize) {}
+    /// One more point is done.
+    fn point_done(&self) {}
+    /// Every point is done (the CSV is then written).
+    fn finish(&self) {}
+}
+
+/// No progress reports.
+pub struct Silent;
+impl Progress for Silent {}
+
+/// How a sweep file is run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Output directory [default: `out/<file stem>`, see [`default_out`]].
+    pub out: Option<PathBuf>,
+    /// Finish an interrupted sweep in `out`.
+    pub resume: bool,
+    /// Run only the points whose index is K modulo M.
+    pub shard: Option<Shard>,
+    /// Worker threads [default: one per core].
+    pub threads: Option<usize>,
+}
+
+/// What a finished sweep wrote.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    /// The output directory.
+    pub dir: PathBuf,
+    /// `dir/sweep.csv`.
+    pub csv: PathBuf,
+    /// Points in the CSV.
+    pub points: usize,
+    /// The heatmap of a 2D grid (unsharded runs only; the front end draws it into `dir`).
+    pub heatmap: Option<Heatmap>,
+    /// The heatmap's column, when the grid is 2D but no point has a number there.
+    pub heatmap_missing: Option<String>,
+    /// Points that failed, in grid order, with the point described and the message; the CSV
+    /// holds them with the message in its `error` column.
+    pub failed: Vec<String>,
+}
+
+impl Finished {
+    /// `Err(PointsFailed)` when points failed (the CSV is written either way).
+    pub fn into_result(self) -> Result<Self> {
+        match self.failed.first() {
+            Some(first) => Err(PointsFailed {
+                failed: self.failed.len(),
+                total: self.points,
+                csv: self.csv.clone(),
+                first: first.clone(),
+            }
+            .into()),
+            None => Ok(self),
+        }
+    }
+}
+
+/// The default output directory of the sweep file `file`: `out/<file stem>`.
+pub fn default_out(file: &Path) -> PathBuf {
     let stem = file
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
@@ -1457,10 +1501,13 @@ fn default_out(file: &Path) -> PathBuf {
     PathBuf::from("out").join(stem)
 }
 
-pub fn run(a: SweepArgs) -> Result<()> {
-    let sweep = load(&a.file)?;
-    let dir = a.out.clone().unwrap_or_else(|| default_out(&a.file));
-    let threads = match a.threads {
+/// Runs the sweep file `file` as `peristalsis sweep` does: checks it whole, then computes the
+/// points (in parallel, checkpointed after every chunk), writes `sweep.csv` in grid order and
+/// marks the manifest complete. Points that fail are recorded in [`Finished::failed`].
+pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
+    let sweep = load(file)?;
+    let dir = o.out.clone().unwrap_or_else(|| default_out(file));
+    let threads = match o.threads {
         Some(0) => bail!("option --threads: 0 is not allowed: at least 1 thread"),
         Some(t) => t,
         None => std::thread::available_parallelism()
@@ -1469,7 +1516,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     };
     let points = sweep.points();
     // before any file is written: the points this run computes, `threads` of them at once
-    let mine_count = match a.shard {
+    let mine_count = match o.shard {
         Some(sh) => points.saturating_sub(sh.k).div_ceil(sh.m),
         None => points,
     };
@@ -1477,7 +1524,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let manifest = Manifest {
         fingerprint: sweep.fingerprint.clone(),
         points,
-        shard: a.shard,
+        shard: o.shard,
         complete: false,
     };
     std::fs::create_dir_all(&dir).with_context(|| {
@@ -1487,7 +1534,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         )
     })?;
     let existing = Manifest::read(&dir)?;
-    match (&existing, a.resume) {
+    match (&existing, o.resume) {
         (Some(m), true) => {
             if m.fingerprint != manifest.fingerprint || m.points != points {
                 bail!(
@@ -1495,10 +1542,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     dir.display(),
                     m.fingerprint,
                     manifest.fingerprint,
-                    a.file.display()
+                    file.display()
                 );
             }
-            if m.shard != a.shard {
+            if m.shard != o.shard {
                 let show = |s: Option<Shard>| {
                     s.map(|s| format!("--shard {}/{}", s.k, s.m))
                         .unwrap_or_else(|| "no --shard".into())
@@ -1507,7 +1554,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     "{} was written with {}, not {}; resume it with the same shard",
                     dir.display(),
                     show(m.shard),
-                    show(a.shard)
+                    show(o.shard)
                 );
             }
         }
@@ -1526,7 +1573,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
             write_atomic(&dir, MANIFEST, &manifest.to_json(&sweep))?;
         }
     }
-    let mine = |i: &usize| a.shard.is_none_or(|s| i % s.m == s.k);
+    let mine = |i: &usize| o.shard.is_none_or(|s| i % s.m == s.k);
     let mut done = read_checkpoint(&dir, points)?;
     done.retain(|i, _| mine(i));
     let todo: Vec<usize> = (0..points)
@@ -1537,20 +1584,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .num_threads(threads)
         .build()
         .map_err(|e| anyhow!("cannot start {threads} threads: {e}"))?;
-    let bar = if std::io::stderr().is_terminal() && !todo.is_empty() {
-        let b = indicatif::ProgressBar::new(todo.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        b.set_prefix(format!("sweep {}", sweep.command.name()));
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    if !todo.is_empty() {
+        progress.start(todo.len());
+    }
     let mut log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -1566,7 +1602,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                         .command
                         .evaluate(&sweep.table_at(i), &sweep.src)
                         .map_err(|e| format!("{e:#}"));
-                    bar.inc(1);
+                    progress.point_done();
                     (i, o)
                 })
                 .collect()
@@ -1584,67 +1620,52 @@ pub fn run(a: SweepArgs) -> Result<()> {
         done.extend(results);
     }
     log.sync_data()?;
-    bar.finish_and_clear();
-    finish(&sweep, &done, &dir, a.shard, &manifest)
+    progress.finish();
+    finish(&sweep, &done, &dir, o.shard, &manifest)
 }
 
-/// Writes the CSV (and heatmap), marks the manifest complete and reports.
+/// Writes the CSV, marks the manifest complete and says what was written.
 fn finish(
     sweep: &Sweep,
     done: &BTreeMap<usize, Outcome>,
     dir: &Path,
     shard: Option<Shard>,
     manifest: &Manifest,
-) -> Result<()> {
+) -> Result<Finished> {
     let csv = assemble(sweep, done)?;
     write_atomic(dir, CSV, &csv)?;
-    let figures = if shard.is_none() {
-        heatmap(sweep, done, dir)?
+    let heatmap = if shard.is_none() {
+        heatmap_of(sweep, done)
     } else {
-        vec![]
+        None
     };
+    let heatmap_missing = (shard.is_none() && sweep.axes.len() == 2 && heatmap.is_none())
+        .then(|| sweep.heatmap.clone());
     let complete = Manifest {
         complete: true,
         ..manifest.clone()
     };
     write_atomic(dir, MANIFEST, &complete.to_json(sweep))?;
-    report(sweep, done, &dir.join(CSV), &figures)
-}
-
-fn report(
-    sweep: &Sweep,
-    done: &BTreeMap<usize, Outcome>,
-    csv: &Path,
-    figures: &[PathBuf],
-) -> Result<()> {
-    let failed: Vec<(&usize, &String)> = done
+    let failed = done
         .iter()
-        .filter_map(|(i, o)| o.as_ref().err().map(|e| (i, e)))
+        .filter_map(|(i, o)| {
+            o.as_ref()
+                .err()
+                .map(|e| format!("{}: {e}", sweep.describe_point(*i)))
+        })
         .collect();
-    let mut out = std::io::stdout().lock();
-    let mut lines = vec![format!("{} points -> {}", done.len(), csv.display())];
-    lines.extend(
-        figures
-            .iter()
-            .map(|f| format!("heatmap -> {}", f.display())),
-    );
-    let written = lines.iter().try_for_each(|l| writeln!(out, "{l}"));
-    if let Some((i, e)) = failed.first() {
-        // the CSV is written; the status says that it holds failures (exit status 3)
-        return Err(PointsFailed {
-            failed: failed.len(),
-            total: done.len(),
-            csv: csv.to_path_buf(),
-            first: format!("{}: {e}", sweep.describe_point(**i)),
-        }
-        .into());
-    }
-    written?;
-    Ok(())
+    Ok(Finished {
+        dir: dir.to_path_buf(),
+        csv: dir.join(CSV),
+        points: done.len(),
+        heatmap,
+        heatmap_missing,
+        failed,
+    })
 }
 
 /// A sweep that ran to the end with points that failed: its CSV is written (the failed points'
-/// messages in the `error` column) and the command exits with status 3.
+/// messages in the `error` column); the command line exits with status 3.
 #[derive(Debug)]
 pub struct PointsFailed {
     pub failed: usize,
@@ -1669,11 +1690,25 @@ impl std::fmt::Display for PointsFailed {
 
 impl std::error::Error for PointsFailed {}
 
-pub fn merge(a: MergeArgs) -> Result<()> {
+/// What [`merge`] produced.
+#[derive(Debug)]
+pub enum Merged {
+    /// No output directory: the CSV a single run writes.
+    Csv(String),
+    /// Written into the output directory, as a single run writes it.
+    Written(Box<Finished>),
+}
+
+/// Joins the shard directories `dirs` of one sweep (`peristalsis merge`): into `out` as a single
+/// run would write it, or, without `out`, as the CSV text.
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
     let mut first: Option<(PathBuf, Manifest)> = None;
     let mut seen = BTreeMap::new();
     let mut done = BTreeMap::new();
-    for dir in &a.dirs {
+    if dirs.is_empty() {
+        bail!("merge needs at least one shard directory");
+    }
+    for dir in dirs {
         let m = Manifest::read(dir)?
             .ok_or_else(|| anyhow!("{} is not a sweep directory (no {MANIFEST})", dir.display()))?;
         let shard = m.shard.unwrap_or(Shard { k: 0, m: 1 });
@@ -1751,12 +1786,8 @@ pub fn merge(a: MergeArgs) -> Result<()> {
             m0.fingerprint
         );
     }
-    match &a.out {
-        None => {
-            let csv = assemble(&sweep, &done)?;
-            std::io::stdout().lock().write_all(csv.as_bytes())?;
-            Ok(())
-        }
+    match out {
+        None => Ok(Merged::Csv(assemble(&sweep, &done)?)),
         Some(out) => {
             std::fs::create_dir_all(out)
                 .with_context(|| format!("cannot create output directory {}", out.display()))?;
@@ -1778,7 +1809,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
                 shard: None,
                 complete: false,
             };
-            finish(&sweep, &done, out, None, &manifest)
+            finish(&sweep, &done, out, None, &manifest).map(|f| Merged::Written(Box::new(f)))
         }
     }
 }

@@ -17,11 +17,10 @@
 //! palette of its own (larger, slower, colours that drift between frames) and writes whole
 //! frames, while here every strain level has one exact palette entry in both formats.
 
-use crate::args::{FangArgs, GaitArgs, SimulateArgs};
 use crate::plot::short;
-use crate::scenario::{Source, describe};
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
+use peristalsis::args::{FangArgs, GaitArgs, SimulateArgs};
+use peristalsis::scenario::{Source, describe};
 use peristalsis_dynamics::{Crawler, SimulationOptions, simulate};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{
@@ -36,31 +35,38 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `peristalsis animate`: an animation of a crawler for a scenario file.
-#[derive(Args, Debug)]
+#[derive(Debug)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct AnimateArgs {
     /// The TOML scenario, as `peristalsis run` reads it: `command = "gait"`, `"fang"` or
     /// `"simulate"`, the other keys that subcommand's option names
     pub scenario: PathBuf,
     /// Output file: `.svg` (animated SVG) or `.gif` (animated GIF)
-    #[arg(long, value_name = "FILE")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "FILE"))]
     pub out: PathBuf,
     /// Scale every strain by the positive factor that makes the largest |ε| equal to S
     /// (0 < S < 1) [default: 0.25 for gait and fang, whose amplitude is arbitrary; simulate:
     /// the strains as given]
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "S", allow_negative_numbers = true)
+    )]
     pub max_strain: Option<f64>,
     /// Number of periods shown
-    #[arg(long, value_name = "K", default_value_t = 2)]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "K", default_value_t = 2))]
     pub periods: usize,
     /// Frames per period (≥ 2)
-    #[arg(long, value_name = "F", default_value_t = 48)]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "F", default_value_t = 48))]
     pub frames_per_period: usize,
     /// Playback duration of one period, in seconds
-    #[arg(
-        long,
-        value_name = "SECONDS",
-        default_value_t = 2.0,
-        allow_negative_numbers = true
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_name = "SECONDS",
+            default_value_t = 2.0,
+            allow_negative_numbers = true
+        )
     )]
     pub seconds_per_period: f64,
 }
@@ -352,7 +358,7 @@ pub fn from_scenario(
     if let Some(s) = max_strain {
         check_max_strain(s)?;
     }
-    let table: toml::Table = crate::scenario::parse(src)?;
+    let table: toml::Table = peristalsis::scenario::parse(src)?;
     let at = |key: &str| {
         src.key_position(key)
             .unwrap_or_else(|| src.path.display().to_string())
@@ -383,9 +389,9 @@ pub fn from_scenario(
         |p: f64| PModel::new(p).map_err(|e| anyhow!("{}: {e}", describe(Some(src), "p")));
     match command.as_str() {
         "gait" => {
-            let mut a: GaitArgs = crate::scenario::parse(src)?;
+            let mut a: GaitArgs = peristalsis::scenario::parse(src)?;
             a.summary = false;
-            let c = crate::gait::compute(&a, Some(src), false)?;
+            let c = peristalsis::gait::compute(&a, Some(src), false)?;
             let v = Value::Object(c.summary);
             let mut moduli = floats(&v, "moduli")?;
             let phases = floats(&v, "phases")?;
@@ -403,7 +409,7 @@ pub fn from_scenario(
             let history = Harmonics::new(moduli, phases, period / k)?;
             let friction = friction_of(a.p.0)?;
             let crawler = Crawler::new(a.segments, a.length, friction, 1.0)
-                .map_err(|e| crate::wave::explain(e, Some(src)))?;
+                .map_err(|e| peristalsis::wave::explain(e, Some(src)))?;
             let title = format!(
                 "Optimal gait: N = {}, p = {}, w = {}{} ({file})",
                 a.segments,
@@ -429,8 +435,8 @@ pub fn from_scenario(
             Ok((crawler, Box::new(history), title, caption))
         }
         "fang" => {
-            let a: FangArgs = crate::scenario::parse(src)?;
-            let c = crate::fang::compute(&a, Some(src), false)?;
+            let a: FangArgs = peristalsis::scenario::parse(src)?;
+            let c = peristalsis::fang::compute(&a, Some(src), false)?;
             let v = Value::Object(c.summary);
             let phases = floats(&v, "fang_phases")?;
             let s = max_strain.unwrap_or(DEFAULT_MAX_STRAIN);
@@ -438,7 +444,7 @@ pub fn from_scenario(
             let history = Harmonics::new(vec![s; phases.len()], phases, a.period)?;
             let friction = friction_of(a.p.0)?;
             let crawler = Crawler::new(a.segments, a.length, friction, 1.0)
-                .map_err(|e| crate::wave::explain(e, Some(src)))?;
+                .map_err(|e| peristalsis::wave::explain(e, Some(src)))?;
             let title = format!(
                 "Fang et al. harmonic gait: N = {}, p = {} ({file})",
                 a.segments,
@@ -454,7 +460,7 @@ pub fn from_scenario(
             Ok((crawler, Box::new(history), title, caption))
         }
         "simulate" => {
-            let a: SimulateArgs = crate::scenario::parse(src)?;
+            let a: SimulateArgs = peristalsis::scenario::parse(src)?;
             let friction = friction_of(a.p.0)?;
             if a.force != 0.0 {
                 bail!(
@@ -463,9 +469,9 @@ pub fn from_scenario(
                     a.force
                 );
             }
-            let mut history = crate::simulate::history(&a, Some(src))?;
+            let mut history = peristalsis::simulate::history(&a, Some(src))?;
             let crawler = Crawler::new(history.segments(), a.length, friction, a.mu)
-                .map_err(|e| crate::wave::explain(e, Some(src)))?;
+                .map_err(|e| peristalsis::wave::explain(e, Some(src)))?;
             let what = match (&a.gait_csv, a.amplitude, a.phase_step) {
                 (Some(path), _, _) => format!(
                     "Strain log {} ({} interpolation), period T = {}",
@@ -473,7 +479,7 @@ pub fn from_scenario(
                     format!(
                         "{:?}",
                         a.interpolation
-                            .unwrap_or(crate::args::InterpolationArg::Cubic)
+                            .unwrap_or(peristalsis::args::InterpolationArg::Cubic)
                     )
                     .to_lowercase(),
                     num(a.period)
@@ -550,7 +556,20 @@ pub fn from_scenario(
     }
 }
 
-pub fn run(a: AnimateArgs) -> Result<()> {
+/// What [`run`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub path: PathBuf,
+    /// `"animated SVG"` or `"animated GIF"`.
+    pub kind: &'static str,
+    pub frames: usize,
+    pub bytes: u64,
+    /// How far the left end x0 moved over the frames shown.
+    pub moved: f64,
+}
+
+/// `peristalsis animate`: reads the scenario, samples the motion and writes the animation.
+pub fn run(a: &AnimateArgs) -> Result<Written> {
     let kind = kind_of(&a.out)?;
     if a.periods == 0 {
         bail!("option --periods: periods = 0 is not allowed: an integer K ≥ 1");
@@ -572,37 +591,34 @@ pub fn run(a: AnimateArgs) -> Result<()> {
         text,
     };
     let (crawler, history, title, caption) = from_scenario(&src, a.max_strain)?;
-    needs(&a, crawler.segments())?.check()?;
+    needs(a, crawler.segments())?.check()?;
     let f = frames(&crawler, history.as_ref(), a.periods, a.frames_per_period)?;
     write(&f, &title, &caption, a.seconds_per_period, &a.out)?;
     let bytes = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
     let last = f.nodes.len() - 1;
-    writeln!(
-        std::io::stdout(),
-        "wrote {} ({}, {} frames, {} bytes); x0 moved {} over the frames shown",
-        a.out.display(),
-        match kind {
+    Ok(Written {
+        path: a.out.clone(),
+        kind: match kind {
             Kind::Svg => "animated SVG",
             Kind::Gif => "animated GIF",
         },
-        f.times.len(),
+        frames: f.times.len(),
         bytes,
-        f.nodes[last][0] - f.nodes[0][0]
-    )?;
-    Ok(())
+        moved: f.nodes[last][0] - f.nodes[0][0],
+    })
 }
 
 /// The memory of an animation of `n` segments: per frame its nodes and strains, its share of
 /// the SVG text (about 56 B per segment and frame for the Figure 7 gait) or of the encoded GIF
 /// (about 4 kB a frame), rounded up.
-fn needs(a: &AnimateArgs, n: usize) -> Result<crate::limits::Need> {
+fn needs(a: &AnimateArgs, n: usize) -> Result<peristalsis::limits::Need> {
     let frames = a.periods as f64 * a.frames_per_period as f64;
     let (key, value) = if a.periods >= a.frames_per_period {
         ("periods", a.periods)
     } else {
         ("frames-per-period", a.frames_per_period)
     };
-    Ok(crate::limits::Need::new().add(
+    Ok(peristalsis::limits::Need::new().add(
         format!("option --{key}"),
         format!("{key} = {value}"),
         format!("{frames:e} frames (periods × frames-per-period) of {n} segments"),

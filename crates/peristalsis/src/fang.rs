@@ -2,7 +2,7 @@
 
 use crate::args::FangArgs;
 use crate::limits::Need;
-use crate::output::{Computed, Table, emit};
+use crate::output::{Computed, Table, columns};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_friction::PModel;
@@ -58,11 +58,6 @@ pub fn needs(a: &FangArgs, src: Option<&Source>) -> Result<Need> {
         ))
 }
 
-pub fn run(a: FangArgs, src: Option<&Source>) -> Result<()> {
-    let c = compute(&a, src, true)?;
-    emit(a.format, c.summary, &c.tables, a.out.as_deref())
-}
-
 pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.starts == 0 {
@@ -113,7 +108,7 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
     s.insert("fang_phases".into(), json!(c.best.phases));
     let n = a.segments;
     let table = Table {
-        header: vec!["segment", "fang_phase", "eigen_modulus", "eigen_phase"],
+        header: columns(&["segment", "fang_phase", "eigen_modulus", "eigen_phase"]),
         rows: (0..n)
             .map(|i| {
                 vec![
@@ -128,5 +123,7 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
     Ok(Computed {
         summary: s,
         tables: vec![("phases.csv", table)],
+        files: vec![],
+        warnings: vec![],
     })
 }

@@ -2,7 +2,7 @@
 
 use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
 use crate::limits::Need;
-use crate::output::{Computed, Table, emit};
+use crate::output::{Computed, Table, columns};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, period_displacement};
@@ -257,13 +257,6 @@ const NEAR_DEGENERATE: f64 = 1e-6;
 /// Largest N for which the gait's nonlinear displacement is evaluated by default.
 const NONLINEAR_CHECK_MAX: usize = 5000;
 
-pub fn run(a: GaitArgs, src: Option<&Source>) -> Result<()> {
-    // the per-segment tables only when they are written or printed (they are O(N) rows)
-    let tables = a.out.is_some() || a.format == crate::args::Format::Csv;
-    let c = compute(&a, src, tables)?;
-    emit(a.format, c.summary, &c.tables, a.out.as_deref())
-}
-
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
@@ -432,7 +425,7 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
             }
         }
         band_table = Some(Table {
-            header: vec!["rank", "segment", "eigenvalue", "modulus", "phase"],
+            header: columns(&["rank", "segment", "eigenvalue", "modulus", "phase"]),
             rows,
         });
     }
@@ -474,17 +467,19 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
         return Ok(Computed {
             summary: s,
             tables: vec![],
+            files: vec![],
+            warnings: vec![],
         });
     }
     let segs = Table {
-        header: vec![
+        header: columns(&[
             "segment",
             "modulus",
             "phase",
             "ipd_modulus",
             "ipd_phase",
             "relative_error",
-        ],
+        ]),
         rows: (0..n)
             .map(|i| {
                 let j = (i + 1) as f64;
@@ -503,8 +498,30 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     if let Some(t) = band_table {
         tables.push(("band.csv", t));
     }
+    let chain = Chain {
+        segments: n,
+        length: a.length,
+        p: a.p,
+        period: a.period,
+        harmonic: k,
+        moduli: &gait.moduli,
+        phases: &phases,
+    };
+    let mut files = vec![
+        ("harmonics.toml", chain.simulate_scenario()),
+        ("coefficients.json", chain.coefficients_json()?),
+    ];
+    if n <= STRAIN_LOG_MAX_SEGMENTS {
+        tables.push(("strain_log.csv", chain.strain_log()));
+    }
     if a.summary {
-        return Ok(Computed { summary: s, tables });
+        files.sort_by_key(|f| f.0);
+        return Ok(Computed {
+            summary: s,
+            tables,
+            files,
+            warnings: vec![],
+        });
     }
     // ε*(X, t) = ρ_n sin(2πk t/T + ϑ_n) on segment n, over one period (Figure 7)
     let m = a.field_samples;
@@ -523,11 +540,117 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
         }
     }
     let field = Table {
-        header: vec!["t", "segment", "x_left", "x_right", "strain"],
+        header: columns(&["t", "segment", "x_left", "x_right", "strain"]),
         rows: field,
     };
     tables.push(("field.csv", field));
-    Ok(Computed { summary: s, tables })
+    Ok(Computed {
+        summary: s,
+        tables,
+        files,
+        warnings: vec![],
+    })
+}
+
+/// The samples per period of `strain_log.csv`: its cubic spline reproduces
+/// `ρ sin(2πk t/T + ϑ)` to about `(5/384)(2πk/M)⁴ ρ` (`3e-10 ρ` for k = 1).
+pub const STRAIN_LOG_SAMPLES: usize = 512;
+/// `strain_log.csv` is written up to this many segments (512 rows of N strains; a longer body is
+/// replayed from `harmonics.toml`).
+pub const STRAIN_LOG_MAX_SEGMENTS: usize = 5000;
+
+/// A gait `ε_n(t) = ρ_n sin(2πk t/T + ϑ_n)` in the forms the other commands read unchanged
+/// (`gait --out`): a `simulate` scenario of per-segment harmonics, a strain log over one period
+/// for `simulate --gait-csv`, and the Fourier coefficients of `load-curve --coefficients-json`.
+struct Chain<'a> {
+    segments: usize,
+    length: f64,
+    p: crate::args::PValue,
+    period: f64,
+    harmonic: usize,
+    moduli: &'a [f64],
+    phases: &'a [f64],
+}
+
+impl Chain<'_> {
+    /// `peristalsis run harmonics.toml`: the gait replayed by the nonlinear dynamics. Harmonic k
+    /// repeats k times in T: the scenario's period is T/k and it runs k periods, so its
+    /// `displacement` is the displacement over T (`nonlinear_displacement_per_period`).
+    fn simulate_scenario(&self) -> String {
+        let list = |v: &[f64]| {
+            let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+            format!("[{}]", items.join(", "))
+        };
+        let p = if self.p.0.is_infinite() {
+            "\"inf\"".to_string()
+        } else {
+            format!("{:?}", self.p.0)
+        };
+        format!(
+            "# The optimal gait of `peristalsis gait`, replayed by the nonlinear dynamics (eq. 11):\n\
+             # eps_n(t) = amplitudes[n] sin(2 pi t / period + phases[n]).  Run: peristalsis run harmonics.toml\n\
+             command = \"simulate\"\nsegments = {}\nlength = {:?}\np = {p}\nperiod = {:?}\nperiods = {}\namplitudes = {}\nphases = {}\n",
+            self.segments,
+            self.length,
+            self.period / self.harmonic as f64,
+            self.harmonic,
+            list(self.moduli),
+            list(self.phases)
+        )
+    }
+
+    /// `{"coefficients": {"cos": [[a_nj]], "sin": [[b_nj]]}, ...}` with K = k harmonics:
+    /// `ρ sin(kωt + ϑ) = ρ sin ϑ cos(kωt) + ρ cos ϑ sin(kωt)`, the lower harmonics zero.
+    fn coefficients_json(&self) -> Result<String> {
+        let k = self.harmonic;
+        let row = |x: f64| {
+            let mut r = vec![0.0; k];
+            r[k - 1] = x;
+            r
+        };
+        let cos: Vec<Vec<f64>> = self
+            .moduli
+            .iter()
+            .zip(self.phases)
+            .map(|(r, t)| row(r * t.sin()))
+            .collect();
+        let sin: Vec<Vec<f64>> = self
+            .moduli
+            .iter()
+            .zip(self.phases)
+            .map(|(r, t)| row(r * t.cos()))
+            .collect();
+        let v = json!({
+            "command": "gait",
+            "segments": self.segments,
+            "length": self.length,
+            "p": self.p.to_json(),
+            "period": self.period,
+            "harmonics": k,
+            "coefficients": {"cos": cos, "sin": sin},
+        });
+        Ok(serde_json::to_string_pretty(&v)? + "\n")
+    }
+
+    /// `t, eps_1, .., eps_N` at `t_j = jT/M`, `j = 0..M−1` (one period; `simulate --gait-csv
+    /// FILE --period T` interpolates it periodically).
+    fn strain_log(&self) -> Table {
+        let m = STRAIN_LOG_SAMPLES;
+        let mut header = vec!["t".to_string()];
+        header.extend((1..=self.segments).map(|i| format!("eps_{i}")));
+        let rows = (0..m)
+            .map(|j| {
+                let t = self.period * j as f64 / m as f64;
+                let mut row = Vec::with_capacity(self.segments + 1);
+                row.push(t);
+                for (r, ph) in self.moduli.iter().zip(self.phases) {
+                    row.push(r * (TAU * self.harmonic as f64 * t / self.period + ph).sin());
+                }
+                row
+            })
+            .collect();
+        Table::with_header(header, rows)
+    }
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 
 use crate::args::{InterpolationArg, SimulateArgs};
 use crate::limits::Need;
-use crate::output::{Computed, Table, emit};
+use crate::output::{Computed, Table, columns};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
 use anyhow::{Result, anyhow};
@@ -13,13 +13,6 @@ use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Harmonics, Interpolation, KinematicsError, StrainHistory, Tabulated};
 use serde_json::{Map, json};
 use std::f64::consts::TAU;
-
-pub fn run(a: SimulateArgs, src: Option<&Source>) -> Result<()> {
-    // the trajectory only when it is printed or written: the summary is O(1) in the periods
-    let tables = a.out.is_some() || a.format == crate::args::Format::Csv;
-    let c = compute(&a, src, tables)?;
-    emit(a.format, c.summary, &c.tables, a.out.as_deref())
-}
 
 /// The strain history of a simulate scenario: IPD peristalsis from `amplitude` and
 /// `phase-step`, or the strain log of `gait-csv` (resolved against the scenario's directory),
@@ -246,11 +239,12 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
     let floor = a.rtol * natural_scale(history.as_ref(), a.length);
     let diff = (traj.displacement_per_period - check).abs();
     let rel_diff = diff / check.abs().max(1e-300);
+    let mut warnings = Vec::new();
     if rel_diff > 1e4 * a.rtol && diff > floor {
-        eprintln!(
-            "warning: the integrator's displacement per period {} and the quadrature's {check} differ by {rel_diff:.1e} (relative); tighten --rtol",
+        warnings.push(format!(
+            "the integrator's displacement per period {} and the quadrature's {check} differ by {rel_diff:.1e} (relative); tighten --rtol",
             traj.displacement_per_period
-        );
+        ));
     }
 
     let mut s = Map::new();
@@ -331,10 +325,12 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
         return Ok(Computed {
             summary: s,
             tables: vec![],
+            files: vec![],
+            warnings,
         });
     }
     let table = Table {
-        header: vec!["t", "x0", "xN", "velocity"],
+        header: columns(&["t", "x0", "xN", "velocity"]),
         rows: (0..traj.times.len())
             .map(|i| {
                 vec![
@@ -349,6 +345,8 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
     Ok(Computed {
         summary: s,
         tables: vec![("trajectory.csv", table)],
+        files: vec![],
+        warnings,
     })
 }
 

@@ -8,39 +8,40 @@
 //! `peristalsis run configs/…` prints. A failed claim is reported as failed and makes the
 //! command exit non-zero after every file has been written.
 
-use crate::args::{GaitArgs, WaveArgs};
+mod large_deformation;
+
 use crate::chart::{Figure, Mark, Panel, Series};
-use crate::output::{Computed, fmt_num, write_atomic};
-use crate::scenario::{Source, parse};
 use anyhow::{Context, Result, anyhow, bail};
-use clap::Args;
+use peristalsis::args::{GaitArgs, WaveArgs};
+use peristalsis::output::{Computed, fmt_num, write_atomic};
+use peristalsis::scenario::{Source, parse};
 use peristalsis_friction::PModel;
 use plotters::prelude::SeriesLabelPosition;
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Args)]
+#[derive(Debug)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct ReproduceArgs {
     /// Output directory (created if missing; files of other names in it are left alone)
-    #[arg(long, default_value = "out")]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "out"))]
     pub out: PathBuf,
     /// Worker threads (default: all cores); the files are the same bytes for any count
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub threads: Option<usize>,
     /// Only these figures (comma-separated ids: fig2, fig4, fig5, fig6, fig7, fig9, fig10,
     /// fig11, long, optimize, animations); the report then covers just them
-    #[arg(long, value_delimiter = ',')]
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
     pub only: Vec<String>,
 }
 
 /// The scenarios the figures are made from: the files of `configs/`, embedded at build time.
 macro_rules! embedded {
     ($path:literal) => {
-        ($path, include_str!(concat!("../../../", $path)))
+        ($path, include_str!(concat!("../../../../", $path)))
     };
 }
 
@@ -302,7 +303,7 @@ fn waves(
         .map(|&f| {
             let src = source(f);
             let a: WaveArgs = parse(&src)?;
-            let c = crate::wave::compute(&a, Some(&src), true)?;
+            let c = peristalsis::wave::compute(&a, Some(&src), true)?;
             Ok((a.p.0, c))
         })
         .collect();
@@ -390,7 +391,7 @@ fn waves(
 fn gait_of(f: (&str, &str)) -> Result<(GaitArgs, Computed)> {
     let src = source(f);
     let a: GaitArgs = parse(&src)?;
-    let c = crate::gait::compute(&a, Some(&src), true)?;
+    let c = peristalsis::gait::compute(&a, Some(&src), true)?;
     Ok((a, c))
 }
 
@@ -542,7 +543,7 @@ fn fig6(dir: &Path) -> Result<Section> {
         max_err < 0.05,
         format!("max relative error {:.2} %", 100.0 * max_err),
     ));
-    let dirn = crate::fang::direction(&steps);
+    let dirn = peristalsis::fang::direction(&steps);
     sec.claims.push(claim(
         "p = 100 > 1: the optimal wave is retrograde (the body moves right, the wave left)",
         dirn == "retrograde" && num(s, "displacement_per_period")? > 0.0,
@@ -900,7 +901,7 @@ fn fig10(dir: &Path) -> Result<Section> {
          for w = 0 it is about N/3.",
     );
     sec.scenarios.push(FIG10.0.into());
-    let run = crate::sweep::evaluate(source(FIG10))?;
+    let run = peristalsis::sweep::evaluate(source(FIG10))?;
     write_csv(dir, &mut sec, "fig10_wavenumber_map.csv", &run.csv)?;
     let mut map = run
         .heatmap
@@ -970,7 +971,7 @@ fn fig11(dir: &Path) -> Result<Section> {
          ∫ε̇·ε̇ = c* gives a slightly larger average velocity u_s (44).",
     );
     sec.scenarios.push(FIG11.0.into());
-    let run = crate::sweep::evaluate(source(FIG11))?;
+    let run = peristalsis::sweep::evaluate(source(FIG11))?;
     write_csv(dir, &mut sec, "fig11_fang.csv", &run.csv)?;
     let get = |r: &BTreeMap<String, String>, k: &str| cell(r, k, "fig11");
     let text = |r: &BTreeMap<String, String>, k: &str| r.get(k).cloned().unwrap_or_default();
@@ -1080,7 +1081,7 @@ fn long_crawler(dir: &Path) -> Result<Section> {
          and the optimal phase step to θ*. The structured O(N log N) solver reaches N = 2²⁰.",
     );
     sec.scenarios.push(LONG.0.into());
-    let run = crate::sweep::evaluate(source(LONG))?;
+    let run = peristalsis::sweep::evaluate(source(LONG))?;
     write_csv(dir, &mut sec, "long_crawler.csv", &run.csv)?;
     let get = |r: &BTreeMap<String, String>, k: &str| cell(r, k, "long-crawler");
     let (theta, limit) = peristalsis_optim::continuum_limit(1.0, PModel::new(100.0)?, 1.0)?;
@@ -1431,12 +1432,53 @@ const STEPS: [(&str, &str, Step); 11] = [
     (
         "optimize",
         "large deformations and loads",
-        crate::optimize::section,
+        large_deformation::section,
     ),
     ("animations", "animations", animations),
 ];
 
-pub fn run(a: ReproduceArgs) -> Result<()> {
+/// Progress of `reproduce`, one report per figure.
+pub trait Progress {
+    /// `total` figures are about to be made.
+    fn start(&self, _total: usize) {}
+    /// The figure `name` is being made.
+    fn step(&self, _name: &str) {}
+    /// The figure `name` is done: `passed` of `claims` claims passed in `seconds`.
+    fn done(&self, _name: &str, _passed: usize, _claims: usize, _seconds: f64) {}
+    /// Every figure is done.
+    fn finish(&self) {}
+}
+
+/// No progress reports.
+pub struct Silent;
+impl Progress for Silent {}
+
+/// What `reproduce` made: the sections (figures and their claims) and where the report is.
+pub struct Report {
+    pub sections: Vec<Section>,
+    /// `report.html` in the output directory (`report.json` beside it).
+    pub html: PathBuf,
+    pub seconds: f64,
+}
+
+impl Report {
+    /// The claims that failed, as `section: claim`.
+    pub fn failed(&self) -> Vec<String> {
+        self.sections
+            .iter()
+            .flat_map(|s| {
+                s.claims
+                    .iter()
+                    .filter(|c| !c.passed)
+                    .map(move |c| format!("{}: {}", s.id, c.text))
+            })
+            .collect()
+    }
+}
+
+/// Regenerates the figures `a.only` (all when empty) into `a.out`, checks each claim, and
+/// writes `report.html` and `report.json`. A failed claim is in the report, not an error.
+pub fn run(a: &ReproduceArgs, progress: &dyn Progress) -> Result<Report> {
     let threads = match a.threads {
         Some(0) => bail!("option --threads: 0 is not allowed: at least 1 thread"),
         Some(t) => t,
@@ -1472,82 +1514,37 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         .num_threads(threads)
         .build()
         .map_err(|e| anyhow!("cannot start {threads} threads: {e}"))?;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(steps.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "reproduce [{bar:30}] {pos}/{len} {msg} ({elapsed})",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    progress.start(steps.len());
     let start = std::time::Instant::now();
     let mut sections = Vec::new();
     for &&(_, name, step) in &steps {
-        bar.set_message(name.to_string());
+        progress.step(name);
         let t0 = std::time::Instant::now();
         let sec = pool
             .install(|| step(&dir))
             .with_context(|| format!("reproducing {name}"))?;
-        bar.println(format!(
-            "{name}: {} of {} claims passed ({:.1} s)",
+        progress.done(
+            name,
             sec.claims.iter().filter(|c| c.passed).count(),
             sec.claims.len(),
-            t0.elapsed().as_secs_f64()
-        ));
-        bar.inc(1);
+            t0.elapsed().as_secs_f64(),
+        );
         sections.push(sec);
     }
-    bar.finish_and_clear();
+    progress.finish();
     write_atomic(&dir, "report.html", &report_html(&sections))?;
     let json = report_json(&sections);
-    crate::output::check_finite(&json, "report")?;
+    peristalsis::output::check_finite(&json, "report")?;
     write_atomic(
         &dir,
         "report.json",
         &(serde_json::to_string_pretty(&json)? + "\n"),
     )?;
-    let mut out = std::io::stdout().lock();
-    let mut failed = Vec::new();
-    for s in &sections {
-        writeln!(out, "{}", s.title)?;
-        for c in &s.claims {
-            writeln!(
-                out,
-                "  [{}] {} — {}",
-                if c.passed { "pass" } else { "FAIL" },
-                c.text,
-                c.detail
-            )?;
-            if !c.passed {
-                failed.push(format!("{}: {}", s.id, c.text));
-            }
-        }
-    }
-    let total: usize = sections.iter().map(|s| s.claims.len()).sum();
-    writeln!(
-        out,
-        "{} of {total} claims passed; report -> {}",
-        total - failed.len(),
-        dir.join("report.html").display()
-    )?;
-    eprintln!(
-        "reproduce: {} figures in {:.1} s",
-        sections.len(),
-        start.elapsed().as_secs_f64()
-    );
-    if !failed.is_empty() {
-        bail!(
-            "{} claim(s) failed (shown as FAILED in the report): {}",
-            failed.len(),
-            failed.join("; ")
-        );
-    }
-    Ok(())
+    Ok(Report {
+        sections,
+        html: dir.join("report.html"),
+        seconds: start.elapsed().as_secs_f64(),
+    })
 }
 
 #[cfg(test)]

@@ -21,27 +21,8 @@ pub fn fonts() {
     });
 }
 
-/// A 2D map of a value over two grid axes, cells drawn by grid index.
-pub struct Heatmap {
-    pub title: String,
-    pub caption: String,
-    pub x_label: String,
-    pub y_label: String,
-    /// The axis values, one per column / row.
-    pub x_values: Vec<f64>,
-    pub y_values: Vec<f64>,
-    /// The axis holds log-spaced values (cells by index are then a log scale).
-    pub x_log: bool,
-    pub y_log: bool,
-    pub value_label: String,
-    /// Row-major, `ny` rows (y index outer) of `nx` columns; `None` for a failed point.
-    pub values: Vec<Option<f64>>,
-    pub nx: usize,
-    pub ny: usize,
-    /// A diverging blue–white–red map symmetric about 0 (signed data such as a strain) instead
-    /// of viridis over the data range.
-    pub diverging: bool,
-}
+/// A heatmap's data (the sweep engine fills it).
+pub use peristalsis::sweep::Heatmap;
 
 /// Blue (−1) through white (0) to red (+1); `t` is clamped to [−1, 1].
 pub fn diverging(t: f64) -> RGBColor {
@@ -345,7 +326,7 @@ where
         svg(root)?;
     }
     let svg_name = format!("{stem}.svg");
-    crate::output::write_atomic(dir, &svg_name, &text)?;
+    peristalsis::output::write_atomic(dir, &svg_name, &text)?;
     let png_name = format!("{stem}.png");
     // the encoder picks the format from the extension: keep `.png` at the end of the temporary
     let tmp = dir.join(format!(".{stem}.tmp-{}.png", std::process::id()));

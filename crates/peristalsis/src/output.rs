@@ -11,20 +11,57 @@ use std::path::Path;
 pub struct Computed {
     pub summary: Map<String, Value>,
     pub tables: Vec<(&'static str, Table)>,
+    /// Other files `--out` writes beside the tables (name, contents): e.g. the forms of a gait
+    /// that other commands read (a `simulate` scenario, Fourier coefficients).
+    pub files: Vec<(&'static str, String)>,
+    /// Things the caller should tell the user that are not part of the result (e.g. two
+    /// independent computations that agree less than requested).
+    pub warnings: Vec<String>,
 }
 
 /// A CSV table: header and rows of numbers.
 pub struct Table {
-    pub header: Vec<&'static str>,
+    pub header: Vec<String>,
     pub rows: Vec<Vec<f64>>,
 }
 
+/// Columns that count things (segment and harmonic numbers, ranks): printed as integers.
+pub const INTEGER_COLUMNS: [&str; 3] = ["segment", "harmonic", "rank"];
+
+/// A table header from its column names.
+pub fn columns(names: &[&str]) -> Vec<String> {
+    names.iter().map(|n| n.to_string()).collect()
+}
+
 impl Table {
+    /// A table with a header built at run time (e.g. `eps_1 .. eps_N`).
+    pub fn with_header(header: Vec<String>, rows: Vec<Vec<f64>>) -> Self {
+        Self { header, rows }
+    }
+
+    /// The CSV text: the header, then one line per row; numbers in their shortest round-trip
+    /// form, the columns of [`INTEGER_COLUMNS`] as integers.
     pub fn to_csv(&self) -> String {
+        let integer: Vec<bool> = self
+            .header
+            .iter()
+            .map(|h| INTEGER_COLUMNS.contains(&h.as_str()))
+            .collect();
         let mut s = self.header.join(",");
         s.push('\n');
         for r in &self.rows {
-            let line: Vec<String> = r.iter().map(|x| fmt_num(*x)).collect();
+            let line: Vec<String> = r
+                .iter()
+                .enumerate()
+                .map(|(j, x)| {
+                    if integer.get(j) == Some(&true) && x.fract() == 0.0 && x.abs() < 2f64.powi(53)
+                    {
+                        format!("{}", *x as i64)
+                    } else {
+                        fmt_num(*x)
+                    }
+                })
+                .collect();
             s.push_str(&line.join(","));
             s.push('\n');
         }
@@ -88,51 +125,29 @@ pub fn write_atomic(dir: &Path, name: &str, contents: &str) -> Result<()> {
     Ok(())
 }
 
-/// Prints the result in the requested format and writes `--out` files: `summary.json` and
-/// each named table (the first one is what `--format csv` prints).
-pub fn emit(
-    format: crate::args::Format,
-    summary: Map<String, Value>,
-    tables: &[(&'static str, Table)],
-    out: Option<&Path>,
-) -> Result<()> {
-    let summary = Value::Object(summary);
-    check_finite(&summary, "summary")?;
-    let json = serde_json::to_string_pretty(&summary)? + "\n";
-    let csv = tables.first().map(|t| t.1.to_csv()).unwrap_or_default();
-    if let Some(dir) = out {
-        std::fs::create_dir_all(dir).with_context(|| {
-            format!(
-                "option --out: cannot create output directory {}",
-                dir.display()
-            )
-        })?;
-        for (name, t) in tables {
-            write_atomic(dir, name, &t.to_csv())?;
-        }
-        write_atomic(dir, "summary.json", &json)?;
+/// The summary as the JSON a front end prints and `--out` writes (`summary.json`): pretty,
+/// keys sorted, one trailing newline; a non-finite number anywhere is an error, never `null`.
+pub fn summary_json(summary: &Map<String, Value>) -> Result<String> {
+    let v = Value::Object(summary.clone());
+    check_finite(&v, "summary")?;
+    Ok(serde_json::to_string_pretty(&v)? + "\n")
+}
+
+/// Writes a result's files into `dir` (created if missing), each atomically: every named table,
+/// the other files and `summary.json`.
+pub fn write_out(dir: &Path, c: &Computed) -> Result<()> {
+    let json = summary_json(&c.summary)?;
+    std::fs::create_dir_all(dir).with_context(|| {
+        format!(
+            "option --out: cannot create output directory {}",
+            dir.display()
+        )
+    })?;
+    for (name, t) in &c.tables {
+        write_atomic(dir, name, &t.to_csv())?;
     }
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    match format {
-        crate::args::Format::Json => lock.write_all(json.as_bytes())?,
-        crate::args::Format::Csv => lock.write_all(csv.as_bytes())?,
-        crate::args::Format::Table => {
-            if let Value::Object(map) = &summary {
-                let width = map.keys().map(|k| k.len()).max().unwrap_or(0);
-                for (k, v) in map {
-                    let shown = match v {
-                        Value::Number(n) if n.is_f64() => {
-                            n.as_f64().map(fmt_num).unwrap_or_default()
-                        }
-                        Value::Number(n) => n.to_string(),
-                        Value::String(s) => s.clone(),
-                        other => other.to_string(),
-                    };
-                    writeln!(lock, "{k:<width$}  {shown}")?;
-                }
-            }
-        }
+    for (name, text) in &c.files {
+        write_atomic(dir, name, text)?;
     }
-    Ok(())
+    write_atomic(dir, "summary.json", &json)
 }

@@ -2,7 +2,7 @@
 //! Errors point at the file, line and column, and list the keys allowed.
 
 use crate::args::{
-    FangArgs, Format, GaitArgs, LoadCurveArgs, OptimizeArgs, RunArgs, SimulateArgs, WaveArgs,
+    FangArgs, Format, GaitArgs, LoadCurveArgs, OptimizeArgs, SimulateArgs, WaveArgs,
 };
 use crate::output::Computed;
 use anyhow::{Result, anyhow, bail};
@@ -15,6 +15,25 @@ pub struct Source {
 }
 
 impl Source {
+    /// A scenario given as text rather than read from a file (its messages say `<inline>`;
+    /// relative paths in it are resolved against the current directory).
+    pub fn inline(text: impl Into<String>) -> Self {
+        Self {
+            path: PathBuf::from("<inline>"),
+            text: text.into(),
+        }
+    }
+
+    /// Reads the scenario file `path`.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow!("cannot read scenario {}: {e}", path.display()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            text,
+        })
+    }
+
     /// `FILE:LINE:COL` of a byte offset.
     pub fn position(&self, offset: usize) -> String {
         let before = &self.text[..offset.min(self.text.len())];
@@ -94,6 +113,14 @@ overrides!(
     LoadCurveArgs
 );
 
+/// The commands a scenario file may name (`command = "…"`), in the order help lists them.
+pub const COMMANDS: [&str; 6] = ["wave", "simulate", "gait", "fang", "optimize", "load-curve"];
+
+/// `"wave", "simulate", …` for messages.
+fn command_list() -> String {
+    COMMANDS.map(|c| format!("\"{c}\"")).join(", ")
+}
+
 /// A scenario's options, parsed as the subcommand its `command` key names.
 #[derive(Debug, Clone)]
 pub enum Scenario {
@@ -131,15 +158,20 @@ impl Scenario {
         }
     }
 
-    /// Runs the subcommand as its own `run` does: compute, print, write `out`.
-    fn run(self, src: &Source) -> Result<()> {
+    /// Parses a scenario text (see [`parse_scenario`]).
+    pub fn parse(src: &Source) -> Result<Self> {
+        parse_scenario(src)
+    }
+
+    /// The subcommand's name, as `command = "…"` spells it.
+    pub fn name(&self) -> &'static str {
         match self {
-            Self::Wave(a) => crate::wave::run(a, Some(src)),
-            Self::Simulate(a) => crate::simulate::run(a, Some(src)),
-            Self::Gait(a) => crate::gait::run(a, Some(src)),
-            Self::Fang(a) => crate::fang::run(a, Some(src)),
-            Self::Optimize(a) => crate::optimize::run(a, Some(src)),
-            Self::LoadCurve(a) => crate::load_curve::run(a, Some(src)),
+            Self::Wave(_) => "wave",
+            Self::Simulate(_) => "simulate",
+            Self::Gait(_) => "gait",
+            Self::Fang(_) => "fang",
+            Self::Optimize(_) => "optimize",
+            Self::LoadCurve(_) => "load-curve",
         }
     }
 }
@@ -159,13 +191,15 @@ pub fn parse_scenario(src: &Source) -> Result<Scenario> {
     let command = match table.get("command") {
         Some(toml::Value::String(s)) => s.clone(),
         Some(other) => bail!(
-            "{}: `command` must be a string (\"wave\", \"simulate\" or \"gait\"), found {other}",
+            "{}: `command` must be a string (one of {}), found {other}",
             src.key_position("command")
-                .unwrap_or_else(|| src.path.display().to_string())
+                .unwrap_or_else(|| src.path.display().to_string()),
+            command_list()
         ),
         None => bail!(
-            "{}: missing key `command`; a scenario names its subcommand: command = \"wave\", \"simulate\" or \"gait\"",
-            src.path.display()
+            "{}: missing key `command`; a scenario names its subcommand: command = one of {}",
+            src.path.display(),
+            command_list()
         ),
     };
     Ok(match command.as_str() {
@@ -176,27 +210,10 @@ pub fn parse_scenario(src: &Source) -> Result<Scenario> {
         "optimize" => Scenario::Optimize(parse(src)?),
         "load-curve" => Scenario::LoadCurve(parse(src)?),
         other => bail!(
-            "{}: unknown command `{other}`; allowed: \"wave\", \"simulate\", \"gait\", \"fang\", \"optimize\", \"load-curve\"",
+            "{}: unknown command `{other}`; allowed: {}",
             src.key_position("command")
-                .unwrap_or_else(|| src.path.display().to_string())
+                .unwrap_or_else(|| src.path.display().to_string()),
+            command_list()
         ),
     })
-}
-
-pub fn run(r: RunArgs) -> Result<()> {
-    let text = std::fs::read_to_string(&r.file)
-        .map_err(|e| anyhow!("cannot read scenario {}: {e}", r.file.display()))?;
-    let src = Source {
-        path: r.file.clone(),
-        text,
-    };
-    let mut scenario = parse_scenario(&src)?;
-    let (format, out) = scenario.outputs();
-    if let Some(f) = r.format {
-        *format = f;
-    }
-    if r.out.is_some() {
-        *out = r.out;
-    }
-    scenario.run(&src)
 }

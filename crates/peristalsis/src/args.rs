@@ -1,12 +1,12 @@
-//! Options of the subcommands. Each struct is both a clap argument group and the serde shape
+//! Options of the subcommands. Each struct is both a clap argument group (feature `clap`) and the serde shape
 //! of a TOML scenario, so option names and scenario keys cannot drift apart.
 
-use clap::{Args, ValueEnum};
 use serde::{Deserialize, Deserializer};
 use std::path::PathBuf;
 
 /// Output format of a command's result on stdout.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
     /// One JSON object.
@@ -72,7 +72,8 @@ impl PValue {
 }
 
 /// Shape of the travelling strain profile.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Shape {
     /// ε = E0 cos(2π(X − ct)/λ)  (eq. 26)
@@ -84,79 +85,99 @@ pub enum Shape {
 }
 
 /// `peristalsis wave`: the continuous crawler under a travelling wave.
-#[derive(Debug, Clone, Args, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct WaveArgs {
     /// Scenario files only: the subcommand name (dispatched on before this struct is parsed;
     /// declared so that `deny_unknown_fields` accepts it).
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
     /// Profile shape
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub shape: Shape,
     /// Strain amplitude E0 (δ for the square wave); not for `fourier`
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.0, allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub amplitude: f64,
     /// Wave speed c (the wave travels to the right for c > 0)
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub speed: f64,
     /// Reference length L of the body
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
     /// Wavelength λ of the profile [default: L, as in the paper]
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub wavelength: Option<f64>,
     /// Friction exponent p ≥ 0, or `inf`
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub p: PValue,
     /// Square wave only: length ξ of the extended part of each wavelength
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub xi: Option<f64>,
     /// Fourier profile only: mean strain
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.0, allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub mean: f64,
     /// Fourier profile only: cosine coefficients, comma separated
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub cos: Vec<f64>,
     /// Fourier profile only: sine coefficients, comma separated
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub sin: Vec<f64>,
     /// Friction coefficient μ > 0 (matters only with a force)
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub mu: f64,
     /// Constant external force F_e
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.0, allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub force: f64,
     /// Final time (x1 is reported from 0 to t-end); at most 100 wave periods λ/|c| (beyond,
     /// the rounding of the phase X − ct can defeat the quadrature of eq. 5)
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub t_end: f64,
     /// Number of trajectory samples in [0, t-end] (at most 10⁶: each is a quadrature of eq. 5)
-    #[arg(long, default_value_t = 401)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 401))]
     #[serde(default = "default_samples")]
     pub samples: usize,
     /// Output format on stdout
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
     /// Directory for trajectory.csv and summary.json
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
 }
 
 /// Interpolation of a tabulated strain log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum InterpolationArg {
     Linear,
@@ -164,122 +185,148 @@ pub enum InterpolationArg {
 }
 
 /// `peristalsis simulate`: the N-segment crawler.
-#[derive(Debug, Clone, Args, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct SimulateArgs {
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
     /// Number of segments N [inferred from --gait-csv or --amplitudes if given there]; at most
     /// 10000 at --p inf (the exact perfect-grip envelope costs O(N²))
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub segments: Option<usize>,
     /// Reference length L of one segment
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
     /// Friction exponent p ≥ 0, or `inf`
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub p: PValue,
     /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
-    #[arg(
-        long,
-        allow_negative_numbers = true,
-        required_unless_present_any = ["gait_csv", "amplitudes"]
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present_any = ["gait_csv", "amplitudes"]
+        )
     )]
     #[serde(default)]
     pub amplitude: Option<f64>,
     /// Phase step Δφ (radians) between consecutive segments
-    #[arg(
-        long,
-        allow_negative_numbers = true,
-        required_unless_present_any = ["gait_csv", "amplitudes"]
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present_any = ["gait_csv", "amplitudes"]
+        )
     )]
     #[serde(default)]
     pub phase_step: Option<f64>,
     /// Per-segment harmonics ε_n = m_n + A_n sin(2πt/T + φ_n): the amplitudes A_1..A_N, comma
     /// separated (what `gait` prints as `moduli`; N is inferred from the list)
-    #[arg(
-        long,
-        value_delimiter = ',',
-        allow_negative_numbers = true,
-        conflicts_with_all = ["amplitude", "phase_step", "gait_csv"],
-        requires = "phases"
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            conflicts_with_all = ["amplitude", "phase_step", "gait_csv"],
+            requires = "phases"
+        )
     )]
     #[serde(default)]
     pub amplitudes: Vec<f64>,
     /// Per-segment harmonics: the phases φ_1..φ_N in radians, comma separated (`gait`'s
     /// `phases`)
-    #[arg(
-        long,
-        value_delimiter = ',',
-        allow_negative_numbers = true,
-        requires = "amplitudes"
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            requires = "amplitudes"
+        )
     )]
     #[serde(default)]
     pub phases: Vec<f64>,
     /// Per-segment harmonics: the mean strains m_1..m_N, comma separated [default: all 0]
-    #[arg(
-        long,
-        value_delimiter = ',',
-        allow_negative_numbers = true,
-        requires = "amplitudes"
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            requires = "amplitudes"
+        )
     )]
     #[serde(default)]
     pub means: Vec<f64>,
     /// Period T of the gait (for --gait-csv: the period of the log); at least 1e-9 (the ODE
     /// integrator's smallest step is 2.2e-16 in this time unit)
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub period: f64,
     /// Number of periods K to simulate
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub periods: usize,
     /// Constant external force F_e
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.0, allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub force: f64,
     /// Friction coefficient μ > 0 (matters only with a force)
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub mu: f64,
     /// Strain log (CSV: columns t, eps_1..eps_N; header optional), used instead of
     /// --amplitude/--phase-step and interpolated periodically with period --period
-    #[arg(long, conflicts_with_all = ["amplitude", "phase_step"])]
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with_all = ["amplitude", "phase_step"]))]
     #[serde(default)]
     pub gait_csv: Option<PathBuf>,
     /// Interpolation of the strain log (with --gait-csv only) [default: cubic]
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     #[serde(default)]
     pub interpolation: Option<InterpolationArg>,
     /// Relative tolerance of the ODE integrator
-    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1e-10, allow_negative_numbers = true)
+    )]
     #[serde(default = "default_rtol")]
     pub rtol: f64,
     /// Trajectory samples per period
-    #[arg(long, default_value_t = 100)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 100))]
     #[serde(default = "default_spp")]
     pub samples_per_period: usize,
     /// Output format on stdout
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
     /// Directory for trajectory.csv and summary.json
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
 }
 
 /// `peristalsis run`: a scenario file.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Clone)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct RunArgs {
     /// The TOML scenario
     pub file: PathBuf,
     /// Override the scenario's output format
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub format: Option<Format>,
     /// Override the scenario's output directory
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: Option<PathBuf>,
 }
 
@@ -297,7 +344,8 @@ fn default_spp() -> usize {
 }
 
 /// A cost matrix of eq. (17).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum CostArg {
     Zero,
@@ -307,7 +355,8 @@ pub enum CostArg {
 }
 
 /// Eigensolver of `peristalsis gait`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum SolverArg {
     Dense,
@@ -317,7 +366,8 @@ pub enum SolverArg {
 }
 
 /// Direction of motion of the reported gait.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum DirectionArg {
     #[default]
@@ -326,74 +376,81 @@ pub enum DirectionArg {
 }
 
 /// `peristalsis gait`: the optimal gait in the small-deformation regime.
-#[derive(Debug, Clone, Args, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct GaitArgs {
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
     /// Number of segments N ≥ 2
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub segments: usize,
     /// Reference length L of one segment
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
     /// Friction exponent p ≥ 0, p ≠ 1, finite
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub p: PValue,
     /// Weight w of the control cost in G = D(0) + w I
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub w: f64,
     /// Cost matrix A of the strain term ∫ Aε·ε
-    #[arg(long, value_enum, default_value_t = CostArg::Zero)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = CostArg::Zero))]
     #[serde(default = "zero_cost")]
     pub a: CostArg,
     /// Cost matrix B of the rate term ∫ Bε̇·ε̇
-    #[arg(long, value_enum, default_value_t = CostArg::Dissipation)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = CostArg::Dissipation))]
     #[serde(default = "dissipation_cost")]
     pub b: CostArg,
     /// Period T of the gait
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub period: f64,
     /// Cost c per period (eq. 17)
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub cost: f64,
     /// Direction of motion of the reported gait
-    #[arg(long, value_enum, default_value_t = DirectionArg::Right)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = DirectionArg::Right))]
     #[serde(default)]
     pub direction: DirectionArg,
     /// The periodic (infinite) crawler: Σε_n = 0, circulant u-matrices, exact peristalsis
     /// (supports a = zero with b = dissipation or identity)
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub periodic: bool,
     /// Eigensolver: dense (O(N³)), structured (Fourier modes + rank-2 edge correction,
     /// O(N log N)) or auto (structured from `AUTO_THRESHOLD` segments on)
-    #[arg(long, value_enum, default_value_t = SolverArg::Auto, help = solver_help())]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = SolverArg::Auto, help = solver_help()))]
     #[serde(default)]
     pub solver: SolverArg,
     /// Also report the K best gaits (the near-optimal band) and the gap after them (a = zero)
-    #[arg(long, value_name = "K")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "K"))]
     #[serde(default)]
     pub band: Option<usize>,
     /// Leave the per-segment arrays out of the JSON (with --out they are still written as
     /// CSV; field.csv is not written)
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub summary: bool,
     /// Time samples per period in field.csv
-    #[arg(long, default_value_t = 50)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 50))]
     #[serde(default = "default_field_samples")]
     pub field_samples: usize,
     /// Output format on stdout
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
     /// Directory for gait.csv, field.csv and summary.json
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
 }
@@ -409,42 +466,43 @@ fn default_field_samples() -> usize {
 }
 
 /// `peristalsis fang`: the harmonic gaits of Fang et al. (2015) against the eigen gait (§4.1).
-#[derive(Debug, Clone, Args, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct FangArgs {
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
     /// Number of segments N, 2 ≤ N ≤ 1000 (each start is O(N³))
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub segments: usize,
     /// Reference length L of one segment
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
     /// Friction exponent p ≥ 0, p ≠ 1, finite
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub p: PValue,
     /// Strain amplitude a of ε_n = a sin(2πt/T + η_n), 0 < a < 1
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub amplitude: f64,
     /// Period T
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub period: f64,
     /// Random starts of the phase optimiser (run in parallel; at most 10000)
-    #[arg(long, default_value_t = 8)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 8))]
     #[serde(default = "default_starts")]
     pub starts: usize,
     /// Seed of the starts
-    #[arg(long, default_value_t = 0)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
     #[serde(default)]
     pub seed: u64,
     /// Output format on stdout
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
     /// Directory for phases.csv and summary.json
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
 }
@@ -455,62 +513,78 @@ fn default_starts() -> usize {
 
 /// `peristalsis optimize`: the optimal gait at large deformations (problem 29), with K
 /// harmonics per segment, optionally under a constant load.
-#[derive(Debug, Clone, Args, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct OptimizeArgs {
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
     /// Number of segments N ≥ 2, with N·K ≤ 1000 (the optimizer's Newton steps are O((NK)³))
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub segments: usize,
     /// Reference length L of one segment
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
     /// Friction exponent p ≥ 0, p ≠ 1, finite
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub p: PValue,
     /// Weight w ≥ 0 of the control cost in G(ε) = D(ε) + w I
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub w: f64,
     /// Exact nonlinear cost c = ∫ ε̇·(D(ε) + wI) ε̇ dt per period (eq. 28)
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub cost: f64,
     /// Harmonics K ≥ 1 per segment: ε_n = Σ_k a_nk cos(2πkt/T) + b_nk sin(2πkt/T);
     /// N·K ≤ 1000
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub harmonics: usize,
     /// Period T of the gait
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub period: f64,
     /// Constant external force F_e (negative: a load dragged behind a crawler moving right)
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.0, allow_negative_numbers = true)
+    )]
     #[serde(default)]
     pub force: f64,
     /// Friction coefficient μ > 0 (matters only with a force)
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub mu: f64,
     /// Admissibility margin m, 0 < m < 1: the gait keeps 1 + ε ≥ m
-    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.1, allow_negative_numbers = true)
+    )]
     #[serde(default = "default_margin")]
     pub margin: f64,
     /// Relative projected gradient at which the optimizer has converged
-    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1e-10, allow_negative_numbers = true)
+    )]
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
     /// Newton iterations per continuation stage (at most 10000)
-    #[arg(long, default_value_t = 100)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 100))]
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
     /// Output format on stdout
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
     /// Directory for coefficients.csv and summary.json
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
 }
@@ -527,75 +601,79 @@ fn default_max_iterations() -> usize {
 
 /// `peristalsis load-curve`: displacement per period against a constant external force, and
 /// the stall force, for any gait.
-#[derive(Debug, Clone, Args, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct LoadCurveArgs {
-    #[arg(skip)]
+    #[cfg_attr(feature = "clap", arg(skip))]
     #[serde(default)]
     #[allow(dead_code)]
     pub command: Option<String>,
     /// Number of segments N [inferred from --gait-csv or --coefficients-json if given there]
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub segments: Option<usize>,
     /// Reference length L of one segment
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
     /// Friction exponent p ≥ 0, or `inf`
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub p: PValue,
     /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub amplitude: Option<f64>,
     /// Phase step Δφ (radians) between consecutive segments
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub phase_step: Option<f64>,
     /// Period T of the gait [default with --coefficients-json: the file's `period`]
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub period: Option<f64>,
     /// Strain log (CSV: columns t, eps_1..eps_N), interpolated periodically with --period
-    #[arg(long, conflicts_with_all = ["amplitude", "phase_step", "coefficients_json"])]
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with_all = ["amplitude", "phase_step", "coefficients_json"]))]
     #[serde(default)]
     pub gait_csv: Option<PathBuf>,
     /// Interpolation of the strain log (with --gait-csv only) [default: cubic]
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     #[serde(default)]
     pub interpolation: Option<InterpolationArg>,
     /// A gait as Fourier coefficients: the summary.json of `peristalsis optimize` (or any JSON
     /// with "coefficients": {"cos": [[a_nk]], "sin": [[b_nk]]}; key "eigen_gait_coefficients"
     /// with --eigen-gait)
-    #[arg(long, conflicts_with_all = ["amplitude", "phase_step"])]
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with_all = ["amplitude", "phase_step"]))]
     #[serde(default)]
     pub coefficients_json: Option<PathBuf>,
     /// With --coefficients-json only: use the file's rescaled eigen gait instead of the optimum
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub eigen_gait: bool,
     /// Friction coefficient μ > 0
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
     #[serde(default = "one")]
     pub mu: f64,
     /// Smallest force of the curve [default: the range covering 0 and 1.25 × the stall force]
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub force_min: Option<f64>,
     /// Largest force of the curve [default: see --force-min]
-    #[arg(long, allow_negative_numbers = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub force_max: Option<f64>,
     /// Forces on the curve (equispaced, ≥ 2)
-    #[arg(long, default_value_t = 21)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 21))]
     #[serde(default = "default_points")]
     pub points: usize,
     /// Output format on stdout
-    #[arg(long, value_enum, default_value_t = Format::Table)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
     /// Directory for load_curve.csv and summary.json
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
 }
@@ -605,6 +683,7 @@ fn default_points() -> usize {
 }
 
 /// The help of `--solver`, with the measured threshold of `Solver::Auto`.
+#[cfg(feature = "clap")]
 fn solver_help() -> String {
     format!(
         "Eigensolver: dense (O(N³), N ≤ {}), structured (Fourier modes + rank-2 edge \

@@ -2,7 +2,7 @@
 
 use crate::args::{Shape, WaveArgs};
 use crate::limits::Need;
-use crate::output::{Computed, Table, emit};
+use crate::output::{Computed, Table, columns};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow, bail};
 use peristalsis_dynamics::closed_form;
@@ -36,11 +36,6 @@ pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
         }
         _ => anyhow!("{e}"),
     }
-}
-
-pub fn run(a: WaveArgs, src: Option<&Source>) -> Result<()> {
-    let c = compute(&a, src, true)?;
-    emit(a.format, c.summary, &c.tables, a.out.as_deref())
 }
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
@@ -156,7 +151,7 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
         s.insert("closed_form".into(), Value::Object(cf));
     }
     let table = Table {
-        header: vec!["t", "x1", "x2", "velocity"],
+        header: columns(&["t", "x1", "x2", "velocity"]),
         rows: (0..traj.times.len())
             .map(|i| {
                 vec![
@@ -171,6 +166,8 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
     Ok(Computed {
         summary: s,
         tables: vec![("trajectory.csv", table)],
+        files: vec![],
+        warnings: vec![],
     })
 }
 
