@@ -166,3 +166,32 @@ pub fn top_eigenpairs(
     };
     Ok((out, next))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dense solver's answer does not depend on faer's global parallelism (a process-wide
+    /// setting that defaults to rayon; the CLI sets `Par::Seq`, library callers such as the
+    /// Python module or a test may not): the pencil of a 240-segment gait (blocked Cholesky,
+    /// matmul and eigensolver paths) is solved under both and must agree to the bit.
+    #[test]
+    fn dense_answer_is_the_same_under_any_global_parallelism() {
+        let n = 240;
+        let p = peristalsis_friction::PModel::new(3.0).expect("a finite p");
+        let v = crate::matrices::v_matrix(n, 0.7, p).expect("V of a valid body");
+        let g = crate::matrices::g_matrix(n, 0.7, 0.25).expect("G of a valid body");
+        let solve = |par| {
+            faer::set_global_parallelism(par);
+            largest_eigenpair(&v, &g, "G").expect("a simple top eigenvalue")
+        };
+        let seq = solve(Par::Seq);
+        let par = solve(Par::rayon(2));
+        faer::set_global_parallelism(Par::Seq);
+        assert_eq!(seq.lambda.to_bits(), par.lambda.to_bits());
+        assert_eq!(seq.residual.to_bits(), par.residual.to_bits());
+        for (a, b) in seq.vector.iter().zip(&par.vector) {
+            assert_eq!((a.re.to_bits(), a.im.to_bits()), (b.re.to_bits(), b.im.to_bits()));
+        }
+    }
+}
