@@ -446,6 +446,53 @@ fn gait_out_writes_segment_and_field_tables() {
     assert!(dir.path().join("summary.json").exists());
 }
 
+/// Per-period sample counts share one name: gait's `--field-samples` is also
+/// `--samples-per-period` (simulate's name), on the command line and in TOML.
+#[test]
+fn gait_samples_per_period_is_field_samples() {
+    let field = |args: &[&str], toml: Option<&str>| {
+        let dir = tempfile::tempdir().unwrap();
+        let o = dir.path().join("out");
+        let o = o.to_str().unwrap();
+        let out = match toml {
+            Some(text) => {
+                let f = dir.path().join("s.toml");
+                std::fs::write(&f, text).unwrap();
+                run(&["run", f.to_str().unwrap(), "--out", o])
+            }
+            None => {
+                let mut a = vec![
+                    "gait",
+                    "--segments",
+                    "6",
+                    "--length",
+                    "1",
+                    "--p",
+                    "3",
+                    "--w",
+                    "1",
+                    "--out",
+                    o,
+                ];
+                a.extend_from_slice(args);
+                run(&a)
+            }
+        };
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(std::path::Path::new(o).join("field.csv")).unwrap()
+    };
+    let reference = field(&["--field-samples", "7"], None);
+    assert_eq!(reference.lines().count(), 1 + 8 * 6);
+    assert_eq!(field(&["--samples-per-period", "7"], None), reference);
+    let toml =
+        "command = \"gait\"\nsegments = 6\nlength = 1\np = 3\nw = 1\nsamples-per-period = 7\n";
+    assert_eq!(field(&[], Some(toml)), reference);
+}
+
 #[test]
 fn gait_bad_input_says_why() {
     let base = ["gait", "--segments", "6", "--length", "1", "--p"];

@@ -441,9 +441,13 @@ pub struct GaitArgs {
     #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub summary: bool,
-    /// Time samples per period in field.csv
-    #[cfg_attr(feature = "clap", arg(long, default_value_t = 50))]
-    #[serde(default = "default_field_samples")]
+    /// Time samples per period in field.csv (also spelled `--samples-per-period`, the name
+    /// `simulate` uses for its trajectory samples)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 50, visible_alias = "samples-per-period")
+    )]
+    #[serde(default = "default_field_samples", alias = "samples-per-period")]
     pub field_samples: usize,
     /// Output format on stdout
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
