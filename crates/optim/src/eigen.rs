@@ -191,7 +191,10 @@ mod tests {
         assert_eq!(seq.lambda.to_bits(), par.lambda.to_bits());
         assert_eq!(seq.residual.to_bits(), par.residual.to_bits());
         for (a, b) in seq.vector.iter().zip(&par.vector) {
-            assert_eq!((a.re.to_bits(), a.im.to_bits()), (b.re.to_bits(), b.im.to_bits()));
+            assert_eq!(
+                (a.re.to_bits(), a.im.to_bits()),
+                (b.re.to_bits(), b.im.to_bits())
+            );
         }
     }
 }
