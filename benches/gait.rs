@@ -2,7 +2,7 @@
 //! the top eigenpair of `(iV, G)` with its eigenvector, single-threaded dense linear algebra
 //! (what `peristalsis gait` runs), at N = 50, 250, 1000, p = 100, w = 1; and the sweep
 //! N = 3..250 × 20 values of w (0 and a log grid 1e-2..1e2), points in parallel with rayon.
-//! The same cases with the structured O(N log N) solver (`crates/optim/src/structured.rs`):
+//! The same cases with the structured O(N log N) solver (`crates/optim/src/structured/`):
 //! `gait_structured_n50/250/1000` (`Solver::Structured`) and the sweep with `Solver::Auto`
 //! (dense below `AUTO_THRESHOLD` segments, structured from there on); the dense cases are
 //! unchanged (`solve()` is `solve_with(Solver::Dense)`).

@@ -1,5 +1,5 @@
 """Baseline for benches/structured.rs: the structured O(N log N) optimal-gait solver of
-crates/optim/src/structured.rs written in NumPy, step for step, and the dense SciPy solve.
+crates/optim/src/structured/ written in NumPy, step for step, and the dense SciPy solve.
 
 The pencil (iV, G), G = D(0) + w I, of the N-segment crawler (A = 0, B = G; p = 100, L = 1,
 w = 1) in u-coordinates is circulant plus a rank-2 edge correction. In Fourier modes,
@@ -62,7 +62,7 @@ DEGENERACY_TOLERANCE = 1e-13
 
 
 class StructuredPencil:
-    """The pencil (iV, G) in Fourier/low-rank form (crates/optim/src/structured.rs)."""
+    """The pencil (iV, G) in Fourier/low-rank form (crates/optim/src/structured/mod.rs)."""
 
     def __init__(self, n, length=1.0, p=100.0, w=1.0, refine_kernel=True, termwise=False):
         if n < 2:
@@ -162,7 +162,7 @@ class StructuredPencil:
         """Number of eigenvalues of the pencil greater than sigma, in O(N): the pair kernel of
         the Rust count (StructuredPencil::count_above). Per pair (k, N - k),
         d_k d_{N-k} = -m^2 x with x = (rho - |sigma|)(rho + |sigma|), y = 1/x, the pair's terms
-        of S(sigma) are combinations of w y, rho^2 y and c y (structured.rs module docs), so the
+        of S(sigma) are combinations of w y, rho^2 y and c y (structured/mod.rs module docs), so the
         pass is three dot products; shifts on a zero of the diagonal (or of an extreme scale)
         take the term-by-term pass."""
         if self.termwise:

@@ -2,7 +2,7 @@
 //! `GaitProblem::solve_with(Solver::Structured)` for the paper's main case (A = 0, B = G),
 //! p = 100, L = 1, w = 1 — Fourier modes of the circulant part, the rank-2 edge correction,
 //! eigenvalue counts by the inertia of the capacitance matrix, bisection, eigenvector and
-//! Rayleigh quotient (`crates/optim/src/structured.rs`), then the gait and its IPD fit:
+//! Rayleigh quotient (`crates/optim/src/structured/`), then the gait and its IPD fit:
 //! - `structured/N`, N = 10³, 10⁴, 10⁵, 10⁶ (flat sampling, 10 samples for the large ones);
 //! - `crossover/dense/N` and `crossover/structured/N`, N = 8..64: where the structured solver
 //!   overtakes the dense one (`Solver::Auto` switches at `AUTO_THRESHOLD`);
