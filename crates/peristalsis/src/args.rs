@@ -1,7 +1,8 @@
 //! Options of the subcommands. Each struct is both a clap argument group (feature `clap`) and the serde shape
 //! of a TOML scenario, so option names and scenario keys cannot drift apart.
 
-use serde::{Deserialize, Deserializer};
+use schemars::JsonSchema;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::PathBuf;
 
 /// Output format of a command's result on stdout.
@@ -61,7 +62,34 @@ impl<'de> Deserialize<'de> for PValue {
     }
 }
 
+/// A number, or `"inf"` for p = ∞ (JSON has no infinity).
+impl Serialize for PValue {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.0.is_infinite() {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_f64(self.0)
+        }
+    }
+}
+
+impl JsonSchema for PValue {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "PValue".into()
+    }
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "A friction exponent p ≥ 0: a number, or \"inf\" for p = ∞.",
+            "anyOf": [
+                {"type": "number", "minimum": 0},
+                {"const": "inf"}
+            ]
+        })
+    }
+}
+
 impl PValue {
+    /// The JSON the results give it: a number, or `"inf"`.
     pub fn to_json(self) -> serde_json::Value {
         if self.0.is_infinite() {
             serde_json::Value::from("inf")
@@ -72,7 +100,7 @@ impl PValue {
 }
 
 /// Shape of the travelling strain profile.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Shape {
@@ -176,7 +204,7 @@ pub struct WaveArgs {
 }
 
 /// Interpolation of a tabulated strain log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum InterpolationArg {
@@ -344,7 +372,7 @@ fn default_spp() -> usize {
 }
 
 /// A cost matrix of eq. (17).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum CostArg {
@@ -366,7 +394,7 @@ pub enum SolverArg {
 }
 
 /// Direction of motion of the reported gait.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, JsonSchema, Default)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum DirectionArg {

@@ -1,13 +1,29 @@
 //! `peristalsis fang`: Fang et al.'s optimal harmonic phases against the eigen gait (§4.1).
+//!
+//! ```
+//! use peristalsis::scenario::{Scenario, Source};
+//!
+//! let src = Source::inline(
+//!     "command = \"fang\"\nsegments = 8\nlength = 1.0\np = 100\namplitude = 0.0009765625\nperiod = 6.283185307179586\nstarts = 2\n",
+//! );
+//! let Scenario::Fang(args) = Scenario::parse(&src)? else { unreachable!() };
+//! let r = peristalsis::fang::run(&args, Some(&src), false)?.result;
+//! // at the same cost the eigen gait is at least as fast as the best harmonic gait (§4.1)
+//! assert!(r.gain >= 1.0 - 1e-9, "gain {}", r.gain);
+//! assert_eq!(r.phase_differences.len(), 7);
+//! // the optimiser converged: its relative gradient is small
+//! assert!(r.relative_gradient < 1e-6, "{}", r.relative_gradient);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use crate::args::FangArgs;
 use crate::limits::Need;
-use crate::output::{Computed, Table, columns};
+use crate::output::{Computed, Outcome, Table, columns};
+use crate::results::{Direction, FangResult};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_friction::PModel;
 use peristalsis_optim::{FangProblem, OptimError};
-use serde_json::{Map, json};
 
 fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
     match &e {
@@ -19,9 +35,13 @@ fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
 
 /// `prograde` if the body (moving right) moves with the wave, `retrograde` against it: the
 /// crests of `sin(ωt + η_n)` move toward lower n when the phase steps are positive.
-pub fn direction(steps: &[f64]) -> &'static str {
+pub fn direction(steps: &[f64]) -> Direction {
     let s: f64 = steps.iter().map(|x| x.sin()).sum();
-    if s > 0.0 { "retrograde" } else { "prograde" }
+    if s > 0.0 {
+        Direction::Retrograde
+    } else {
+        Direction::Prograde
+    }
 }
 
 /// The caps on the work (segments, starts; stated in `--help`) and the memory: the dense eigen
@@ -58,7 +78,13 @@ pub fn needs(a: &FangArgs, src: Option<&Source>) -> Result<Need> {
         ))
 }
 
-pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+/// The computation behind the subcommand: its JSON summary and its CSV table.
+pub fn compute(a: &FangArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    run(a, src, tables)?.into_computed()
+}
+
+/// The computation behind the subcommand: its typed result and the phases' table.
+pub fn run(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<FangResult>> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.starts == 0 {
         return Err(anyhow!(
@@ -77,35 +103,33 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
         .windows(2)
         .map(|w| peristalsis_optim::wrap_angle(w[1] - w[0]))
         .collect();
-    let mut s = Map::new();
-    s.insert("command".into(), json!("fang"));
-    s.insert("segments".into(), json!(a.segments));
-    s.insert("length".into(), json!(a.length));
-    s.insert("p".into(), a.p.to_json());
-    s.insert("amplitude".into(), json!(a.amplitude));
-    s.insert("period".into(), json!(a.period));
-    s.insert("cost".into(), json!(c.cost));
-    s.insert("fang_speed".into(), json!(c.best.speed.abs()));
-    s.insert("eigen_speed".into(), json!(c.eigen_speed.abs()));
-    s.insert("gain".into(), json!(c.eigen_speed / c.best.speed));
-    s.insert("fang_linear_speed".into(), json!(c.best.linear_speed));
-    s.insert("eigen_linear_speed".into(), json!(c.eigen_linear_speed));
-    s.insert("eigenvalue".into(), json!(c.eigenvalue));
-    s.insert(
-        "fang_direction".into(),
-        json!(direction(&c.phase_differences)),
-    );
-    s.insert("eigen_direction".into(), json!(direction(&eigen_steps)));
-    s.insert("motion".into(), json!("right"));
-    s.insert("phase_differences".into(), json!(c.phase_differences));
-    s.insert("symmetry_error".into(), json!(c.symmetry_error));
-    s.insert("starts".into(), json!(a.starts));
-    s.insert("starts_at_best".into(), json!(c.starts_at_best));
-    s.insert("relative_gradient".into(), json!(c.best.relative_gradient));
-    s.insert("quadrature_check".into(), json!(c.quadrature_check));
-    s.insert("eigen_moduli".into(), json!(c.eigen_moduli));
-    s.insert("eigen_phases".into(), json!(c.eigen_phases));
-    s.insert("fang_phases".into(), json!(c.best.phases));
+    let result = FangResult {
+        command: "fang",
+        segments: a.segments,
+        length: a.length,
+        p: a.p,
+        amplitude: a.amplitude,
+        period: a.period,
+        cost: c.cost,
+        fang_speed: c.best.speed.abs(),
+        eigen_speed: c.eigen_speed.abs(),
+        gain: c.eigen_speed / c.best.speed,
+        fang_linear_speed: c.best.linear_speed,
+        eigen_linear_speed: c.eigen_linear_speed,
+        eigenvalue: c.eigenvalue,
+        fang_direction: direction(&c.phase_differences),
+        eigen_direction: direction(&eigen_steps),
+        motion: "right",
+        phase_differences: c.phase_differences.clone(),
+        symmetry_error: c.symmetry_error,
+        starts: a.starts,
+        starts_at_best: c.starts_at_best,
+        relative_gradient: c.best.relative_gradient,
+        quadrature_check: c.quadrature_check,
+        eigen_moduli: c.eigen_moduli.clone(),
+        eigen_phases: c.eigen_phases.clone(),
+        fang_phases: c.best.phases.clone(),
+    };
     let n = a.segments;
     let table = Table {
         header: columns(&["segment", "fang_phase", "eigen_modulus", "eigen_phase"]),
@@ -120,8 +144,8 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
             })
             .collect(),
     };
-    Ok(Computed {
-        summary: s,
+    Ok(Outcome {
+        result,
         tables: vec![("phases.csv", table)],
         files: vec![],
         warnings: vec![],

@@ -1,15 +1,34 @@
 //! `peristalsis gait`: the optimal gait of the small-deformation regime (sections 2.2, 3.2).
+//!
+//! ```
+//! use peristalsis::scenario::{Scenario, Source};
+//!
+//! // Figure 6: N = 15, p = 100, w = 1, cost 1 per period T = 1
+//! let src = Source::inline("command = \"gait\"\nsegments = 15\nlength = 1.0\np = 100\nw = 1.0\n");
+//! let Scenario::Gait(args) = Scenario::parse(&src)? else { unreachable!() };
+//! let r = peristalsis::gait::run(&args, Some(&src), false)?.result;
+//! // the predicted displacement per period is λ c T / 2π (k = 1)
+//! let predicted = r.eigenvalue * r.cost * r.period / std::f64::consts::TAU;
+//! assert!((r.displacement_per_period - predicted).abs() <= 1e-14 * predicted);
+//! // §3.2: the optimal moduli are symmetric, ρ_n = ρ_{N+1−n}
+//! let moduli = r.moduli.expect("without --summary the per-segment arrays are there");
+//! for n in 0..15 {
+//!     assert!((moduli[n] - moduli[14 - n]).abs() <= 1e-10 * moduli[n]);
+//! }
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
 use crate::limits::Need;
-use crate::output::{Computed, Table, columns};
+use crate::output::{Computed, Outcome, Table, columns};
+use crate::results::{Band, GaitResult, IpdSummary, SolverUsed};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, period_displacement};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{CostMatrix, GaitProblem, OptimError, Solver};
-use serde_json::{Map, json};
+use serde_json::json;
 use std::f64::consts::TAU;
 
 fn cost(c: CostArg) -> CostMatrix {
@@ -259,6 +278,12 @@ const NONLINEAR_CHECK_MAX: usize = 5000;
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    run(a, src, tables)?.into_computed()
+}
+
+/// The computation behind the subcommand: its typed result and (when `tables`) its CSV
+/// tables and the files the other commands read.
+pub fn run(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Outcome<GaitResult>> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.field_samples == 0 {
         return Err(anyhow!(
@@ -320,70 +345,60 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     };
     let predicted = sign * gait.predicted_displacement;
 
-    let mut s = Map::new();
-    s.insert("command".into(), json!("gait"));
-    s.insert("segments".into(), json!(n));
-    s.insert("length".into(), json!(a.length));
-    s.insert("p".into(), a.p.to_json());
-    s.insert("w".into(), json!(a.w));
-    s.insert("a".into(), json!(format!("{:?}", a.a).to_lowercase()));
-    s.insert("b".into(), json!(format!("{:?}", a.b).to_lowercase()));
-    s.insert("period".into(), json!(a.period));
-    s.insert("cost".into(), json!(a.cost));
-    s.insert(
-        "direction".into(),
-        json!(format!("{:?}", a.direction).to_lowercase()),
-    );
-    s.insert("eigenvalue".into(), json!(gait.eigen.lambda));
-    s.insert("second_eigenvalue".into(), json!(gait.eigen.second));
-    s.insert("relative_gap".into(), json!(gait.eigen.relative_gap));
+    let solver_used = if a.periodic {
+        SolverUsed::Periodic
+    } else if solver.resolve(n) == Solver::Structured {
+        SolverUsed::Structured
+    } else {
+        SolverUsed::Dense
+    };
+    let mut result = GaitResult {
+        command: "gait",
+        segments: n,
+        length: a.length,
+        p: a.p,
+        w: a.w,
+        a: a.a,
+        b: a.b,
+        period: a.period,
+        cost: a.cost,
+        direction: a.direction,
+        eigenvalue: gait.eigen.lambda,
+        second_eigenvalue: gait.eigen.second,
+        relative_gap: gait.eigen.relative_gap,
+        warning: None,
+        residual: gait.eigen.residual,
+        harmonic: k,
+        solver: solver_used,
+        periodic: a.periodic,
+        wavenumber: None,
+        wavenumber_formula: None,
+        moduli: None,
+        phases: None,
+        phase_steps: None,
+        ipd: IpdSummary::of(&ipd, !a.summary),
+        band: None,
+        displacement_per_period: predicted,
+        nonlinear_note: None,
+        nonlinear_displacement_per_period: None,
+    };
     if gait.eigen.relative_gap < NEAR_DEGENERATE && !a.periodic {
-        s.insert(
-            "warning".into(),
-            json!(format!(
-                "near-degenerate optimum: the second-best gait's eigenvalue is only {:.1e} (relative) below the best, so gaits mixing the two are almost equally good (list them with --band K)",
-                gait.eigen.relative_gap
-            )),
-        );
+        result.warning = Some(format!(
+            "near-degenerate optimum: the second-best gait's eigenvalue is only {:.1e} (relative) below the best, so gaits mixing the two are almost equally good (list them with --band K)",
+            gait.eigen.relative_gap
+        ));
     }
-    s.insert("residual".into(), json!(gait.eigen.residual));
-    s.insert("harmonic".into(), json!(k));
-    s.insert(
-        "solver".into(),
-        json!(if a.periodic {
-            "periodic"
-        } else if solver.resolve(n) == Solver::Structured {
-            "structured"
-        } else {
-            "dense"
-        }),
-    );
-    s.insert("periodic".into(), json!(a.periodic));
     if a.periodic {
         // the wavenumber is the number of waves along the N segments: 2πk/N per segment
         let steps0 = gait.phase_steps.first().copied().unwrap_or(0.0).abs();
-        let kw = (steps0 * n as f64 / TAU).round() as usize;
-        s.insert("wavenumber".into(), json!(kw));
-        s.insert(
-            "wavenumber_formula".into(),
-            json!(peristalsis_optim::wavenumber_formula(n, a.length, a.w)),
-        );
+        result.wavenumber = Some((steps0 * n as f64 / TAU).round() as usize);
+        result.wavenumber_formula = Some(peristalsis_optim::wavenumber_formula(n, a.length, a.w));
     }
     if !a.summary {
-        s.insert("moduli".into(), json!(gait.moduli));
-        s.insert("phases".into(), json!(phases));
-        s.insert("phase_steps".into(), json!(steps));
+        result.moduli = Some(gait.moduli.clone());
+        result.phases = Some(phases.clone());
+        result.phase_steps = Some(steps);
     }
-    let mut ipd_json = json!({
-        "rho": ipd.rho,
-        "step": ipd.step,
-        "theta0": ipd.theta0,
-        "max_relative_error": ipd.max_relative_error,
-    });
-    if !a.summary {
-        ipd_json["relative_errors"] = json!(ipd.relative_errors);
-    }
-    s.insert("ipd".into(), ipd_json);
     let mut band_table = None;
     if let Some(b) = &band {
         let lam1 = b.gaits[0].eigen.lambda;
@@ -393,24 +408,24 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
                 .map(|v| peristalsis_optim::wrap_angle(sign * v))
                 .collect()
         };
-        let mut bj = json!({
-            "eigenvalues": b.gaits.iter().map(|g| g.eigen.lambda).collect::<Vec<_>>(),
-            "displacements_per_period": b.gaits.iter().map(|g| sign * g.predicted_displacement).collect::<Vec<_>>(),
-            "relative_gaps": b.gaits.iter().map(|g| (lam1 - g.eigen.lambda) / lam1).collect::<Vec<_>>(),
-            "residuals": b.gaits.iter().map(|g| g.eigen.residual).collect::<Vec<_>>(),
-            "next_eigenvalue": b.next,
-            "gap_after": (last - b.next) / lam1,
+        result.band = Some(Band {
+            eigenvalues: b.gaits.iter().map(|g| g.eigen.lambda).collect(),
+            displacements_per_period: b
+                .gaits
+                .iter()
+                .map(|g| sign * g.predicted_displacement)
+                .collect(),
+            relative_gaps: b
+                .gaits
+                .iter()
+                .map(|g| (lam1 - g.eigen.lambda) / lam1)
+                .collect(),
+            residuals: b.gaits.iter().map(|g| g.eigen.residual).collect(),
+            next_eigenvalue: b.next,
+            gap_after: (last - b.next) / lam1,
+            moduli: (!a.summary).then(|| b.gaits.iter().map(|g| g.moduli.clone()).collect()),
+            phases: (!a.summary).then(|| b.gaits.iter().map(|g| signed(&g.phases)).collect()),
         });
-        if !a.summary {
-            bj["moduli"] = json!(b.gaits.iter().map(|g| g.moduli.clone()).collect::<Vec<_>>());
-            bj["phases"] = json!(
-                b.gaits
-                    .iter()
-                    .map(|g| signed(&g.phases))
-                    .collect::<Vec<_>>()
-            );
-        }
-        s.insert("band".into(), bj);
         let mut rows = Vec::new();
         for (r, g) in b.gaits.iter().enumerate() {
             let ph = signed(&g.phases);
@@ -429,43 +444,28 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
             rows,
         });
     }
-    s.insert("displacement_per_period".into(), json!(predicted));
     // the same gait through the nonlinear dynamics of eq. (11), when it is admissible
     if a.periodic {
-        s.insert(
-            "nonlinear_note".into(),
-            json!("not evaluated: the nonlinear dynamics (eq. 11) is that of the finite crawler"),
+        result.nonlinear_note = Some(
+            "not evaluated: the nonlinear dynamics (eq. 11) is that of the finite crawler".into(),
         );
     } else if n > NONLINEAR_CHECK_MAX {
-        s.insert(
-            "nonlinear_note".into(),
-            json!(format!(
-                "not evaluated: N > {NONLINEAR_CHECK_MAX} (the time quadrature of eq. 11 costs O(N) per node; use `peristalsis simulate` on gait.csv)"
-            )),
-        );
+        result.nonlinear_note = Some(format!(
+            "not evaluated: N > {NONLINEAR_CHECK_MAX} (the time quadrature of eq. 11 costs O(N) per node; use `peristalsis simulate` on gait.csv)"
+        ));
     } else {
         let sub_period = a.period / k as f64;
         let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
             .map_err(|e| anyhow!("{e}"))?;
         let crawler = Crawler::new(n, a.length, friction, 1.0).map_err(|e| anyhow!("{e}"))?;
         match period_displacement(&crawler, &history, 0.0, 1e-12) {
-            Ok(d) => {
-                s.insert(
-                    "nonlinear_displacement_per_period".into(),
-                    json!(k as f64 * d),
-                );
-            }
-            Err(e) => {
-                s.insert(
-                    "nonlinear_note".into(),
-                    json!(format!("not evaluated: {e}")),
-                );
-            }
+            Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
+            Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
         }
     }
     if !tables {
-        return Ok(Computed {
-            summary: s,
+        return Ok(Outcome {
+            result,
             tables: vec![],
             files: vec![],
             warnings: vec![],
@@ -516,8 +516,8 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     }
     if a.summary {
         files.sort_by_key(|f| f.0);
-        return Ok(Computed {
-            summary: s,
+        return Ok(Outcome {
+            result,
             tables,
             files,
             warnings: vec![],
@@ -544,8 +544,8 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
         rows: field,
     };
     tables.push(("field.csv", field));
-    Ok(Computed {
-        summary: s,
+    Ok(Outcome {
+        result,
         tables,
         files,
         warnings: vec![],

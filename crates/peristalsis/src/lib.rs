@@ -2,11 +2,17 @@
 //! command line, the Python package, the web explorer). It owns the typed scenario of each
 //! command ([`args`]; serde, and clap behind the `clap` feature so flags and TOML keys are one
 //! definition), the [`scenario::Scenario`] read from TOML with errors located at
-//! `FILE:LINE:COL`, the computation of each command (its summary and tables, [`output`]), the
-//! limits checked before anything is allocated ([`limits`]) and the sweep engine ([`sweep`]:
-//! grid, checkpoint, resume, shard, merge, progress through a callback). It prints nothing,
+//! `FILE:LINE:COL`, the computation of each command (its typed result, [`results`], with its
+//! tables, [`output`]), the limits checked before anything is allocated ([`limits`]) and the
+//! sweep engine ([`sweep`]: grid, checkpoint, resume, shard, merge, progress through a callback). It prints nothing,
 //! never exits the process and keeps no global state; the physics lives in the crates below
 //! (`peristalsis-kinematics`, `-friction`, `-dynamics`, `-optim`).
+//!
+//! Each command module ([`wave`], [`simulate`], [`gait`], [`fang`], [`optimize`],
+//! [`load_curve`]) has `run(&args, source, tables)`, which returns its typed result
+//! ([`output::Outcome`]; an example in each module's docs), and `compute`, the same as the JSON
+//! summary the command line prints. The meaning and unit of every field of every result is in
+//! its doc comment, in the JSON Schema ([`results::schema`]) and in `docs/outputs.md`.
 //!
 //! ```
 //! use peristalsis::scenario::{Scenario, Source};
@@ -26,6 +32,7 @@ pub mod limits;
 pub mod load_curve;
 pub mod optimize;
 pub mod output;
+pub mod results;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;

@@ -3,16 +3,35 @@
 //! `Δx0(F) = ∫ v·ε̇ dt + F ∫ q dt`, so the curve is a line computed from two integrals
 //! (`dynamics::load_line`); the JSON also holds `linearity_check`, the largest difference
 //! between that line and an independent quadrature of eq. (12) at the ends of the range.
+//!
+//! ```
+//! use peristalsis::scenario::{Scenario, Source};
+//!
+//! // IPD peristalsis, N = 10, p = 10 (configs/load_curve.toml)
+//! let src = Source::inline(
+//!     "command = \"load-curve\"\nsegments = 10\nlength = 1.0\np = 10\namplitude = 0.2\nphase-step = 0.6283185307179586\nperiod = 1.0\npoints = 5\n",
+//! );
+//! let Scenario::LoadCurve(args) = Scenario::parse(&src)? else { unreachable!() };
+//! let r = peristalsis::load_curve::run(&args, Some(&src), false)?.result;
+//! // an independent quadrature of eq. (12) at both ends lies on the line
+//! assert!(r.linearity_check < 1e-8, "{}", r.linearity_check);
+//! // the stall force pushes against the motion, and stops it
+//! assert!(r.stall_force * r.free_displacement < 0.0);
+//! assert!((r.free_displacement + r.compliance * r.stall_force).abs() <= 1e-12 * r.free_displacement.abs());
+//! assert_eq!((r.forces.len(), r.displacements_per_period.len()), (5, 5));
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use crate::args::{Format, LoadCurveArgs, SimulateArgs};
 use crate::limits::Need;
-use crate::output::{Computed, Table, columns};
+use crate::output::{Computed, Outcome, Table, columns};
+use crate::results::LoadCurveResult;
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, DynamicsError, load_line, period_displacement};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Fourier, StrainHistory};
-use serde_json::{Map, Value, json};
+use serde_json::Value;
 use std::path::PathBuf;
 
 /// A gait of Fourier coefficients from the JSON summary of `peristalsis optimize` (keys
@@ -194,7 +213,16 @@ pub fn needs(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Need> {
 }
 
 /// The computation behind the subcommand: its JSON summary and the CSV of the curve.
-pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    run(a, src, tables)?.into_computed()
+}
+
+/// The computation behind the subcommand: its typed result and the CSV of the curve.
+pub fn run(
+    a: &LoadCurveArgs,
+    src: Option<&Source>,
+    _tables: bool,
+) -> Result<Outcome<LoadCurveResult>> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.points < 2 {
         return Err(anyhow!(
@@ -274,27 +302,6 @@ pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result
             .map_err(|e| explain(e, a, src))?;
         linearity = linearity.max((q - d).abs() / scale);
     }
-    let mut s = Map::new();
-    s.insert("command".into(), json!("load-curve"));
-    s.insert("segments".into(), json!(n));
-    s.insert("length".into(), json!(a.length));
-    s.insert("p".into(), a.p.to_json());
-    s.insert("mu".into(), json!(a.mu));
-    s.insert("period".into(), json!(history.period()));
-    s.insert("free_displacement".into(), json!(line.free_displacement));
-    // the key every computation shares: here without load
-    s.insert(
-        "displacement_per_period".into(),
-        json!(line.free_displacement),
-    );
-    s.insert("compliance".into(), json!(line.compliance));
-    s.insert("stall_force".into(), json!(stall));
-    s.insert("force_min".into(), json!(lo));
-    s.insert("force_max".into(), json!(hi));
-    s.insert("points".into(), json!(a.points));
-    s.insert("linearity_check".into(), json!(linearity));
-    s.insert("forces".into(), json!(forces));
-    s.insert("displacements_per_period".into(), json!(displacements));
     let table = Table {
         header: columns(&["force", "displacement_per_period"]),
         rows: forces
@@ -303,8 +310,27 @@ pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, _tables: bool) -> Result
             .map(|(f, d)| vec![*f, *d])
             .collect(),
     };
-    Ok(Computed {
-        summary: s,
+    let result = LoadCurveResult {
+        command: "load-curve",
+        segments: n,
+        length: a.length,
+        p: a.p,
+        mu: a.mu,
+        period: history.period(),
+        free_displacement: line.free_displacement,
+        // the key every computation shares: here without load
+        displacement_per_period: line.free_displacement,
+        compliance: line.compliance,
+        stall_force: stall,
+        force_min: lo,
+        force_max: hi,
+        points: a.points,
+        linearity_check: linearity,
+        forces,
+        displacements_per_period: displacements,
+    };
+    Ok(Outcome {
+        result,
         tables: vec![("load_curve.csv", table)],
         files: vec![],
         warnings: vec![],

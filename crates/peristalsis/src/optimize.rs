@@ -1,10 +1,28 @@
 //! `peristalsis optimize`: the optimal gait at large deformations (problem 29 with K harmonics
 //! per segment, the exact cost of eq. 28, admissibility with a margin), optionally under a
 //! constant load, against the small-deformation eigen gait rescaled to the same cost.
+//!
+//! ```
+//! use peristalsis::scenario::{Scenario, Source};
+//!
+//! // a small problem: N = 4 segments, K = 1 harmonic, cost 0.5
+//! let src = Source::inline(
+//!     "command = \"optimize\"\nsegments = 4\nlength = 1.0\np = 100\nw = 1.0\ncost = 0.5\nharmonics = 1\nperiod = 1.0\nmargin = 0.1\n",
+//! );
+//! let Scenario::Optimize(args) = Scenario::parse(&src)? else { unreachable!() };
+//! let r = peristalsis::optimize::run(&args, Some(&src), false)?.result;
+//! // the nonlinear optimum meets the cost and is at least as good as the eigen gait at that cost
+//! assert!(r.constraint_residual < 1e-8, "{}", r.constraint_residual);
+//! assert!(r.gain >= 1.0 - 1e-9, "gain {}", r.gain);
+//! // re-evaluated by the dynamics' own quadrature, the displacement is the same
+//! assert!(r.check_difference < 1e-6, "{}", r.check_difference);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use crate::args::OptimizeArgs;
 use crate::limits::Need;
-use crate::output::{Computed, Table, columns};
+use crate::output::{Computed, Outcome, Table, columns};
+use crate::results::{Coefficients, IpdSummary, OptimizeResult, StartResult};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, DynamicsError, LoadLine, load_line};
@@ -13,7 +31,6 @@ use peristalsis_kinematics::Fourier;
 use peristalsis_optim::{
     HarmonicGait, NonlinearOptimum, NonlinearProblem, OptimError, SolveOptions,
 };
-use serde_json::{Map, Value, json};
 
 /// Library errors as messages naming the option (or the scenario key).
 pub fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
@@ -30,11 +47,6 @@ pub fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
         ),
         _ => anyhow!("{e}"),
     }
-}
-
-/// `{"cos": [[a_nk; K]; N], "sin": [[b_nk; K]; N]}`.
-pub fn coefficients_json(g: &HarmonicGait) -> Value {
-    json!({"cos": g.cos, "sin": g.sin})
 }
 
 /// The load line of a gait through the dynamics crate (adaptive Gauss–Legendre, independent
@@ -117,7 +129,16 @@ pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimu
 }
 
 /// The computation behind the subcommand: its JSON summary and its CSV table.
-pub fn compute(a: &OptimizeArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+pub fn compute(a: &OptimizeArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    run(a, src, tables)?.into_computed()
+}
+
+/// The computation behind the subcommand: its typed result and the coefficients' table.
+pub fn run(
+    a: &OptimizeArgs,
+    src: Option<&Source>,
+    _tables: bool,
+) -> Result<Outcome<OptimizeResult>> {
     let o = optimum(a, src)?;
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let crawler = Crawler::new(a.segments, a.length, friction, a.mu)
@@ -125,80 +146,73 @@ pub fn compute(a: &OptimizeArgs, src: Option<&Source>, _tables: bool) -> Result<
     let line = line_of(&o.gait, &crawler, a.period).map_err(|e| anyhow!("{e}"))?;
     let eigen_line = line_of(&o.eigen_gait, &crawler, a.period).map_err(|e| anyhow!("{e}"))?;
     let check = line.displacement(a.force);
-    let mut s = Map::new();
-    s.insert("command".into(), json!("optimize"));
-    s.insert("segments".into(), json!(a.segments));
-    s.insert("length".into(), json!(a.length));
-    s.insert("p".into(), a.p.to_json());
-    s.insert("w".into(), json!(a.w));
-    s.insert("period".into(), json!(a.period));
-    s.insert("harmonics".into(), json!(a.harmonics));
-    s.insert("force".into(), json!(a.force));
-    s.insert("mu".into(), json!(a.mu));
-    s.insert("margin".into(), json!(a.margin));
-    s.insert("target_cost".into(), json!(a.cost));
-    s.insert("cost".into(), json!(o.cost));
-    s.insert("displacement".into(), json!(o.displacement));
-    // the key every computation shares (`displacement` is per period too)
-    s.insert("displacement_per_period".into(), json!(o.displacement));
-    s.insert("mean_velocity".into(), json!(o.displacement / a.period));
-    s.insert(
-        "eigen_gait_displacement".into(),
-        json!(o.eigen_displacement),
-    );
-    s.insert("gain".into(), json!(o.gain));
-    s.insert("linear_prediction".into(), json!(o.linear_prediction));
-    s.insert("multiplier".into(), json!(o.multiplier));
-    s.insert("gradient_norm".into(), json!(o.gradient_norm));
-    s.insert("constraint_residual".into(), json!(o.constraint_residual));
-    s.insert("iterations".into(), json!(o.iterations));
-    s.insert("continuation_stages".into(), json!(o.continuation_stages));
-    s.insert("starts".into(), json!(o.starts.len()));
-    s.insert("starts_agreeing".into(), json!(o.starts_agreeing));
-    s.insert("quadrature_nodes".into(), json!(o.quadrature_nodes));
-    s.insert("quadrature_check".into(), json!(o.quadrature_check));
-    s.insert("check_displacement".into(), json!(check));
-    s.insert(
-        "check_difference".into(),
-        json!((check - o.displacement).abs() / o.displacement.abs().max(f64::MIN_POSITIVE)),
-    );
-    s.insert("free_displacement".into(), json!(line.free_displacement));
-    s.insert("compliance".into(), json!(line.compliance));
-    if let (Some(fs), Some(fe)) = (line.stall_force(), eigen_line.stall_force()) {
-        s.insert("stall_force".into(), json!(fs));
-        s.insert("eigen_gait_stall_force".into(), json!(fe));
-    }
-    s.insert("min_stretch".into(), json!(o.min_stretch));
-    s.insert("active_margins".into(), json!(o.active_margins));
-    s.insert("harmonic_content".into(), json!(o.harmonic_content));
-    s.insert("ipd_harmonic".into(), json!(o.ipd_harmonic));
-    s.insert(
-        "ipd".into(),
-        json!({
-            "rho": o.ipd.rho,
-            "step": o.ipd.step,
-            "theta0": o.ipd.theta0,
-            "max_relative_error": o.ipd.max_relative_error,
-            "relative_errors": o.ipd.relative_errors,
-        }),
-    );
-    s.insert("moduli".into(), json!(o.moduli));
-    s.insert("phases".into(), json!(o.phases));
-    s.insert("phase_steps".into(), json!(o.phase_steps));
-    let starts: Vec<Value> = o
+    let (stall_force, eigen_gait_stall_force) = match (line.stall_force(), eigen_line.stall_force())
+    {
+        (Some(fs), Some(fe)) => (Some(fs), Some(fe)),
+        _ => (None, None),
+    };
+    let start_results = o
         .starts
         .iter()
-        .map(|r| match (r.displacement, &r.failure) {
-            (Some(d), _) => json!({"name": r.name, "converged": true, "displacement": d, "iterations": r.iterations}),
-            (None, f) => json!({"name": r.name, "converged": false, "failure": f.clone().unwrap_or_default()}),
+        .map(|r| StartResult {
+            name: r.name.to_string(),
+            converged: r.displacement.is_some(),
+            displacement: r.displacement,
+            iterations: r.displacement.map(|_| r.iterations),
+            failure: match r.displacement {
+                Some(_) => None,
+                None => Some(r.failure.clone().unwrap_or_default()),
+            },
         })
         .collect();
-    s.insert("start_results".into(), Value::Array(starts));
-    s.insert("coefficients".into(), coefficients_json(&o.gait));
-    s.insert(
-        "eigen_gait_coefficients".into(),
-        coefficients_json(&o.eigen_gait),
-    );
+    let result = OptimizeResult {
+        command: "optimize",
+        segments: a.segments,
+        length: a.length,
+        p: a.p,
+        w: a.w,
+        period: a.period,
+        harmonics: a.harmonics,
+        force: a.force,
+        mu: a.mu,
+        margin: a.margin,
+        target_cost: a.cost,
+        cost: o.cost,
+        displacement: o.displacement,
+        // the key every computation shares (`displacement` is per period too)
+        displacement_per_period: o.displacement,
+        mean_velocity: o.displacement / a.period,
+        eigen_gait_displacement: o.eigen_displacement,
+        gain: o.gain,
+        linear_prediction: o.linear_prediction,
+        multiplier: o.multiplier,
+        gradient_norm: o.gradient_norm,
+        constraint_residual: o.constraint_residual,
+        iterations: o.iterations,
+        continuation_stages: o.continuation_stages,
+        starts: o.starts.len(),
+        starts_agreeing: o.starts_agreeing,
+        quadrature_nodes: o.quadrature_nodes,
+        quadrature_check: o.quadrature_check,
+        check_displacement: check,
+        check_difference: (check - o.displacement).abs()
+            / o.displacement.abs().max(f64::MIN_POSITIVE),
+        free_displacement: line.free_displacement,
+        compliance: line.compliance,
+        stall_force,
+        eigen_gait_stall_force,
+        min_stretch: o.min_stretch,
+        active_margins: o.active_margins.clone(),
+        harmonic_content: o.harmonic_content.clone(),
+        ipd_harmonic: o.ipd_harmonic,
+        ipd: IpdSummary::of(&o.ipd, true),
+        moduli: o.moduli.clone(),
+        phases: o.phases.clone(),
+        phase_steps: o.phase_steps.clone(),
+        start_results,
+        coefficients: Coefficients::of(&o.gait),
+        eigen_gait_coefficients: Coefficients::of(&o.eigen_gait),
+    };
     let mut rows = Vec::new();
     for n in 0..a.segments {
         for k in 0..a.harmonics {
@@ -223,8 +237,8 @@ pub fn compute(a: &OptimizeArgs, src: Option<&Source>, _tables: bool) -> Result<
         ]),
         rows,
     };
-    Ok(Computed {
-        summary: s,
+    Ok(Outcome {
+        result,
         tables: vec![("coefficients.csv", table)],
         files: vec![],
         warnings: vec![],

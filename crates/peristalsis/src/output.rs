@@ -1,13 +1,46 @@
-//! Output: the JSON summary, CSV trajectories, a table for people, and atomic file writes
-//! (a temporary file renamed into place, so no reader ever sees half a file).
+//! Output: a command's typed result with its tables ([`Outcome`]), the JSON summary it
+//! serialises to ([`Computed`]), CSV tables, the table for people ([`table_text`]) and atomic file
+//! writes (a temporary file renamed into place, so no reader ever sees half a file).
 
 use anyhow::{Context, Result};
 use serde_json::{Map, Value};
 use std::io::Write;
 use std::path::Path;
 
-/// What a computation returns: its summary and its named CSV tables (the first one is what
-/// `--format csv` prints).
+/// What a command's `run` returns: its typed result (one of [`crate::results`]) and the files
+/// it writes with `--out`.
+#[derive(Debug, Clone)]
+pub struct Outcome<R> {
+    /// The result: what `--format json` prints, as a Rust value.
+    pub result: R,
+    /// The named CSV tables (the first one is what `--format csv` prints); empty unless asked for.
+    pub tables: Vec<(&'static str, Table)>,
+    /// Other files `--out` writes beside the tables (name, contents).
+    pub files: Vec<(&'static str, String)>,
+    /// Things the caller should tell the user that are not part of the result.
+    pub warnings: Vec<String>,
+}
+
+impl<R: serde::Serialize> Outcome<R> {
+    /// The result as its JSON summary (serde, so the keys and values are the result's fields),
+    /// with the tables, files and warnings.
+    pub fn into_computed(self) -> Result<Computed> {
+        let summary = match serde_json::to_value(&self.result)? {
+            Value::Object(m) => m,
+            other => anyhow::bail!("internal: a result serialised to {other}, not an object"),
+        };
+        Ok(Computed {
+            summary,
+            tables: self.tables,
+            files: self.files,
+            warnings: self.warnings,
+        })
+    }
+}
+
+/// What a computation returns as JSON: its summary (the serialised result) and its named CSV
+/// tables (the first one is what `--format csv` prints).
+#[derive(Debug, Clone)]
 pub struct Computed {
     pub summary: Map<String, Value>,
     pub tables: Vec<(&'static str, Table)>,
@@ -20,6 +53,7 @@ pub struct Computed {
 }
 
 /// A CSV table: header and rows of numbers.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Table {
     pub header: Vec<String>,
     pub rows: Vec<Vec<f64>>,
@@ -131,6 +165,12 @@ pub fn summary_json(summary: &Map<String, Value>) -> Result<String> {
     let v = Value::Object(summary.clone());
     check_finite(&v, "summary")?;
     Ok(serde_json::to_string_pretty(&v)? + "\n")
+}
+
+/// `--format table`: the key numbers of a summary with their meaning and units, arrays
+/// shortened, and where the full data is ([`crate::results::table`]).
+pub fn table_text(summary: &Map<String, Value>) -> String {
+    crate::results::table(summary)
 }
 
 /// Writes a result's files into `dir` (created if missing), each atomically: every named table,

@@ -1,8 +1,30 @@
 //! `peristalsis simulate`: the N-segment crawler of section 2.2.
+//!
+//! ```
+//! use peristalsis::results::{Direction, WaveDirection};
+//! use peristalsis::scenario::{Scenario, Source};
+//!
+//! // IPD peristalsis ε_n = ρ sin(2πt/T + nΔφ), N = 10, Δφ = 2π/10, p = 100, three periods
+//! let src = Source::inline(
+//!     "command = \"simulate\"\nsegments = 10\nlength = 1.0\np = 100\namplitude = 0.1\nphase-step = 0.6283185307179586\nperiod = 1.0\nperiods = 3\n",
+//! );
+//! let Scenario::Simulate(args) = Scenario::parse(&src)? else { unreachable!() };
+//! let r = peristalsis::simulate::run(&args, Some(&src), false)?.result;
+//! // the ODE integrator against the independent quadrature of eq. (12)
+//! let (ode, quad) = (r.displacement_per_period, r.quadrature_displacement_per_period);
+//! assert!((ode - quad).abs() <= 1e-6 * quad.abs());
+//! assert_eq!(r.displacement, 3.0 * ode);
+//! // the wave runs toward segment 1 and, at p > 1, the body the other way (retrograde)
+//! assert_eq!(r.wave_direction, Some(WaveDirection::Left));
+//! assert_eq!(r.direction, Some(Direction::Retrograde));
+//! assert!(ode > 0.0);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use crate::args::{InterpolationArg, SimulateArgs};
 use crate::limits::Need;
-use crate::output::{Computed, Table, columns};
+use crate::output::{Computed, Outcome, Table, columns};
+use crate::results::{Direction, SimulateResult, WaveDirection};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
 use anyhow::{Result, anyhow};
@@ -11,7 +33,6 @@ use peristalsis_dynamics::{
 };
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Harmonics, Interpolation, KinematicsError, StrainHistory, Tabulated};
-use serde_json::{Map, json};
 use std::f64::consts::TAU;
 
 /// The strain history of a simulate scenario: IPD peristalsis from `amplitude` and
@@ -196,6 +217,16 @@ fn per_segment_harmonics(a: &SimulateArgs, src: Option<&Source>) -> Result<Harmo
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    run(a, src, tables)?.into_computed()
+}
+
+/// The computation behind the subcommand: its typed result and (when `tables`) the
+/// trajectory of every period.
+pub fn run(
+    a: &SimulateArgs,
+    src: Option<&Source>,
+    tables: bool,
+) -> Result<Outcome<SimulateResult>> {
     needs(a, src, tables)?.check()?;
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let history = history(a, src)?;
@@ -247,25 +278,39 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
         ));
     }
 
-    let mut s = Map::new();
-    s.insert("command".into(), json!("simulate"));
-    s.insert("segments".into(), json!(n));
-    s.insert("length".into(), json!(a.length));
-    s.insert("p".into(), a.p.to_json());
+    let mut result = SimulateResult {
+        command: "simulate",
+        segments: n,
+        length: a.length,
+        p: a.p,
+        gait_csv: None,
+        interpolation: None,
+        amplitude: None,
+        phase_step: None,
+        wave_direction: None,
+        direction: None,
+        amplitudes: None,
+        phases: None,
+        means: None,
+        period: a.period,
+        periods: a.periods,
+        force: a.force,
+        mu: a.mu,
+        rtol: a.rtol,
+        displacement: traj.displacement,
+        displacement_per_period: traj.displacement_per_period,
+        mean_velocity: traj.displacement_per_period / a.period,
+        steps_per_period: traj.steps,
+        quadrature_displacement_per_period: check,
+    };
     match (&a.gait_csv, a.amplitude, a.phase_step) {
         (Some(path), _, _) => {
-            s.insert("gait_csv".into(), json!(path.display().to_string()));
-            s.insert(
-                "interpolation".into(),
-                json!(
-                    format!("{:?}", a.interpolation.unwrap_or(InterpolationArg::Cubic))
-                        .to_lowercase()
-                ),
-            );
+            result.gait_csv = Some(path.display().to_string());
+            result.interpolation = Some(a.interpolation.unwrap_or(InterpolationArg::Cubic));
         }
         (None, Some(amp), Some(dphi)) => {
-            s.insert("amplitude".into(), json!(amp));
-            s.insert("phase_step".into(), json!(dphi));
+            result.amplitude = Some(amp);
+            result.phase_step = Some(dphi);
             // ε_n = ρ sin(ωt + nΔφ): crests move toward lower n when sin Δφ > 0
             let sd = dphi.rem_euclid(TAU).sin();
             let wave = if sd.abs() < 1e-12 || amp == 0.0 {
@@ -273,57 +318,37 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
             } else {
                 -sd
             };
-            s.insert(
-                "wave_direction".into(),
-                json!(if wave > 0.0 {
-                    "right"
-                } else if wave < 0.0 {
-                    "left"
-                } else {
-                    "standing"
-                }),
-            );
+            result.wave_direction = Some(if wave > 0.0 {
+                WaveDirection::Right
+            } else if wave < 0.0 {
+                WaveDirection::Left
+            } else {
+                WaveDirection::Standing
+            });
             if wave != 0.0 {
                 let scale = amp.abs() * a.length * n as f64;
                 // zero to attainable accuracy: within the integrator's tolerance of 0, or no
                 // farther from 0 than from the quadrature's value (e.g. on either side of 0)
                 let dpp = traj.displacement_per_period;
-                let direction = if dpp.abs() <= floor.max(diff) {
-                    "none"
+                result.direction = Some(if dpp.abs() <= floor.max(diff) {
+                    Direction::Still
                 } else {
                     crate::wave::direction(dpp, wave, scale)
-                };
-                s.insert("direction".into(), json!(direction));
+                });
             }
         }
         _ if !a.amplitudes.is_empty() => {
-            s.insert("amplitudes".into(), json!(a.amplitudes));
-            s.insert("phases".into(), json!(a.phases));
+            result.amplitudes = Some(a.amplitudes.clone());
+            result.phases = Some(a.phases.clone());
             if !a.means.is_empty() {
-                s.insert("means".into(), json!(a.means));
+                result.means = Some(a.means.clone());
             }
         }
         _ => {}
     }
-    s.insert("period".into(), json!(a.period));
-    s.insert("periods".into(), json!(a.periods));
-    s.insert("force".into(), json!(a.force));
-    s.insert("mu".into(), json!(a.mu));
-    s.insert("rtol".into(), json!(a.rtol));
-    s.insert("displacement".into(), json!(traj.displacement));
-    s.insert(
-        "displacement_per_period".into(),
-        json!(traj.displacement_per_period),
-    );
-    s.insert(
-        "mean_velocity".into(),
-        json!(traj.displacement_per_period / a.period),
-    );
-    s.insert("steps_per_period".into(), json!(traj.steps));
-    s.insert("quadrature_displacement_per_period".into(), json!(check));
     if !tables {
-        return Ok(Computed {
-            summary: s,
+        return Ok(Outcome {
+            result,
             tables: vec![],
             files: vec![],
             warnings,
@@ -342,8 +367,8 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
             })
             .collect(),
     };
-    Ok(Computed {
-        summary: s,
+    Ok(Outcome {
+        result,
         tables: vec![("trajectory.csv", table)],
         files: vec![],
         warnings,

@@ -1,15 +1,33 @@
 //! `peristalsis wave`: the continuous crawler of section 2.1 under a travelling wave.
+//!
+//! ```
+//! use peristalsis::results::Direction;
+//! use peristalsis::scenario::{Scenario, Source};
+//!
+//! // the smooth wave of eq. (26) at p = 2 (Figure 4)
+//! let src = Source::inline(
+//!     "command = \"wave\"\nshape = \"smooth\"\namplitude = 0.6\nspeed = 1.5\nlength = 1.0\np = 2\nt-end = 4.0\nsamples = 41\n",
+//! );
+//! let Scenario::Wave(args) = Scenario::parse(&src)? else { unreachable!() };
+//! let r = peristalsis::wave::run(&args, Some(&src), false)?.result;
+//! // p > 1: the body moves against the wave, at the speed of the closed form of section 3.1
+//! assert_eq!(r.direction, Direction::Retrograde);
+//! let exact = r.closed_form.expect("λ = L, c > 0, no force: the paper has a closed form");
+//! assert!((r.mean_velocity - exact.mean_velocity).abs() <= 1e-8 * exact.mean_velocity.abs());
+//! assert!((r.x_final - exact.x_final).abs() <= 1e-8 * exact.x_final.abs());
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 use crate::args::{Shape, WaveArgs};
 use crate::limits::Need;
-use crate::output::{Computed, Table, columns};
+use crate::output::{Computed, Outcome, Table, columns};
+use crate::results::{ClosedForm, Direction, WaveResult};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow, bail};
 use peristalsis_dynamics::closed_form;
 use peristalsis_dynamics::{ContinuousCrawler, DynamicsError};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{KinematicsError, Profile, TravellingWave};
-use serde_json::{Map, Value, json};
 
 /// Turns a library error into a message naming the option or the scenario key.
 pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
@@ -38,8 +56,13 @@ pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
     }
 }
 
-/// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
-pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Computed> {
+/// The computation behind the subcommand: its JSON summary and its CSV table.
+pub fn compute(a: &WaveArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    run(a, src, tables)?.into_computed()
+}
+
+/// The computation behind the subcommand: its typed result and the trajectory table.
+pub fn run(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<WaveResult>> {
     needs(a, src)?.check()?;
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let wavelength = a.wavelength.unwrap_or(a.length);
@@ -109,47 +132,33 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
             other => explain(other, src),
         })?;
     let x_final = *traj.x1.last().expect("at least two samples");
-
-    let mut s = Map::new();
-    s.insert("command".into(), json!("wave"));
-    s.insert(
-        "shape".into(),
-        json!(format!("{:?}", a.shape).to_lowercase()),
-    );
-    s.insert("amplitude".into(), json!(a.amplitude));
-    s.insert("speed".into(), json!(a.speed));
-    s.insert("length".into(), json!(a.length));
-    s.insert("wavelength".into(), json!(wavelength));
-    s.insert("p".into(), a.p.to_json());
-    if let Some(xi) = a.xi {
-        s.insert("xi".into(), json!(xi));
-    }
-    if a.shape == Shape::Fourier {
-        s.insert("mean".into(), json!(a.mean));
-        s.insert("cos".into(), json!(a.cos));
-        s.insert("sin".into(), json!(a.sin));
-    }
-    s.insert("mu".into(), json!(a.mu));
-    s.insert("force".into(), json!(a.force));
-    s.insert("t_end".into(), json!(a.t_end));
-    s.insert("period".into(), json!(traj.period));
-    s.insert("x_final".into(), json!(x_final));
-    s.insert("mean_velocity".into(), json!(traj.mean_velocity));
-    s.insert(
-        "displacement_per_period".into(),
-        json!(traj.displacement_per_period),
-    );
-    s.insert(
-        "direction".into(),
-        json!(direction(
+    let fourier = a.shape == Shape::Fourier;
+    let result = WaveResult {
+        command: "wave",
+        shape: a.shape,
+        amplitude: a.amplitude,
+        speed: a.speed,
+        length: a.length,
+        wavelength,
+        p: a.p,
+        xi: a.xi,
+        mean: fourier.then_some(a.mean),
+        cos: fourier.then(|| a.cos.clone()),
+        sin: fourier.then(|| a.sin.clone()),
+        mu: a.mu,
+        force: a.force,
+        t_end: a.t_end,
+        period: traj.period,
+        x_final,
+        mean_velocity: traj.mean_velocity,
+        displacement_per_period: traj.displacement_per_period,
+        direction: direction(
             traj.mean_velocity,
             a.speed,
-            a.amplitude.abs().max(1e-300) * a.speed.abs()
-        )),
-    );
-    if let Some(cf) = closed(a, wavelength, friction)? {
-        s.insert("closed_form".into(), Value::Object(cf));
-    }
+            a.amplitude.abs().max(1e-300) * a.speed.abs(),
+        ),
+        closed_form: closed(a, wavelength, friction)?,
+    };
     let table = Table {
         header: columns(&["t", "x1", "x2", "velocity"]),
         rows: (0..traj.times.len())
@@ -163,8 +172,8 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Comp
             })
             .collect(),
     };
-    Ok(Computed {
-        summary: s,
+    Ok(Outcome {
+        result,
         tables: vec![("trajectory.csv", table)],
         files: vec![],
         warnings: vec![],
@@ -226,18 +235,18 @@ pub fn needs(a: &WaveArgs, src: Option<&Source>) -> Result<Need> {
 
 /// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the
 /// mean velocity is zero to rounding.
-pub fn direction(v: f64, wave_speed: f64, scale: f64) -> &'static str {
+pub fn direction(v: f64, wave_speed: f64, scale: f64) -> Direction {
     if v.abs() <= 1e-12 * scale {
-        "none"
+        Direction::Still
     } else if v * wave_speed > 0.0 {
-        "prograde"
+        Direction::Prograde
     } else {
-        "retrograde"
+        Direction::Retrograde
     }
 }
 
 /// The closed forms of section 3.1 where they apply (λ = L, c > 0, no force).
-fn closed(a: &WaveArgs, wavelength: f64, friction: PModel) -> Result<Option<Map<String, Value>>> {
+fn closed(a: &WaveArgs, wavelength: f64, friction: PModel) -> Result<Option<ClosedForm>> {
     if wavelength != a.length || a.speed <= 0.0 || a.force != 0.0 {
         return Ok(None);
     }
@@ -266,8 +275,8 @@ fn closed(a: &WaveArgs, wavelength: f64, friction: PModel) -> Result<Option<Map<
         }
         Shape::Fourier => return Ok(None),
     };
-    let mut m = Map::new();
-    m.insert("x_final".into(), json!(x));
-    m.insert("mean_velocity".into(), json!(v));
-    Ok(Some(m))
+    Ok(Some(ClosedForm {
+        x_final: x,
+        mean_velocity: v,
+    }))
 }

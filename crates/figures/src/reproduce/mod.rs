@@ -546,7 +546,7 @@ fn fig6(dir: &Path) -> Result<Section> {
     let dirn = peristalsis::fang::direction(&steps);
     sec.claims.push(claim(
         "p = 100 > 1: the optimal wave is retrograde (the body moves right, the wave left)",
-        dirn == "retrograde" && num(s, "displacement_per_period")? > 0.0,
+        dirn == peristalsis::results::Direction::Retrograde && num(s, "displacement_per_period")? > 0.0,
         format!(
             "phase steps ≈ {:.4} rad > 0 (crests move toward segment 1), displacement per period {:.6}",
             step,
