@@ -91,6 +91,16 @@ enum Command {
     /// with each claim of the paper checked, from the embedded configs/ scenarios
     #[command(after_help = "Example: peristalsis reproduce --out out")]
     Reproduce(reproduce::ReproduceArgs),
+    /// Print the JSON Schema of a command's JSON result (`--format json`, summary.json): every
+    /// field with its type, meaning and unit (`x-unit`)
+    #[command(
+        after_help = "Example: peristalsis schema gait > gait.schema.json\nThe same files are docs/schema/COMMAND.json; docs/outputs.md lists the fields as a table"
+    )]
+    Schema {
+        /// The command whose result is described
+        #[arg(value_parser = clap::builder::PossibleValuesParser::new(peristalsis::scenario::COMMANDS))]
+        command: String,
+    },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to stdout
     #[command(
         after_help = "Example: peristalsis completions bash > ~/.local/share/bash-completion/completions/peristalsis"
@@ -176,6 +186,12 @@ fn run() -> Result<()> {
             Ok(())
         }
         Command::Reproduce(a) => print::reproduce(a, quiet),
+        Command::Schema { command } => {
+            let text = peristalsis::results::schema_text(&command)
+                .ok_or_else(|| anyhow::anyhow!("no command `{command}`"))?;
+            std::io::stdout().lock().write_all(text.as_bytes())?;
+            Ok(())
+        }
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut out = Vec::new();

@@ -220,3 +220,15 @@ fn ok_in_root(args: &[&str]) -> String {
     );
     String::from_utf8(out.stdout).expect("UTF-8 JSON")
 }
+
+/// `peristalsis schema COMMAND` prints the committed `docs/schema/COMMAND.json`.
+#[test]
+fn schema_subcommand_prints_the_committed_schemas() {
+    for command in ["wave", "simulate", "gait", "fang", "optimize", "load-curve"] {
+        let printed = ok_in_root(&["schema", command]);
+        let committed =
+            std::fs::read_to_string(root().join(format!("docs/schema/{command}.json"))).unwrap();
+        assert_eq!(printed, committed, "{command}");
+    }
+    common::fails_with(&["schema", "sweep"], &["invalid value 'sweep'"]);
+}
