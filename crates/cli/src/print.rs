@@ -4,10 +4,9 @@
 use anyhow::Result;
 use clap::Args;
 use peristalsis::args::Format;
-use peristalsis::output::{Computed, fmt_num, summary_json, write_out};
+use peristalsis::output::{Computed, summary_json, table_text, write_out};
 use peristalsis::sweep::{self, Finished, Merged, RunOptions, Shard};
 use peristalsis_figures::{plot, reproduce};
-use serde_json::Value;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
@@ -20,8 +19,9 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
-/// Prints the result in the requested format and writes `--out` files: `summary.json` and
-/// each named table (the first one is what `--format csv` prints). Warnings go to stderr.
+/// Prints the result in the requested format (`table`: the key numbers with their meaning and
+/// units, the library's [`table_text`]) and writes `--out` files: `summary.json` and each named
+/// table (the first one is what `--format csv` prints). Warnings go to stderr.
 pub fn emit(format: Format, c: &Computed, out: Option<&Path>, quiet: bool) -> Result<()> {
     let json = summary_json(&c.summary)?;
     if let Some(dir) = out {
@@ -37,18 +37,7 @@ pub fn emit(format: Format, c: &Computed, out: Option<&Path>, quiet: bool) -> Re
             let csv = c.tables.first().map(|t| t.1.to_csv()).unwrap_or_default();
             lock.write_all(csv.as_bytes())?
         }
-        Format::Table => {
-            let width = c.summary.keys().map(|k| k.len()).max().unwrap_or(0);
-            for (k, v) in &c.summary {
-                let shown = match v {
-                    Value::Number(n) if n.is_f64() => n.as_f64().map(fmt_num).unwrap_or_default(),
-                    Value::Number(n) => n.to_string(),
-                    Value::String(s) => s.clone(),
-                    other => other.to_string(),
-                };
-                writeln!(lock, "{k:<width$}  {shown}")?;
-            }
-        }
+        Format::Table => lock.write_all(table_text(&c.summary).as_bytes())?,
     }
     Ok(())
 }

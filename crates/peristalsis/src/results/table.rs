@@ -92,7 +92,13 @@ pub fn table(summary: &Map<String, Value>) -> String {
         .filter_map(|k| Some((*k, shown(at(summary, k)?), doc(k)?)))
         .collect();
     let kw = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
-    let vw = rows.iter().map(|r| r.1.chars().count()).max().unwrap_or(0);
+    // the value column fits the numbers; an array's `N values in [min, max]` runs past it
+    let vw = rows
+        .iter()
+        .map(|r| r.1.chars().count())
+        .filter(|&w| w <= 24)
+        .max()
+        .unwrap_or(0);
     let unit = |f: &Field| match f.unit.as_str() {
         "1" => String::new(),
         u => u.to_string(),
@@ -103,7 +109,12 @@ pub fn table(summary: &Map<String, Value>) -> String {
         .max()
         .unwrap_or(0);
     for (k, v, f) in &rows {
-        let line = format!("  {k:<kw$}  {v:<vw$}  {:<uw$}  {}", unit(f), f.meaning());
+        let line = if v.chars().count() <= vw {
+            format!("  {k:<kw$}  {v:<vw$}  {:<uw$}  {}", unit(f), f.meaning())
+        } else {
+            let after = format!("{}  {}", unit(f), f.meaning());
+            format!("  {k:<kw$}  {v}  {}", after.trim_start())
+        };
         s.push_str(line.trim_end());
         s.push('\n');
     }
@@ -113,7 +124,7 @@ pub fn table(summary: &Map<String, Value>) -> String {
         }
     }
     s.push_str(&format!(
-        "\nAll {} fields: --format json (meanings and units: docs/outputs.md); the tables: --out DIR\n",
+        "\nFull data: --format json (all {} fields; their meanings and units: `peristalsis schema {command}`, docs/outputs.md), --out DIR (summary.json and the CSV tables)\n",
         count(summary)
     ));
     s
