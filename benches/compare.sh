@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Runs criterion benches and their Python baselines on this machine and prints both timings and
-# their ratios: `simulate` against SciPy (issue 2) and the Figure 10 wavenumber map against
-# NumPy (issue 4). Usage: benches/compare.sh [simulate|fig10|all] (default all).
+# their ratios: `simulate` against SciPy (issue 2), the Figure 10 wavenumber map against
+# NumPy (issue 4) and the Figure 10 sweep end to end against NumPy (issue 17).
+# Usage: benches/compare.sh [simulate|fig10|sweep|all] (default all).
 # Needs: python3 with numpy and scipy (pip install numpy scipy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 which="${1:-all}"
-case "$which" in simulate|fig10|all) ;; *) echo "usage: $0 [simulate|fig10|all]" >&2; exit 2;; esac
+case "$which" in simulate|fig10|sweep|all) ;; *) echo "usage: $0 [simulate|fig10|sweep|all]" >&2; exit 2;; esac
 
 # median of a criterion result in seconds: criterion_median FILE NAME
 criterion_median() {
@@ -52,3 +53,47 @@ for name, t in zip(pairs[::2], map(float, pairs[1::2])):
           f'batched {numpy["batched"]*1e3:.0f} ms; ratios {ratios} (< 0.1 s and >= 900x dense: {goal})')
 PY
 fi
+
+if [[ "$which" == sweep || "$which" == all ]]; then
+    # the sweep through the library (criterion), then the binary over the same file (heatmap
+    # drawn too), then NumPy's dense per-point script; the output directories on disk ($SWEEP_OUT,
+    # default target/) so that every file is synced as a user's would be
+    out="${SWEEP_OUT:-$PWD/target/sweep-bench}"
+    mkdir -p "$out"
+    SWEEP_OUT="$out" cargo bench -p peristalsis-suite --bench sweep_fig10 -- --noplot \
+        2>/tmp/peristalsis-sweep-stderr.txt | tee /tmp/peristalsis-sweep-bench.txt | grep -E "^fig10_sweep|time:"
+    grep '^fig10_sweep:' /tmp/peristalsis-sweep-stderr.txt
+    cargo build --release -p peristalsis-cli 2>/dev/null
+    cli=$(python3 - "$out" <<'PY'
+import os, shutil, statistics, subprocess, sys, time
+out = os.path.join(sys.argv[1], 'cli')
+times = []
+for i in range(7):
+    shutil.rmtree(out, ignore_errors=True)
+    t = time.perf_counter()
+    subprocess.run(['target/release/peristalsis', 'sweep', 'configs/fig10_wavenumber_map.toml',
+                    '--out', out, '--quiet'], check=True, stdout=subprocess.DEVNULL)
+    times.append(time.perf_counter() - t)
+shutil.rmtree(out, ignore_errors=True)
+print(statistics.median(times))
+PY
+)
+    python3 benches/numpy_fig10.py --out /tmp/numpy_fig10.csv | tee /tmp/peristalsis-numpy-sweep.txt
+    args=()
+    for name in fig10_sweep/run_2_threads fig10_sweep/run_1_thread; do
+        args+=("$name" "$(criterion_median /tmp/peristalsis-sweep-bench.txt "$name")")
+    done
+    args+=("cli_binary_sweep_median_of_7" "$cli")
+    python3 - "${args[@]}" <<'PY'
+import re, sys
+txt = open('/tmp/peristalsis-numpy-sweep.txt').read()
+dense = float(re.search(r'numpy_dense_seconds (\S+)', txt).group(1))
+points = 248 * 200
+pairs = sys.argv[1:]
+for name, t in zip(pairs[::2], map(float, pairs[1::2])):
+    ratio = dense / t
+    print(f'{name}: {t*1e3:.1f} ms, {t/points*1e9:.0f} ns per point; NumPy dense {dense:.1f} s, '
+          f'{dense/points*1e6:.0f} us per point; ratio {ratio:.0f}x (>= 900x: {"met" if ratio >= 900 else "NOT met"})')
+PY
+fi
+

@@ -411,3 +411,88 @@ fn the_whole_file_is_checked_before_computing() {
         &["solver.toml:6:1: key `solver`", "periodic"],
     );
 }
+
+/// Issue 17: `[sweep] outputs` writes the axes and the columns named, in their order, each the
+/// bytes of the same column in the sweep without it; the same bytes at any thread count and
+/// after shards are merged; a name that is not an output is refused with the file, line, the
+/// name and the names allowed, before anything is written.
+#[test]
+fn outputs_write_the_full_sweeps_columns() {
+    let t = tempfile::tempdir().unwrap();
+    let finite = "command = \"gait\"\nlength = 1.0\np = 5\n[grid]\nsegments = { range = [3, 24] }\nw = [0.1, 1.0, 10.0]\n";
+    let full = t.path().join("full");
+    ok(&[
+        "sweep",
+        s(&write(t.path(), "full.toml", finite)),
+        "--out",
+        s(&full),
+    ]);
+    let selected = format!(
+        "{finite}[sweep]\noutputs = [\"nonlinear_displacement_per_period\", \"eigenvalue\", \"ipd.rho\"]\n"
+    );
+    let f = write(t.path(), "some.toml", &selected);
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    ok(&["sweep", s(&f), "--out", s(&a), "--threads", "1"]);
+    ok(&["sweep", s(&f), "--out", s(&b), "--threads", "2"]);
+    for name in ["sweep.csv", "heatmap.svg", "heatmap.png"] {
+        assert_eq!(read(&a.join(name)), read(&b.join(name)), "{name} differs");
+    }
+    let table = |p: &Path| -> (Vec<String>, Vec<Vec<String>>) {
+        let text = String::from_utf8(read(p)).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        (header, rows)
+    };
+    let (h, rows) = table(&a.join("sweep.csv"));
+    assert_eq!(
+        h,
+        [
+            "segments",
+            "w",
+            "nonlinear_displacement_per_period",
+            "eigenvalue",
+            "ipd.rho"
+        ]
+    );
+    let (fh, frows) = table(&full.join("sweep.csv"));
+    assert_eq!(rows.len(), 22 * 3);
+    assert_eq!(rows.len(), frows.len());
+    for (j, name) in h.iter().enumerate() {
+        let k = fh.iter().position(|x| x == name).unwrap();
+        for (r, fr) in rows.iter().zip(&frows) {
+            assert_eq!(r[j], fr[k], "column {name}");
+        }
+    }
+    // shards of the selection merge into the single run's bytes
+    let dirs: Vec<PathBuf> = (0..2).map(|k| t.path().join(format!("s{k}"))).collect();
+    for (k, d) in dirs.iter().enumerate() {
+        ok(&["sweep", s(&f), "--out", s(d), "--shard", &format!("{k}/2")]);
+    }
+    let merged = ok(&["merge", s(&dirs[1]), s(&dirs[0])]);
+    assert_eq!(merged.stdout, read(&a.join("sweep.csv")));
+    // an unknown name: refused, nothing written
+    let out = t.path().join("bad");
+    fails_with(
+        &[
+            "sweep",
+            s(&write(
+                t.path(),
+                "bad.toml",
+                &format!("{finite}[sweep]\noutputs = [\"eigenvalu\"]\n"),
+            )),
+            "--out",
+            s(&out),
+        ],
+        &[
+            "bad.toml:8",
+            "`eigenvalu` is not an output of `gait`",
+            "allowed:",
+            "eigenvalue",
+            "nonlinear_displacement_per_period",
+        ],
+    );
+    assert!(!out.exists());
+}

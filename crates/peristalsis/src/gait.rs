@@ -4,12 +4,13 @@ use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
 use crate::limits::Need;
 use crate::output::{Computed, Table, columns};
 use crate::scenario::{Source, describe};
+use crate::want::Want;
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, period_displacement};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{CostMatrix, GaitProblem, OptimError, Solver};
-use serde_json::{Map, json};
+use serde_json::{Map, Value, json};
 use std::f64::consts::TAU;
 
 fn cost(c: CostArg) -> CostMatrix {
@@ -139,6 +140,85 @@ fn periodic_gait(
     })
 }
 
+/// The wavenumber of the periodic optimum and the paper's κ (what the outputs `wavenumber` and
+/// `wavenumber_formula` of [`compute`] hold), in O(1) without the gait, or `None`: then the
+/// caller computes the gait. [`compute`] takes the mode with the largest `|μ_k|` of the FFT of
+/// the circulant rows (`periodic_optimum_with`); here the closed forms of the mode eigenvalues
+/// (`optimal_wavenumber`, `mode_closed_forms`) give the same mode whenever they separate it
+/// from the next best (a neighbour: `μ` is unimodal in `θ`) by more than the FFT path's
+/// rounding could reverse ([`fft_margin`]). Closer than that (a near-tie), or for options the
+/// closed form does not take, the answer is `None`, so the wavenumber is always the one
+/// [`compute`] reports.
+fn periodic_wavenumber(a: &GaitArgs, friction: PModel, want: &Want) -> Option<Map<String, Value>> {
+    let identity = match (a.a, a.b) {
+        (CostArg::Zero, CostArg::Dissipation) => false,
+        (CostArg::Zero, CostArg::Identity) => true,
+        _ => return None,
+    };
+    // what `compute` refuses, it refuses with its own message
+    if a.band.is_some()
+        || [a.period, a.cost]
+            .iter()
+            .any(|v| !(v.is_finite() && *v > 0.0))
+    {
+        return None;
+    }
+    let n = a.segments;
+    let (k, mu) =
+        peristalsis_optim::optimal_wavenumber(n, a.length, friction, a.w, identity).ok()?;
+    let modulus = |j: usize| {
+        let (v, m) =
+            peristalsis_optim::periodic::mode_closed_forms(n, a.length, a.p.0, a.w, identity, j);
+        (v / m).abs()
+    };
+    let next = [k - 1, k + 1]
+        .into_iter()
+        .filter(|j| (1..=n / 2).contains(j))
+        .map(modulus)
+        .fold(0.0, f64::max);
+    if !(mu - next > fft_margin(n, a.length, a.w) * mu) {
+        return None;
+    }
+    let mut s = Map::new();
+    if want.wants("wavenumber") {
+        s.insert("wavenumber".into(), json!(k));
+    }
+    if want.wants("wavenumber_formula") {
+        s.insert(
+            "wavenumber_formula".into(),
+            json!(peristalsis_optim::wavenumber_formula(n, a.length, a.w)),
+        );
+    }
+    #[cfg(test)]
+    counters::CLOSED_FORM_WAVENUMBERS.with(|c| c.set(c.get() + 1));
+    Some(s)
+}
+
+/// A relative bound, with a wide margin, on how far rounding moves the FFT path's `|μ_k|`
+/// from the exact mode eigenvalues at N segments. The first rows are differences of entries
+/// of V and G (those of G are `O(N L³ + w)`, their differences `O(L/N)`), so each of the N
+/// entries carries an error of `~ε(N L³ + w)/L²` and `ĝ_k ≥ L/3` one of `~εN²(L + w/L²)`; the
+/// modes' `sin θ ≥ sin(2π/N)` bounds `v̂`'s relative error by `~εN²` likewise. The FFT adds
+/// `O(ε log N)`. The constant leaves room: a test checks that every mode of the FFT path stays
+/// within 1 % of this margin of its closed form (N up to 10⁴, both costs, w from 0 to 10³,
+/// L from 0.1 to 10), and the decision needs half of it.
+fn fft_margin(n: usize, length: f64, w: f64) -> f64 {
+    let nf = n as f64;
+    1e3 * f64::EPSILON * nf * nf * (1.0 + w.abs() / length.powi(3))
+}
+
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static NONLINEAR_CHECKS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static BANDS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static PERIODIC_GAITS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static CLOSED_FORM_WAVENUMBERS: Cell<usize> = const { Cell::new(0) };
+    }
+}
+
 /// The residual of a periodic eigenpair `(λ, e)`, `e` in ε-coordinates with `Σe = 0`:
 /// `‖P(iVe − λMe)‖ / (‖V‖_F ‖e‖)` with `P = I − 11ᵀ/N` (on `Σε = 0` the constraint's multiplier
 /// takes the constant part; `J_perᵀ(iV − λM)J_per u = 0` is `(iV − λM)e ∈ span 1` for
@@ -187,21 +267,10 @@ fn solver_of(a: &GaitArgs) -> Solver {
 /// per-segment arrays of the JSON, the band and the tables.
 pub fn needs(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
     use crate::limits::*;
-    if a.periodic && a.solver != SolverArg::Auto {
-        return Err(anyhow!(
-            "{}: solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
-            describe(src, "solver")
-        ));
-    }
+    check_options(a, src)?;
     let n = a.segments;
     let nf = n as f64;
     let dense = !a.periodic && solver_of(a).resolve(n) == Solver::Dense;
-    if dense && n > DENSE_MAX_SEGMENTS {
-        return Err(anyhow!(
-            "{}: segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}: its work is O(N³) (6.6 s at N = 2000, minutes at {DENSE_MAX_SEGMENTS}; see --help); use solver = structured or auto",
-            describe(src, "segments")
-        ));
-    }
     let at = || describe(src, "segments");
     let setting = format!("segments = {n}");
     let mut need = if dense {
@@ -251,6 +320,27 @@ pub fn needs(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
     Ok(need)
 }
 
+/// The checks of [`needs`] that are not about memory: options that do not apply, the dense
+/// solver's cap.
+fn check_options(a: &GaitArgs, src: Option<&Source>) -> Result<()> {
+    use crate::limits::DENSE_MAX_SEGMENTS;
+    if a.periodic && a.solver != SolverArg::Auto {
+        return Err(anyhow!(
+            "{}: solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
+            describe(src, "solver")
+        ));
+    }
+    let n = a.segments;
+    let dense = !a.periodic && solver_of(a).resolve(n) == Solver::Dense;
+    if dense && n > DENSE_MAX_SEGMENTS {
+        return Err(anyhow!(
+            "{}: segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}: its work is O(N³) (6.6 s at N = 2000, minutes at {DENSE_MAX_SEGMENTS}; see --help); use solver = structured or auto",
+            describe(src, "segments")
+        ));
+    }
+    Ok(())
+}
+
 /// Relative gap below which the JSON warns that the optimum is nearly degenerate.
 const NEAR_DEGENERATE: f64 = 1e-6;
 
@@ -259,6 +349,21 @@ const NONLINEAR_CHECK_MAX: usize = 5000;
 
 /// The computation behind the subcommand: its JSON summary and (when `tables`) its CSV tables.
 pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Computed> {
+    compute_for(a, src, tables, &Want::all())
+}
+
+/// [`compute`] of the outputs `want` names (a sweep's `[sweep] outputs`): the nonlinear check
+/// of eq. (11) runs only for `nonlinear_displacement_per_period` or `nonlinear_note`, the band
+/// only for a `band.*` output, and a periodic crawler asked for nothing but `wavenumber` and
+/// `wavenumber_formula` gets them from the closed form ([`periodic_wavenumber`]) when it
+/// decides the mode beyond rounding; every output computed has the bits of [`compute`]'s.
+/// Outputs that are cheap by-products may still be in the summary.
+pub fn compute_for(
+    a: &GaitArgs,
+    src: Option<&Source>,
+    tables: bool,
+    want: &Want,
+) -> Result<Computed> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.field_samples == 0 {
         return Err(anyhow!(
@@ -266,7 +371,23 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
             describe(src, "field-samples")
         ));
     }
-    needs(a, src, tables)?.check()?;
+    if want.memory_checked {
+        check_options(a, src)?;
+    } else {
+        needs(a, src, tables)?.check()?;
+    }
+    if a.periodic
+        && !tables
+        && want.within(&["wavenumber", "wavenumber_formula"])
+        && let Some(summary) = periodic_wavenumber(a, friction, want)
+    {
+        return Ok(Computed {
+            summary,
+            tables: vec![],
+            files: vec![],
+            warnings: vec![],
+        });
+    }
     let problem = GaitProblem {
         segments: a.segments,
         length: a.length,
@@ -279,6 +400,8 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     };
     let solver = solver_of(a);
     let gait = if a.periodic {
+        #[cfg(test)]
+        counters::PERIODIC_GAITS.with(|c| c.set(c.get() + 1));
         periodic_gait(a, friction, src)?
     } else {
         problem.solve_with(solver).map_err(|e| explain(e, src))?
@@ -290,8 +413,12 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
                 describe(src, "band")
             ));
         }
-        Some(k) => Some(problem.band(k, solver).map_err(|e| explain(e, src))?),
-        None => None,
+        Some(k) if want.under("band") => {
+            #[cfg(test)]
+            counters::BANDS.with(|c| c.set(c.get() + 1));
+            Some(problem.band(k, solver).map_err(|e| explain(e, src))?)
+        }
+        Some(_) | None => None,
     };
     let n = a.segments;
     let k = gait.harmonic;
@@ -431,7 +558,9 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     }
     s.insert("displacement_per_period".into(), json!(predicted));
     // the same gait through the nonlinear dynamics of eq. (11), when it is admissible
-    if a.periodic {
+    if !want.any(&["nonlinear_displacement_per_period", "nonlinear_note"]) {
+        // nobody reads it
+    } else if a.periodic {
         s.insert(
             "nonlinear_note".into(),
             json!("not evaluated: the nonlinear dynamics (eq. 11) is that of the finite crawler"),
@@ -444,6 +573,8 @@ pub fn compute(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Compu
             )),
         );
     } else {
+        #[cfg(test)]
+        counters::NONLINEAR_CHECKS.with(|c| c.set(c.get() + 1));
         let sub_period = a.period / k as f64;
         let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
             .map_err(|e| anyhow!("{e}"))?;
@@ -687,5 +818,38 @@ mod tests {
         // the mirror mode (eigenvalue −λ) and another wavenumber are not eigenvectors at λ
         assert!(r(lambda, &mode(k, -sgn)) > 1e-3);
         assert!(r(lambda, &mode(k % (n / 2) + 1, sgn)) > 1e-3);
+    }
+
+    /// `fft_margin` bounds the FFT path's rounding with room: over N = 3..=300 and longer
+    /// crawlers up to 10⁴ segments (primes among them), both costs, w from 0 to 10³ and lengths
+    /// 0.1 to 10, every mode's `|μ_k|` of the FFT path (`periodic_optimum_with`) lies within a
+    /// hundredth of the margin (relative to the optimum) of its closed form. The wavenumber of
+    /// `periodic_wavenumber` needs it within half the margin.
+    #[test]
+    fn the_fft_margin_bounds_the_fft_paths_rounding() {
+        use peristalsis_optim::periodic::mode_closed_forms;
+        let mut worst: f64 = 0.0;
+        let ns: Vec<usize> = (3..=300).chain([512, 1000, 1237, 4096, 10007]).collect();
+        for &(length, p) in &[(1.0, 100.0), (0.1, 3.0), (10.0, 0.5)] {
+            let friction = PModel::new(p).unwrap();
+            for identity in [false, true] {
+                for &n in &ns {
+                    for &w in &[0.0, 1e-3, 0.37, 10.0, 1e3] {
+                        let fft = peristalsis_optim::periodic_optimum_with(
+                            n, length, friction, w, identity,
+                        )
+                        .unwrap();
+                        let margin = fft_margin(n, length, w);
+                        for k in 1..=n / 2 {
+                            let (v, m) = mode_closed_forms(n, length, p, w, identity, k);
+                            let dev = ((v / m).abs() - fft.mode_eigenvalues[k].abs()).abs();
+                            worst = worst.max(dev / fft.eigenvalue / margin);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(worst < 0.01, "deviation {worst} of the margin");
+        eprintln!("FFT path vs closed forms: at most {worst:.1e} of the margin");
     }
 }

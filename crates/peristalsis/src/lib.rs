@@ -29,4 +29,5 @@ pub mod output;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;
+pub mod want;
 pub mod wave;

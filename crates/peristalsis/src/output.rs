@@ -112,6 +112,13 @@ pub fn check_finite(v: &Value, path: &str) -> Result<()> {
 
 /// Writes `contents` to `dir/name` atomically.
 pub fn write_atomic(dir: &Path, name: &str, contents: &str) -> Result<()> {
+    write_temp(dir, name, contents)?.commit()
+}
+
+/// `contents` written and synced to a temporary file beside `dir/name`, not yet in place: the
+/// first half of [`write_atomic`], for a caller that syncs several files at once and renames
+/// them in the order it needs.
+pub fn write_temp(dir: &Path, name: &str, contents: &str) -> Result<Temp> {
     let target = dir.join(name);
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let mut f = std::fs::File::create(&tmp)
@@ -119,10 +126,22 @@ pub fn write_atomic(dir: &Path, name: &str, contents: &str) -> Result<()> {
     f.write_all(contents.as_bytes())
         .and_then(|_| f.sync_all())
         .with_context(|| format!("cannot write {}", tmp.display()))?;
-    drop(f);
-    std::fs::rename(&tmp, &target)
-        .with_context(|| format!("cannot create {}", target.display()))?;
-    Ok(())
+    Ok(Temp { tmp, target })
+}
+
+/// A file written by [`write_temp`], waiting to be renamed into place.
+#[must_use = "a temporary file is in place only once committed"]
+pub struct Temp {
+    tmp: std::path::PathBuf,
+    target: std::path::PathBuf,
+}
+
+impl Temp {
+    /// Renames the file into place.
+    pub fn commit(self) -> Result<()> {
+        std::fs::rename(&self.tmp, &self.target)
+            .with_context(|| format!("cannot create {}", self.target.display()))
+    }
 }
 
 /// The summary as the JSON a front end prints and `--out` writes (`summary.json`): pretty,

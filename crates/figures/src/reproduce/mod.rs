@@ -921,10 +921,10 @@ fn fig10(dir: &Path) -> Result<Section> {
         if w == 0.0 {
             w0_worst = w0_worst.max((k - n / 3.0).abs());
         }
-        // the O(1) closed-form path, independent of the FFT the sweep ran
-        let (kc, _) =
-            peristalsis_optim::optimal_wavenumber(n as usize, 1.0, PModel::new(100.0)?, w, false)?;
-        if kc as f64 != k {
+        // the FFT of the circulant rows, independent of the closed form the sweep ran
+        let kf = peristalsis_optim::periodic_optimum(n as usize, 1.0, PModel::new(100.0)?, w)?
+            .wavenumber;
+        if kf as f64 != k {
             closed_form_mismatch += 1;
         }
         if let Some((n0, k0)) = last
@@ -947,7 +947,7 @@ fn fig10(dir: &Path) -> Result<Section> {
         format!("max |k − N/3| = {w0_worst:.3} over N = 3 … 250"),
     ));
     sec.claims.push(claim(
-        "the map (FFT of the circulant rows) equals the closed-form ⌊κ⌋/⌈κ⌉ choice at every point",
+        "the map (the closed-form ⌊κ⌋/⌈κ⌉ choice) equals the FFT of the circulant rows at every point",
         closed_form_mismatch == 0,
         format!("{closed_form_mismatch} of {} points differ", run.rows.len()),
     ));

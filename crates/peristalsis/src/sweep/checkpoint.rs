@@ -8,6 +8,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 
 pub(super) const MANIFEST: &str = "manifest.json";
 pub(super) const CHECKPOINT: &str = "checkpoint.jsonl";
@@ -65,15 +66,89 @@ impl Manifest {
     }
 }
 
-/// A point's stored result: its scalar outputs, or the error that stopped it.
-pub(super) type Outcome = Result<BTreeMap<String, String>, String>;
+/// A point's output cells: (column, text), sorted by column — the order of its checkpoint
+/// line. The column names are shared between points, not copied for each.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(super) struct Cells(Vec<(Arc<str>, String)>);
 
-pub(super) fn record(i: usize, o: &Outcome) -> String {
-    let v = match o {
-        Ok(cells) => json!({"i": i, "ok": cells}),
-        Err(e) => json!({"i": i, "error": e}),
-    };
-    v.to_string() + "\n"
+impl Cells {
+    /// The cells `v`, in any order.
+    pub(super) fn new(mut v: Vec<(Arc<str>, String)>) -> Cells {
+        v.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        Cells(v)
+    }
+
+    /// The text of the column `name`, if the point has it.
+    pub(super) fn get(&self, name: &str) -> Option<&str> {
+        self.0
+            .binary_search_by(|(k, _)| (**k).cmp(name))
+            .ok()
+            .map(|i| self.0[i].1.as_str())
+    }
+
+    /// (column, text), sorted by column.
+    pub(super) fn iter(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.0.iter().map(|(k, v)| (&**k, v.as_str()))
+    }
+
+    /// The cells as a map from column to text.
+    pub(super) fn to_map(&self) -> BTreeMap<String, String> {
+        self.iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
+    }
+}
+
+/// A point's stored result: its scalar outputs, or the error that stopped it.
+pub(super) type Outcome = Result<Cells, String>;
+
+/// The outcomes of a run's points, in grid order (ascending index).
+pub(super) type Done = Vec<(usize, Outcome)>;
+
+/// The checkpoint line of point `i`.
+#[cfg(test)]
+fn record(i: usize, o: &Outcome) -> String {
+    let mut line = String::new();
+    record_into(&mut line, i, o);
+    line
+}
+
+/// Appends the checkpoint line of point `i` to `out`: the text serde_json gives
+/// `{"i": i, "ok": cells}` or `{"i": i, "error": e}` (keys sorted, no spaces), written
+/// without building the JSON value.
+pub(super) fn record_into(out: &mut String, i: usize, o: &Outcome) {
+    use std::fmt::Write as _;
+    match o {
+        Ok(cells) => {
+            let _ = write!(out, "{{\"i\":{i},\"ok\":{{");
+            for (n, (k, v)) in cells.iter().enumerate() {
+                if n > 0 {
+                    out.push(',');
+                }
+                json_string(out, k);
+                out.push(':');
+                json_string(out, v);
+            }
+            out.push_str("}}\n");
+        }
+        Err(e) => {
+            out.push_str("{\"error\":");
+            json_string(out, e);
+            let _ = writeln!(out, ",\"i\":{i}}}");
+        }
+    }
+}
+
+/// `s` as a JSON string, escaped as serde_json escapes it (only `"`, `\\` and control
+/// characters need it).
+fn json_string(out: &mut String, s: &str) {
+    if s.bytes().all(|b| b >= 0x20 && b != b'"' && b != b'\\') {
+        out.push('"');
+        out.push_str(s);
+        out.push('"');
+    } else {
+        out.push_str(&serde_json::to_string(s).expect("a string serialises"));
+    }
 }
 
 /// Reads a checkpoint; a torn last line (a crash mid-write) is dropped and cut off the file.
@@ -104,13 +179,68 @@ pub(super) fn read_checkpoint(dir: &Path, points: usize) -> Result<BTreeMap<usiz
         let outcome = if let Some(e) = v["error"].as_str() {
             Err(e.to_string())
         } else if let Value::Object(m) = &v["ok"] {
-            Ok(m.iter()
-                .map(|(k, x)| (k.clone(), x.as_str().unwrap_or_default().to_string()))
-                .collect())
+            Ok(Cells::new(
+                m.iter()
+                    .map(|(k, x)| {
+                        (
+                            Arc::from(k.as_str()),
+                            x.as_str().unwrap_or_default().to_string(),
+                        )
+                    })
+                    .collect(),
+            ))
         } else {
             bail!("{}:{}: corrupt checkpoint line", path.display(), n + 1);
         };
         done.entry(i).or_insert(outcome);
     }
     Ok(done)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The checkpoint lines are the text of the JSON values they stand for, escapes included.
+    #[test]
+    fn records_are_the_json_values_text() {
+        let cells = |kv: &[(&str, &str)]| -> Cells {
+            Cells::new(
+                kv.iter()
+                    .map(|(k, v)| (Arc::from(*k), v.to_string()))
+                    .collect(),
+            )
+        };
+        let cases: Vec<(usize, Outcome)> = vec![
+            (0, Ok(cells(&[]))),
+            (7, Ok(cells(&[("wavenumber", "3")]))),
+            (
+                123456,
+                Ok(cells(&[
+                    ("eigenvalue", "0.25"),
+                    ("ipd.rho", "-1e-300"),
+                    ("a", "zero"),
+                ])),
+            ),
+            (
+                9,
+                Ok(cells(&[(
+                    "note",
+                    "not \"evaluated\": N > 5000\\ \u{1}\t\nε",
+                )])),
+            ),
+            (
+                3,
+                Err("segments = 2: N ≥ 3 for the periodic crawler, \"x\"\n".into()),
+            ),
+            (4, Err(String::new())),
+        ];
+        for (i, o) in &cases {
+            let v = match o {
+                Ok(c) => json!({"i": i, "ok": c.to_map()}),
+                Err(e) => json!({"i": i, "error": e}),
+            };
+            assert_eq!(record(*i, o), v.to_string() + "\n");
+        }
+    }
 }

@@ -1,14 +1,9 @@
 //! The commands a sweep runs and what it knows of each: the numeric options that may be grid
-//! axes (and which are integers), the outputs it can write and the heatmap it draws by default,
-//! its checks without computing, and the evaluation of one point — the command's computation,
-//! its summary flattened into text cells (`ipd.rho` for nested keys).
+//! axes (and which are integers), the outputs it can write (the CSV's columns, nested keys
+//! flattened as `ipd.rho`) and the heatmap it draws by default, and the parse of a point's
+//! options with the key at fault.
 
 use crate::args::{FangArgs, GaitArgs, LoadCurveArgs, OptimizeArgs, SimulateArgs, WaveArgs};
-use crate::output::fmt_num;
-use crate::scenario::Source;
-use anyhow::Result;
-use serde_json::Value;
-use std::collections::BTreeMap;
 
 /// The computations a sweep can run, with their numeric options (kebab-case, as in the CLI)
 /// and which of those are integers.
@@ -274,58 +269,37 @@ impl Command {
         }
         v
     }
-    /// The command's checks that need no computation (options that do not apply, caps on
-    /// the work) and its memory estimate at one point, without computing.
-    pub(super) fn needs(self, t: &toml::Table, src: &Source) -> Result<crate::limits::Need> {
-        let value = toml::Value::Table(t.clone());
-        let src = Some(src);
+    /// The text and boolean outputs the command's summary can hold (echoed choices, notes,
+    /// directions): CSV columns too, so `[sweep] outputs` may name them.
+    pub(super) fn text_outputs(self) -> &'static [&'static str] {
         match self {
-            Self::Gait => crate::gait::needs(&value.try_into()?, src, false),
-            Self::Simulate => crate::simulate::needs(&value.try_into()?, src, false),
-            Self::Wave => crate::wave::needs(&value.try_into()?, src),
-            Self::Fang => crate::fang::needs(&value.try_into()?, src),
-            Self::Optimize => crate::optimize::needs(&value.try_into()?, src),
-            Self::LoadCurve => crate::load_curve::needs(&value.try_into()?, src),
+            Self::Gait => &[
+                "a",
+                "b",
+                "direction",
+                "solver",
+                "periodic",
+                "warning",
+                "nonlinear_note",
+            ],
+            Self::Simulate => &["gait_csv", "interpolation", "wave_direction", "direction"],
+            Self::Wave => &["shape", "direction"],
+            Self::Fang => &["fang_direction", "eigen_direction", "motion"],
+            Self::Optimize => &["warning"],
+            Self::LoadCurve => &[
+                "gait_csv",
+                "interpolation",
+                "coefficients_json",
+                "eigen_gait",
+            ],
         }
     }
-    /// Runs the computation at one point: its scalar outputs as text.
-    pub(super) fn evaluate(
-        self,
-        t: &toml::Table,
-        src: &Source,
-    ) -> Result<BTreeMap<String, String>> {
-        let value = toml::Value::Table(t.clone());
-        let summary = match self {
-            Self::Gait => {
-                let a: GaitArgs = value.try_into()?;
-                crate::gait::compute(&a, Some(src), false)?.summary
-            }
-            Self::Simulate => {
-                let a: SimulateArgs = value.try_into()?;
-                crate::simulate::compute(&a, Some(src), false)?.summary
-            }
-            Self::Wave => {
-                let a: WaveArgs = value.try_into()?;
-                crate::wave::compute(&a, Some(src), false)?.summary
-            }
-            Self::Fang => {
-                let a: FangArgs = value.try_into()?;
-                crate::fang::compute(&a, Some(src), false)?.summary
-            }
-            Self::Optimize => {
-                let a: OptimizeArgs = value.try_into()?;
-                crate::optimize::compute(&a, Some(src), false)?.summary
-            }
-            Self::LoadCurve => {
-                let a: LoadCurveArgs = value.try_into()?;
-                crate::load_curve::compute(&a, Some(src), false)?.summary
-            }
-        };
-        let summary = Value::Object(summary);
-        crate::output::check_finite(&summary, "summary")?;
-        let mut cells = BTreeMap::new();
-        flatten("", &summary, &mut cells);
-        Ok(cells)
+    /// Every output column the command can write with the fixed options `fixed`: its numeric
+    /// outputs, then its text outputs; `command` and the options echoed are among them.
+    pub(super) fn scalars(self, fixed: &toml::Table) -> Vec<&'static str> {
+        let mut v = self.outputs(fixed);
+        v.extend(self.text_outputs());
+        v
     }
     /// Checks that the options at a point parse (types, unknown keys) without computing; on
     /// failure, the message and the key at fault (found by re-parsing the point as TOML text,
@@ -356,42 +330,9 @@ impl Command {
     }
 }
 
-/// Scalars of a summary as CSV cells (`ipd.rho` for nested objects; arrays are left out: they
-/// are per-segment data, which `peristalsis gait --out` writes for one point).
-fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, String>) {
-    match v {
-        Value::Object(map) => {
-            for (k, x) in map {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, x, out);
-            }
-        }
-        Value::Number(n) => {
-            let text = match (n.as_i64(), n.as_u64()) {
-                (Some(i), _) => i.to_string(),
-                (None, Some(u)) => u.to_string(),
-                _ => fmt_num(n.as_f64().unwrap_or(f64::NAN)),
-            };
-            out.insert(prefix.to_string(), text);
-        }
-        Value::String(s) => {
-            out.insert(prefix.to_string(), s.clone());
-        }
-        Value::Bool(b) => {
-            out.insert(prefix.to_string(), b.to_string());
-        }
-        Value::Array(_) | Value::Null => {}
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::src;
 
     #[test]
     fn every_numeric_option_is_an_option_of_its_command() {
@@ -437,64 +378,6 @@ mod tests {
             t.insert("no-such-option".into(), toml::Value::Float(1.0));
             let (_, key) = cmd.check(&t).unwrap_err();
             assert_eq!(key.as_deref(), Some("no-such-option"));
-        }
-    }
-
-    /// `[sweep] heatmap` is checked against `Command::outputs` before a sweep runs: every
-    /// numeric output of each command must be listed there.
-    #[test]
-    fn every_numeric_output_is_listed() {
-        for (cmd, base) in [
-            (
-                Command::Gait,
-                "segments = 6\nlength = 1.0\np = 3\nw = 1.0\n",
-            ),
-            (
-                Command::Gait,
-                "segments = 8\nlength = 1.0\np = 3\nw = 1.0\nperiodic = true\n",
-            ),
-            (
-                Command::Gait,
-                "segments = 8\nlength = 1.0\np = 3\nw = 1.0\nband = 2\n",
-            ),
-            (
-                Command::Simulate,
-                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nphase-step = 0.5\nperiod = 1.0\nperiods = 1\n",
-            ),
-            (
-                Command::Wave,
-                "shape = \"square\"\namplitude = 0.5\nxi = 0.5\nspeed = 1.0\nlength = 1.0\np = 3\nt-end = 1.0\n",
-            ),
-            (
-                Command::Fang,
-                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\nstarts = 2\n",
-            ),
-            (
-                Command::Optimize,
-                "segments = 4\nlength = 1.0\np = 3\nw = 1.0\ncost = 0.1\nharmonics = 2\nforce = -0.001\n",
-            ),
-            (
-                Command::LoadCurve,
-                "segments = 4\nlength = 1.0\np = 3\namplitude = 0.1\nphase-step = 0.5\nperiod = 1.0\n",
-            ),
-        ] {
-            let t: toml::Table = toml::from_str(base).unwrap();
-            let cells = cmd.evaluate(&t, &src(base)).unwrap();
-            let listed = cmd.outputs(&t);
-            let numeric: Vec<&String> = cells
-                .iter()
-                .filter(|(_, v)| v.parse::<f64>().is_ok())
-                .map(|(k, _)| k)
-                .collect();
-            assert!(numeric.len() >= 10, "{}: {numeric:?}", cmd.name());
-            for k in numeric {
-                assert!(
-                    listed.contains(&k.as_str()),
-                    "{}: `{k}` is not listed",
-                    cmd.name()
-                );
-            }
-            assert!(listed.contains(&cmd.default_heatmap(&t)), "{}", cmd.name());
         }
     }
 }

@@ -4,11 +4,10 @@
 use super::checkpoint::Outcome;
 use super::grid::{Axis, number};
 use super::plan::{Sweep, toml_to_json};
-use std::collections::BTreeMap;
 
 /// The data of a 2D sweep's heatmap: `None` for another grid, or when no point has a number
 /// in the heatmap's column (every point failed).
-pub(super) fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Option<Heatmap> {
+pub(super) fn heatmap_of(sweep: &Sweep, done: &[(usize, Outcome)]) -> Option<Heatmap> {
     if sweep.axes.len() != 2 {
         return None;
     }
@@ -16,12 +15,12 @@ pub(super) fn heatmap_of(sweep: &Sweep, done: &BTreeMap<usize, Outcome>) -> Opti
     let (ny, nx) = (sweep.axes[0].values.len(), sweep.axes[1].values.len());
     let mut cells = vec![None; nx * ny];
     let mut seen = false;
-    for (&i, o) in done {
+    for (i, o) in done {
         if let Ok(c) = o
             && let Some(text) = c.get(column)
         {
             seen = true;
-            cells[i] = text.parse::<f64>().ok().filter(|x| x.is_finite());
+            cells[*i] = text.parse::<f64>().ok().filter(|x| x.is_finite());
         }
     }
     if !seen {

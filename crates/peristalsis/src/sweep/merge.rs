@@ -3,7 +3,7 @@
 //! CSV, or the directory, a single run writes.
 
 use super::assemble::assemble;
-use super::checkpoint::{CHECKPOINT, COPY, MANIFEST, Manifest, read_checkpoint, record};
+use super::checkpoint::{CHECKPOINT, COPY, Done, MANIFEST, Manifest, read_checkpoint, record_into};
 use super::plan::load;
 use super::run::{Finished, finish};
 use crate::output::write_atomic;
@@ -121,6 +121,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
             m0.points
         );
     }
+    let done: Done = done.into_iter().collect();
     // the copy of the sweep file in the first shard gives the axes and the columns
     let sweep = load(&dir0.join(COPY))?;
     if sweep.fingerprint != m0.fingerprint {
@@ -144,7 +145,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
             }
             let mut text = String::new();
             for (i, o) in &done {
-                text.push_str(&record(*i, o));
+                record_into(&mut text, *i, o);
             }
             write_atomic(out, CHECKPOINT, &text)?;
             write_atomic(out, COPY, &sweep.src.text)?;
@@ -154,7 +155,9 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
                 shard: None,
                 complete: false,
             };
-            finish(&sweep, &done, out, None, &manifest).map(|f| Merged::Written(Box::new(f)))
+            let csv = assemble(&sweep, &done)?;
+            finish(&sweep, &done, csv, out, None, &manifest, || Ok(()))
+                .map(|f| Merged::Written(Box::new(f)))
         }
     }
 }

@@ -35,10 +35,11 @@
 //! takes the points with index ≡ K (mod M); `merge` joins the checkpoints of the M shard
 //! directories and writes exactly the CSV of a single run.
 //!
-//! The engine by responsibility: `grid` expands the axes, `plan` reads and checks a sweep
-//! file whole (the typed plan of the points, the fingerprint, the memory), `command` runs the
-//! command at one point and flattens its outputs into cells, `checkpoint` records and reads
-//! the points' results and the manifest, `assemble` writes the CSV from them, `heatmap`
+//! The engine by responsibility: `grid` expands the axes, `command` says what each command
+//! takes and gives (numeric options, outputs, default heatmap), `plan` reads and checks a sweep
+//! file whole (the points' typed options, the outputs wanted, the fingerprint, the memory),
+//! `point` computes one point and flattens its outputs into cells, `checkpoint` records and
+//! reads the points' results and the manifest, `assemble` writes the CSV from them, `heatmap`
 //! makes a 2D grid's heatmap data, `run` drives a run (threads, chunks, resume, progress) and
 //! `merge` takes shards apart and joins them.
 
@@ -49,6 +50,7 @@ mod grid;
 mod heatmap;
 mod merge;
 mod plan;
+mod point;
 mod run;
 
 pub use grid::MAX_POINTS;

@@ -1,15 +1,20 @@
 //! A sweep file read and checked whole before any point runs: the command, the `[grid]` axes
 //! and the `[sweep]` settings, every grid value against the command's options and checks (each
 //! value once), the memory of the heaviest point, and the fingerprint that identifies the sweep
-//! in `manifest.json`. Errors name the file, line and key.
+//! in `manifest.json`. Errors name the file, line and key. The plan holds the typed options of
+//! point 0 and the outputs wanted; a point's options are those with its axis values set.
 
+use super::checkpoint::Outcome;
 use super::command::Command;
 use super::grid::{Axis, MAX_POINTS, axis, number, text_of};
+use super::point::Options;
 use crate::output::fmt_num;
 use crate::scenario::Source;
+use crate::want::Want;
 use anyhow::{Result, anyhow, bail};
 use serde_json::{Value, json};
 use std::path::Path;
+use std::sync::Arc;
 
 /// A parsed sweep file.
 pub(super) struct Sweep {
@@ -23,6 +28,14 @@ pub(super) struct Sweep {
     pub(super) fingerprint: String,
     /// The memory estimate of the heaviest point checked (see `from_source`).
     pub(super) heaviest: crate::limits::Need,
+    /// `[sweep] outputs`: the output columns, in their order; `None`: every output.
+    pub(super) outputs: Option<Vec<String>>,
+    /// What a point computes: the outputs, with the memory checked here once.
+    pub(super) want: Want,
+    /// The names of `outputs`, sorted, shared by the points' cells (empty without `outputs`).
+    pub(super) columns: Vec<Arc<str>>,
+    /// The typed options of point 0 (`None` until they are checked, see `from_source`).
+    pub(super) base: Option<Options>,
 }
 
 impl Sweep {
@@ -41,6 +54,15 @@ impl Sweep {
         c
     }
 
+    /// The value indices of point `i` on each axis, into `at` (one slot per axis).
+    pub(super) fn indices(&self, mut i: usize, at: &mut [usize]) {
+        for (slot, axis) in at.iter_mut().zip(&self.axes).rev() {
+            let n = axis.values.len();
+            *slot = i % n;
+            i /= n;
+        }
+    }
+
     /// The index of the point with axis `j` at value `m` and every other axis at `at[..]`.
     fn index_of(&self, at: &[usize]) -> usize {
         self.axes
@@ -55,6 +77,34 @@ impl Sweep {
             t.insert(axis.name.clone(), v.clone());
         }
         t
+    }
+
+    /// Sets the axis values of point `i` on `options` (the options of another point).
+    pub(super) fn set_point(&self, options: &mut Options, mut i: usize) -> Result<(), String> {
+        for axis in self.axes.iter().rev() {
+            let n = axis.values.len();
+            options
+                .set(&axis.name, &axis.values[i % n])
+                .map_err(|e| format!("grid axis `{}`: {e}", axis.name))?;
+            i /= n;
+        }
+        Ok(())
+    }
+
+    /// The typed options of point 0, once checked.
+    pub(super) fn base(&self) -> &Options {
+        self.base
+            .as_ref()
+            .expect("the points are checked when a sweep is read")
+    }
+
+    /// Computes point `i` with `options` (any point's, from [`Sweep::base`]): its outputs as
+    /// text, or the message that stopped it.
+    pub(super) fn outcome(&self, options: &mut Options, i: usize) -> Outcome {
+        self.set_point(options, i)?;
+        options
+            .cells(&self.src, &self.want, &self.columns)
+            .map_err(|e| format!("{e:#}"))
     }
 
     pub(super) fn describe_point(&self, i: usize) -> String {
@@ -135,7 +185,7 @@ pub(super) fn from_source(src: Source) -> Result<Sweep> {
 
 /// `from_source` with at most `max_points` grid points.
 fn from_source_with(src: Source, max_points: usize) -> Result<Sweep> {
-    let sweep = build(src, max_points)?;
+    let mut sweep = build(src, max_points)?;
     // every point must at least parse as the command's options: fail before any file is written
     if let Some((i, (message, key))) = first_bad_point(&sweep) {
         let at = match &key {
@@ -150,6 +200,10 @@ fn from_source_with(src: Source, max_points: usize) -> Result<Sweep> {
             sweep.describe_point(i)
         );
     }
+    sweep.base = Some(
+        Options::parse(sweep.command, &sweep.table_at(0))
+            .map_err(|e| anyhow!("{}: {e}", sweep.src.path.display()))?,
+    );
     let heaviest = heaviest_point(&sweep)?;
     Ok(Sweep { heaviest, ..sweep })
 }
@@ -187,22 +241,16 @@ fn heaviest_point(sweep: &Sweep) -> Result<crate::limits::Need> {
     points.push(sweep.index_of(&corner));
     points.dedup();
     let mut heaviest = crate::limits::Need::new();
+    let mut options = sweep.base().clone();
     for i in points {
-        let t = sweep.table_at(i);
-        if let Err((message, key)) = sweep.command.check(&t) {
-            let at = match &key {
-                Some(k) if sweep.axes.iter().any(|a| &a.name == k) => {
-                    format!("{}: grid axis `{k}`", key_in(&sweep.src, "grid", k))
-                }
-                Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
-                None => sweep.src.path.display().to_string(),
-            };
+        if let Err(message) = sweep.set_point(&mut options, i) {
             bail!(
-                "{at}: at {} of the grid: {message}",
+                "{}: at {} of the grid: {message}",
+                sweep.src.path.display(),
                 sweep.describe_point(i)
             );
         }
-        match sweep.command.needs(&t, &sweep.src) {
+        match options.needs(&sweep.src) {
             Ok(need) if need.total() > heaviest.total() => heaviest = need,
             Ok(_) => {}
             Err(e) => bail!("at {} of the grid: {e:#}", sweep.describe_point(i)),
@@ -216,7 +264,9 @@ fn heaviest_point(sweep: &Sweep) -> Result<crate::limits::Need> {
 /// coordinates alone: point 0, then each axis's values with the other coordinates at their
 /// first value, decide every point in Σ (axis lengths) checks instead of Π. The first failing
 /// point is then point 0 if it fails, else the first bad value of the innermost axis that has
-/// one (with every other coordinate at 0).
+/// one (with every other coordinate at 0). Point 0 is parsed whole; the other values are set on
+/// its typed options, field by field, and the failing point parsed whole again for the message
+/// and the key.
 #[allow(clippy::type_complexity)]
 fn first_bad_point(sweep: &Sweep) -> Option<(usize, (String, Option<String>))> {
     let fail = |i: usize| {
@@ -226,13 +276,22 @@ fn first_bad_point(sweep: &Sweep) -> Option<(usize, (String, Option<String>))> {
             .err()
             .map(|e| (i, e))
     };
-    fail(0).or_else(|| {
-        let mut stride = 1; // points between consecutive values of an axis (row-major)
-        sweep.axes.iter().rev().find_map(|axis| {
-            let bad = (1..axis.values.len()).find_map(|j| fail(j * stride));
-            stride *= axis.values.len();
-            bad
-        })
+    if let Some(bad) = fail(0) {
+        return Some(bad);
+    }
+    let base = match Options::parse(sweep.command, &sweep.table_at(0)) {
+        Ok(o) => o,
+        Err(e) => return Some((0, (format!("{e:#}"), None))),
+    };
+    let mut stride = 1; // points between consecutive values of an axis (row-major)
+    sweep.axes.iter().rev().find_map(|axis| {
+        let bad = (1..axis.values.len()).find_map(|j| {
+            let e = base.clone().set(&axis.name, &axis.values[j]).err()?;
+            let i = j * stride;
+            Some(fail(i).unwrap_or((i, (e, Some(axis.name.clone())))))
+        });
+        stride *= axis.values.len();
+        bad
     })
 }
 
@@ -280,8 +339,14 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
     let mut heatmap = None;
     let mut title = None;
     let mut checkpoint_every = 256usize;
+    let mut outputs = None;
     for (k, v) in &settings {
         match (k.as_str(), v) {
+            ("outputs", toml::Value::Array(items)) => outputs = Some(items),
+            ("outputs", other) => bail!(
+                "{}: [sweep] outputs = {other} is not allowed: a list of output columns, e.g. outputs = [\"wavenumber\"]",
+                key_in(&src, "sweep", k)
+            ),
             ("heatmap", toml::Value::String(s)) => heatmap = Some(s.clone()),
             ("title", toml::Value::String(s)) => title = Some(s.clone()),
             ("checkpoint-every", toml::Value::Integer(i)) if *i >= 1 => {
@@ -292,7 +357,7 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
                 key_in(&src, "sweep", k)
             ),
             _ => bail!(
-                "{}: unknown key `{k}` in [sweep]; allowed: heatmap, title, checkpoint-every",
+                "{}: unknown key `{k}` in [sweep]; allowed: heatmap, title, checkpoint-every, outputs",
                 key_in(&src, "sweep", k)
             ),
         }
@@ -361,6 +426,10 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
         ),
     }
     let columns = command.outputs(&table);
+    let outputs = match outputs {
+        Some(items) => Some(check_outputs(&src, command, &table, &axes, items)?),
+        None => None,
+    };
     if let Some(h) = &heatmap {
         if axes.len() != 2 {
             bail!(
@@ -377,9 +446,29 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
                 columns.join(", ")
             );
         }
+        if let Some(o) = &outputs
+            && !o.contains(h)
+        {
+            bail!(
+                "{}: [sweep] heatmap = \"{h}\" is not among [sweep] outputs ({}); add it there",
+                key_in(&src, "sweep", "heatmap"),
+                o.join(", ")
+            );
+        }
     }
-    let heatmap = heatmap.unwrap_or_else(|| command.default_heatmap(&table).to_string());
-    let canonical = json!({
+    // without a heatmap named: the command's default, or else the first numeric output listed
+    let heatmap = heatmap.unwrap_or_else(|| {
+        let default = command.default_heatmap(&table);
+        match &outputs {
+            Some(o) if !o.iter().any(|x| x == default) => o
+                .iter()
+                .find(|x| columns.contains(&x.as_str()))
+                .cloned()
+                .unwrap_or_else(|| default.to_string()),
+            _ => default.to_string(),
+        }
+    });
+    let mut canonical = json!({
         "version": env!("CARGO_PKG_VERSION"),
         "command": command.name(),
         "fixed": toml_to_json(&toml::Value::Table(table.clone())),
@@ -388,6 +477,22 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
             "values": a.values.iter().map(text_of).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     });
+    // a selection of outputs is another sweep (its checkpoint holds other cells); without one
+    // the fingerprint is what it always was
+    if let Some(o) = &outputs {
+        canonical["outputs"] = json!(o);
+    }
+    let mut want = match &outputs {
+        Some(o) => Want::only(o.clone()),
+        None => Want::all(),
+    };
+    want.memory_checked = true;
+    let mut columns: Vec<Arc<str>> = outputs
+        .iter()
+        .flatten()
+        .map(|o| Arc::from(o.as_str()))
+        .collect();
+    columns.sort_unstable();
     let fingerprint = fnv1a(canonical.to_string().as_bytes());
     let sweep = Sweep {
         src,
@@ -399,8 +504,78 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
         checkpoint_every,
         fingerprint,
         heaviest: crate::limits::Need::new(),
+        columns,
+        outputs,
+        want,
+        base: None,
     };
     Ok(sweep)
+}
+
+/// The names of `[sweep] outputs`, each a scalar output of the command that is neither a grid
+/// axis nor a fixed option (their columns are the axes' and `sweep.toml`'s), once each.
+fn check_outputs(
+    src: &Source,
+    command: Command,
+    fixed: &toml::Table,
+    axes: &[Axis],
+    items: &[toml::Value],
+) -> Result<Vec<String>> {
+    let at = || key_in(src, "sweep", "outputs");
+    let is_axis = |s: &str| {
+        axes.iter()
+            .any(|a| a.name == s || a.name.replace('-', "_") == s)
+    };
+    let is_fixed = |s: &str| fixed.keys().any(|k| k == s || k.replace('-', "_") == s);
+    let allowed: Vec<&str> = command
+        .scalars(fixed)
+        .into_iter()
+        .filter(|s| *s != "command" && !is_axis(s) && !is_fixed(s))
+        .collect();
+    if items.is_empty() {
+        bail!(
+            "{}: [sweep] outputs = [] selects no column; name some of: {} (or drop outputs for all)",
+            at(),
+            allowed.join(", ")
+        );
+    }
+    let mut names: Vec<String> = Vec::with_capacity(items.len());
+    for (n, item) in items.iter().enumerate() {
+        let name = match item {
+            toml::Value::String(s) => s.as_str(),
+            other => bail!(
+                "{}: [sweep] outputs: entry {} is {other}, not a column name; allowed: {}",
+                at(),
+                n + 1,
+                allowed.join(", ")
+            ),
+        };
+        if is_axis(name) {
+            bail!(
+                "{}: [sweep] outputs: `{name}` is a grid axis, whose column is always written first; drop it from outputs",
+                at()
+            );
+        }
+        if is_fixed(name) {
+            bail!(
+                "{}: [sweep] outputs: `{name}` is a fixed option (kept in sweep.toml), not a column; drop it from outputs",
+                at()
+            );
+        }
+        if !allowed.contains(&name) {
+            bail!(
+                "{}: [sweep] outputs: `{name}` is not an output of `{}` with these options; allowed: {}",
+                at(),
+                command.name(),
+                allowed.join(", ")
+            );
+        }
+        if names.iter().any(|x| x == name) {
+            bail!("{}: [sweep] outputs: `{name}` is listed twice", at());
+        }
+        names.push(name.to_string());
+    }
+    Ok(names)
 }
 
 /// `FILE:LINE:COL` of the `[grid]` header.
@@ -419,7 +594,10 @@ fn grid_at(src: &Source) -> String {
 /// and every point's outputs, held as text until the CSV is written.
 pub(super) fn check_memory(sweep: &Sweep, threads: usize, todo: usize) -> Result<()> {
     let at_once = threads.min(todo).max(1);
-    let cells = sweep.command.outputs(&sweep.fixed).len() + sweep.axes.len();
+    let cells = match &sweep.outputs {
+        Some(o) => o.len(),
+        None => sweep.command.outputs(&sweep.fixed).len(),
+    } + sweep.axes.len();
     let points = sweep.points();
     sweep
         .heaviest
@@ -556,5 +734,96 @@ mod tests {
             "{e}"
         );
         assert!(from_source_with(src(text), 1100).is_ok());
+    }
+
+    /// `[sweep] outputs` is checked whole before anything runs: each name against the
+    /// command's outputs with these options, with the file, line, the name given and the names
+    /// allowed; the heatmap against the names; and the selection is part of the fingerprint.
+    #[test]
+    fn outputs_are_checked_with_file_line_given_and_allowed() {
+        let head = "command = \"gait\"\nperiodic = true\nlength = 1.0\np = 100\n[grid]\nsegments = [4, 5]\nw = [0.0, 1.0]\n[sweep]\n";
+        let cases: &[(&str, &[&str])] = &[
+            (
+                "outputs = [\"wavenumbr\"]",
+                &[
+                    "t.toml:9:1",
+                    "`wavenumbr` is not an output of `gait`",
+                    "allowed: ",
+                    "wavenumber, wavenumber_formula",
+                    "eigenvalue",
+                ],
+            ),
+            ("outputs = [\"w\"]", &["t.toml:9:1", "`w` is a grid axis"]),
+            (
+                "outputs = [\"length\"]",
+                &["t.toml:9:1", "`length` is a fixed option"],
+            ),
+            ("outputs = [\"command\"]", &["`command` is not an output"]),
+            (
+                "outputs = [\"wavenumber\", \"wavenumber\"]",
+                &["t.toml:9:1", "`wavenumber` is listed twice"],
+            ),
+            (
+                "outputs = []",
+                &["t.toml:9:1", "selects no column", "wavenumber"],
+            ),
+            (
+                "outputs = [3]",
+                &["t.toml:9:1", "entry 1 is 3", "allowed: "],
+            ),
+            (
+                "outputs = \"wavenumber\"",
+                &["t.toml:9:1", "a list of output columns"],
+            ),
+            // the periodic crawler has no nonlinear check to write
+            (
+                "outputs = [\"nonlinear_displacement_per_period\"]",
+                &["`nonlinear_displacement_per_period` is not an output"],
+            ),
+            (
+                "outputs = [\"eigenvalue\"]\nheatmap = \"wavenumber\"",
+                &[
+                    "t.toml:10:1",
+                    "heatmap = \"wavenumber\" is not among [sweep] outputs",
+                ],
+            ),
+        ];
+        for (line, needles) in cases {
+            let e = match from_source(src(&format!("{head}{line}\n"))) {
+                Err(e) => format!("{e:#}"),
+                Ok(_) => panic!("{line}: accepted"),
+            };
+            for n in *needles {
+                assert!(e.contains(n), "{line}: lacks `{n}`: {e}");
+            }
+        }
+        // names of either spelling of an axis are refused, nested names and text outputs taken
+        let s = from_source(src(&format!(
+            "{head}outputs = [\"solver\", \"ipd.rho\", \"eigenvalue\"]\n"
+        )))
+        .unwrap();
+        assert_eq!(
+            s.outputs.as_deref(),
+            Some(&["solver".to_string(), "ipd.rho".into(), "eigenvalue".into()][..])
+        );
+        // without a heatmap named: the command's default if listed, else the first numeric
+        assert_eq!(s.heatmap, "ipd.rho");
+        let s = from_source(src(&format!(
+            "{head}outputs = [\"eigenvalue\", \"wavenumber\"]\n"
+        )))
+        .unwrap();
+        assert_eq!(s.heatmap, "wavenumber");
+        // the fingerprint: another sweep with a selection, the same without one
+        let plain = from_source(src(head)).unwrap();
+        let again = from_source(src(&head.replace("[sweep]\n", ""))).unwrap();
+        assert_eq!(plain.fingerprint, again.fingerprint);
+        assert_ne!(s.fingerprint, plain.fingerprint);
+        let e = match from_source(src(
+            "command = \"simulate\"\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\nperiods = 1\n[grid]\nphase-step = [0.5, 1.0]\nsegments = [3]\n[sweep]\noutputs = [\"phase_step\"]\n",
+        )) {
+            Err(e) => format!("{e:#}"),
+            Ok(_) => panic!("an axis accepted as an output"),
+        };
+        assert!(e.contains("`phase_step` is a grid axis"), "{e}");
     }
 }

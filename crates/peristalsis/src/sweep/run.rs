@@ -5,19 +5,22 @@
 
 use super::assemble::assemble;
 use super::checkpoint::{
-    CHECKPOINT, COPY, CSV, MANIFEST, Manifest, Outcome, read_checkpoint, record,
+    CHECKPOINT, COPY, CSV, Done, MANIFEST, Manifest, Outcome, read_checkpoint, record_into,
 };
 use super::grid::text_of;
 use super::heatmap::{Heatmap, heatmap_of};
 use super::merge::Shard;
 use super::plan::{Sweep, check_memory, from_source, load};
-use crate::output::write_atomic;
+use crate::output::{write_atomic, write_temp};
 use crate::scenario::Source;
 use anyhow::{Context, Result, anyhow, bail};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// Points a worker computes in a row (a share of a chunk).
+const BLOCK: usize = 64;
 
 /// A sweep run in memory (no checkpoint, no files), for `reproduce`.
 pub struct Evaluated {
@@ -33,21 +36,19 @@ pub struct Evaluated {
 /// embedded sweeps of `reproduce` must succeed everywhere.
 pub fn evaluate(src: Source) -> Result<Evaluated> {
     let sweep = from_source(src)?;
-    let results: Vec<(usize, Outcome)> = (0..sweep.points())
+    check_memory(&sweep, rayon::current_num_threads(), sweep.points())?;
+    let results: Done = (0..sweep.points())
         .into_par_iter()
-        .map(|i| {
-            let o = sweep
-                .command
-                .evaluate(&sweep.table_at(i), &sweep.src)
-                .map_err(|e| format!("{e:#}"));
-            (i, o)
-        })
+        .map_init(
+            || sweep.base().clone(),
+            |options, i| (i, sweep.outcome(options, i)),
+        )
         .collect();
     let mut rows = Vec::with_capacity(results.len());
     for (i, o) in &results {
         match o {
             Ok(cells) => {
-                let mut row = cells.clone();
+                let mut row = cells.to_map();
                 for (axis, v) in sweep.axes.iter().zip(sweep.coordinates(*i)) {
                     row.insert(axis.name.clone(), text_of(v));
                 }
@@ -60,11 +61,10 @@ pub fn evaluate(src: Source) -> Result<Evaluated> {
             ),
         }
     }
-    let done: BTreeMap<usize, Outcome> = results.into_iter().collect();
     Ok(Evaluated {
-        csv: assemble(&sweep, &done)?,
+        csv: assemble(&sweep, &results)?,
         rows,
-        heatmap: heatmap_of(&sweep, &done),
+        heatmap: heatmap_of(&sweep, &results),
     })
 }
 
@@ -206,15 +206,13 @@ pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finis
                     dir.display()
                 );
             }
-            write_atomic(&dir, COPY, &sweep.src.text)?;
-            write_atomic(&dir, MANIFEST, &manifest.to_json(&sweep))?;
         }
     }
     let mine = |i: &usize| o.shard.is_none_or(|s| i % s.m == s.k);
-    let mut done = read_checkpoint(&dir, points)?;
-    done.retain(|i, _| mine(i));
+    let mut resumed = read_checkpoint(&dir, points)?;
+    resumed.retain(|i, _| mine(i));
     let todo: Vec<usize> = (0..points)
-        .filter(|i| mine(i) && !done.contains_key(i))
+        .filter(|i| mine(i) && !resumed.contains_key(i))
         .collect();
 
     let pool = rayon::ThreadPoolBuilder::new()
@@ -224,65 +222,144 @@ pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finis
     if !todo.is_empty() {
         progress.start(todo.len());
     }
-    let mut log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(dir.join(CHECKPOINT))
-        .with_context(|| format!("cannot write {}", dir.join(CHECKPOINT).display()))?;
-    let mut last_sync = std::time::Instant::now();
-    for chunk in todo.chunks(sweep.checkpoint_every.max(1)) {
-        let results: Vec<(usize, Outcome)> = pool.install(|| {
-            chunk
-                .par_iter()
-                .map(|&i| {
-                    let o = sweep
-                        .command
-                        .evaluate(&sweep.table_at(i), &sweep.src)
-                        .map_err(|e| format!("{e:#}"));
-                    progress.point_done();
-                    (i, o)
-                })
-                .collect()
+    let checkpoint = dir.join(CHECKPOINT);
+    let open_log = || {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&checkpoint)
+            .with_context(|| format!("cannot write {}", checkpoint.display()))
+    };
+    let joined = |h: std::thread::ScopedJoinHandle<'_, Result<()>>, what: &str| {
+        h.join()
+            .unwrap_or_else(|_| Err(anyhow!("the thread writing {what} panicked")))
+    };
+    std::thread::scope(|scope| {
+        // a new run writes the copy of the file and the manifest (each synced to disk) while
+        // the first points are computed; the checkpoint is created, and its lines appended,
+        // only once both are written, so that a checkpoint never lacks its manifest
+        let mut header = existing.is_none().then(|| {
+            [
+                scope.spawn(|| write_atomic(&dir, COPY, &sweep.src.text)),
+                scope.spawn(|| write_atomic(&dir, MANIFEST, &manifest.to_json(&sweep))),
+            ]
         });
-        let mut text = String::new();
-        for (i, o) in &results {
-            text.push_str(&record(*i, o));
+        let mut log = None;
+        let mut last_sync = std::time::Instant::now();
+        let mut done: Done = Vec::with_capacity(resumed.len() + todo.len());
+        let mut pending = String::new();
+        for chunk in todo.chunks(sweep.checkpoint_every.max(1)) {
+            // blocks of points on the pool, each computed in order with one copy of the typed
+            // options (a point's axes set on it) and its checkpoint lines written as it goes;
+            // the blocks come back in order
+            let blocks: Vec<(Done, String)> = pool.install(|| {
+                chunk
+                    .par_chunks(BLOCK)
+                    .map_init(
+                        || sweep.base().clone(),
+                        |options, block| {
+                            let mut results = Vec::with_capacity(block.len());
+                            let mut lines = String::with_capacity(48 * block.len());
+                            for &i in block {
+                                let o = sweep.outcome(options, i);
+                                record_into(&mut lines, i, &o);
+                                progress.point_done();
+                                results.push((i, o));
+                            }
+                            (results, lines)
+                        },
+                    )
+                    .collect()
+            });
+            for (results, lines) in blocks {
+                pending.push_str(&lines);
+                done.extend(results);
+            }
+            if header
+                .as_ref()
+                .is_some_and(|h| h.iter().all(|t| t.is_finished()))
+            {
+                for h in header.take().expect("the threads") {
+                    joined(h, MANIFEST)?;
+                }
+            }
+            if header.is_none() {
+                let f = match &mut log {
+                    Some(f) => f,
+                    None => log.insert(open_log()?),
+                };
+                f.write_all(pending.as_bytes())
+                    .with_context(|| format!("cannot write {}", checkpoint.display()))?;
+                pending.clear();
+                if last_sync.elapsed().as_secs_f64() > 2.0 {
+                    f.sync_data()?;
+                    last_sync = std::time::Instant::now();
+                }
+            }
         }
-        log.write_all(text.as_bytes())
-            .with_context(|| format!("cannot write {}", dir.join(CHECKPOINT).display()))?;
-        if last_sync.elapsed().as_secs_f64() > 2.0 {
-            log.sync_data()?;
-            last_sync = std::time::Instant::now();
+        for h in header.take().into_iter().flatten() {
+            joined(h, MANIFEST)?;
         }
-        done.extend(results);
-    }
-    log.sync_data()?;
-    progress.finish();
-    finish(&sweep, &done, &dir, o.shard, &manifest)
+        let mut log = match log {
+            Some(f) => f,
+            None => open_log()?,
+        };
+        log.write_all(pending.as_bytes())
+            .with_context(|| format!("cannot write {}", checkpoint.display()))?;
+        progress.finish();
+        if !resumed.is_empty() {
+            done.extend(resumed);
+            done.sort_unstable_by_key(|(i, _)| *i);
+        }
+        // the checkpoint's last lines reach the disk while the CSV is made and written; the
+        // manifest says "complete" only after both
+        let synced = scope.spawn(move || log.sync_data().map_err(anyhow::Error::from));
+        let csv = pool.install(|| assemble(&sweep, &done))?;
+        finish(&sweep, &done, csv, &dir, o.shard, &manifest, || {
+            joined(synced, CHECKPOINT)
+        })
+    })
 }
 
-/// Writes the CSV, marks the manifest complete and says what was written.
+/// Writes `csv` (the CSV of `done`), marks the manifest complete (once `synced`, what must be
+/// on disk before, returns) and says what was written. The complete manifest is written and
+/// synced while the CSV is, and renamed into place after it.
 pub(super) fn finish(
     sweep: &Sweep,
-    done: &BTreeMap<usize, Outcome>,
+    done: &[(usize, Outcome)],
+    csv: String,
     dir: &Path,
     shard: Option<Shard>,
     manifest: &Manifest,
+    synced: impl FnOnce() -> Result<()>,
 ) -> Result<Finished> {
-    let csv = assemble(sweep, done)?;
-    write_atomic(dir, CSV, &csv)?;
-    let heatmap = if shard.is_none() {
-        heatmap_of(sweep, done)
-    } else {
-        None
-    };
-    let heatmap_missing = (shard.is_none() && sweep.axes.len() == 2 && heatmap.is_none())
-        .then(|| sweep.heatmap.clone());
     let complete = Manifest {
         complete: true,
         ..manifest.clone()
-    };
-    write_atomic(dir, MANIFEST, &complete.to_json(sweep))?;
+    }
+    .to_json(sweep);
+    let (manifest_done, heatmap) = std::thread::scope(|scope| {
+        let m = scope.spawn(|| write_temp(dir, MANIFEST, &complete));
+        let heatmap = scope.spawn(|| {
+            if shard.is_none() {
+                heatmap_of(sweep, done)
+            } else {
+                None
+            }
+        });
+        write_atomic(dir, CSV, &csv)?;
+        synced()?;
+        let m = m
+            .join()
+            .unwrap_or_else(|_| Err(anyhow!("the thread writing {MANIFEST} panicked")))?;
+        let heatmap = heatmap
+            .join()
+            .map_err(|_| anyhow!("the thread making the heatmap panicked"))?;
+        Ok::<_, anyhow::Error>((m, heatmap))
+    })?;
+    let heatmap_missing = (shard.is_none() && sweep.axes.len() == 2 && heatmap.is_none())
+        .then(|| sweep.heatmap.clone());
+    manifest_done.commit()?;
     let failed = done
         .iter()
         .filter_map(|(i, o)| {
@@ -326,3 +403,128 @@ impl std::fmt::Display for PointsFailed {
 }
 
 impl std::error::Error for PointsFailed {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::src;
+
+    /// The columns of `csv` by header name.
+    fn columns(csv: &str) -> BTreeMap<String, Vec<String>> {
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let mut out: BTreeMap<String, Vec<String>> = BTreeMap::new();
+        for line in lines {
+            for (h, cell) in header.iter().zip(line.split(',')) {
+                out.entry(h.to_string()).or_default().push(cell.to_string());
+            }
+        }
+        out
+    }
+
+    /// A sweep with `[sweep] outputs` writes the axes and those columns, in their order, each
+    /// equal to the same column of the sweep without it, bit for bit.
+    fn same_columns(text: &str, outputs: &[&str]) {
+        let full = evaluate(src(text)).unwrap();
+        let list: Vec<String> = outputs.iter().map(|o| format!("\"{o}\"")).collect();
+        let selected = format!("{text}\n[sweep]\noutputs = [{}]\n", list.join(", "));
+        let some = evaluate(src(&selected)).unwrap();
+        let header = some.csv.lines().next().unwrap().to_string();
+        let (f, s) = (columns(&full.csv), columns(&some.csv));
+        assert_eq!(header.split(',').count(), 2 + outputs.len(), "{header}");
+        assert!(header.ends_with(&outputs.join(",")), "{header}");
+        for name in header.split(',') {
+            assert_eq!(s[name], f[name], "column {name}");
+        }
+        assert_eq!(s["segments"].len(), full.rows.len());
+    }
+
+    #[test]
+    fn selected_columns_equal_the_full_sweeps() {
+        // finite gaits: the eigenpair and the IPD fit without the nonlinear check, and the
+        // nonlinear check alone
+        let finite = "command = \"gait\"\nlength = 1.0\np = 5\n[grid]\nsegments = { range = [3, 12] }\nw = [0.0, 0.1, 10.0]\n";
+        same_columns(finite, &["eigenvalue", "ipd.rho", "residual"]);
+        same_columns(finite, &["nonlinear_displacement_per_period", "harmonic"]);
+        // a band alone
+        same_columns(
+            &finite
+                .replace("p = 5", "p = 5\nband = 2")
+                .replace("[3, 12]", "[4, 12]"),
+            &["band.gap_after"],
+        );
+        // a simulate sweep (computed whole, written in part)
+        let simulate = "command = \"simulate\"\nlength = 1.0\np = 3\namplitude = 0.1\nperiod = 1.0\nperiods = 2\n[grid]\nsegments = [3, 5]\nphase-step = [0.5, 1.0]\n";
+        same_columns(
+            simulate,
+            &["quadrature_displacement_per_period", "direction"],
+        );
+    }
+
+    /// The Figure 10 sweep as shipped (`outputs = ["wavenumber"]`, the closed form) writes the
+    /// wavenumbers of the sweep of every output (the FFT path), at all 49 600 points.
+    #[test]
+    fn the_figure_10_wavenumbers_are_the_full_sweeps() {
+        let shipped = include_str!("../../../../configs/fig10_wavenumber_map.toml");
+        assert!(shipped.contains("outputs = [\"wavenumber\"]"));
+        let all = shipped.replace("outputs = [\"wavenumber\"]", "");
+        let (fast, full) = (
+            evaluate(src(shipped)).unwrap(),
+            evaluate(src(&all)).unwrap(),
+        );
+        let (f, s) = (columns(&full.csv), columns(&fast.csv));
+        assert_eq!(s.len(), 3);
+        for name in ["segments", "w", "wavenumber"] {
+            assert_eq!(s[name], f[name], "column {name}");
+        }
+        assert_eq!(s["wavenumber"].len(), 248 * 200);
+        assert_eq!(fast.heatmap.unwrap().values, full.heatmap.unwrap().values);
+    }
+
+    /// Near a tie of two modes the closed form cannot decide beyond the FFT path's rounding:
+    /// the wavenumber then comes from the gait itself. Found here by bisecting w for the tie of
+    /// the closed forms of two neighbouring modes at N = 20 (μ_2 = μ_3).
+    #[test]
+    fn near_ties_take_the_full_computation() {
+        use peristalsis_optim::periodic::mode_closed_forms;
+        let (n, p) = (20, 100.0);
+        let gap = |w: f64| {
+            let m = |k| {
+                let (v, g) = mode_closed_forms(n, 1.0, p, w, false, k);
+                (v / g).abs()
+            };
+            m(2) - m(3)
+        };
+        // μ_3 > μ_2 at small w, μ_2 > μ_3 at large w
+        let (mut lo, mut hi) = (1e-3, 10.0);
+        assert!(gap(lo) < 0.0 && gap(hi) > 0.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if gap(mid) < 0.0 { lo = mid } else { hi = mid }
+        }
+        let mut ws = vec![lo, lo * (1.0 - 1e-9), hi * (1.0 + 1e-9)];
+        if hi != lo {
+            ws.push(hi);
+        }
+        let ws: Vec<String> = ws.iter().map(|w| format!("{w:?}")).collect();
+        let text = format!(
+            "command = \"gait\"\nperiodic = true\nlength = 1.0\np = 100\n[grid]\nsegments = [{n}, {}]\nw = [{}]\n",
+            n + 1,
+            ws.join(", ")
+        );
+        same_columns(&text, &["wavenumber"]);
+        same_columns(&text, &["wavenumber", "wavenumber_formula"]);
+        // and the fast path falls back there
+        let t: toml::Table = toml::from_str(&format!(
+            "segments = {n}\nlength = 1.0\np = 100\nperiodic = true\nw = {lo:?}\n"
+        ))
+        .unwrap();
+        let o =
+            super::super::point::Options::parse(super::super::command::Command::Gait, &t).unwrap();
+        use crate::gait::counters::PERIODIC_GAITS;
+        let before = PERIODIC_GAITS.with(|c| c.get());
+        let want = crate::want::Want::only(vec!["wavenumber".into()]);
+        o.cells(&src(""), &want, &["wavenumber".into()]).unwrap();
+        assert_eq!(PERIODIC_GAITS.with(|c| c.get()), before + 1);
+    }
+}
