@@ -15,6 +15,7 @@
 //! w = [0.0, { logspace = [1e-3, 100.0, 199] }] # literal values and generators, concatenated
 //!
 //! [sweep]
+//! outputs = ["wavenumber"]                     # the columns written [default: every output]
 //! heatmap = "wavenumber"                       # the column drawn for a 2D grid
 //! title = "Figure 10"                          # the heatmap's title
 //! checkpoint-every = 256                       # points per checkpoint
@@ -25,6 +26,12 @@
 //! points]`, `logspace = [from, to, points]` (`0 < from < to`, geometric, the endpoints exact),
 //! `list = [..]`. The grid is the Cartesian product of the axes in the order they are written,
 //! the first axis outermost (rows of the CSV in that order).
+//!
+//! **Outputs.** `outputs` names the CSV columns after the axes, in that order; each must be a
+//! scalar output of the command with the sweep's options (flattened: `ipd.rho`), neither an
+//! axis nor a fixed option. What nobody asked for is not computed where the command can leave
+//! it out (`gait`: the nonlinear check, the band, the gait itself for a periodic wavenumber);
+//! every column written has the bits of the sweep without `outputs`.
 //!
 //! **Determinism.** Each point is computed independently (dense linear algebra single-threaded)
 //! and its outputs are stored as text in `checkpoint.jsonl`; the CSV is always assembled from
