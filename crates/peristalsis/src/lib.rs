@@ -36,4 +36,5 @@ pub mod results;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;
+pub mod want;
 pub mod wave;
