@@ -79,7 +79,7 @@ pub(super) fn assemble(sweep: &Sweep, done: &[(usize, Outcome)]) -> Result<Strin
                         row.push(e);
                     }
                 }
-                push_row(&mut out, &row, &writer)?;
+                push_row(&mut out, &row, writer)?;
             }
             Ok(out)
         })
