@@ -38,7 +38,7 @@ fn check_error(e: &anyhow::Error) {
 
 /// Size caps of the `scenario` target, so that one execution takes milliseconds: a scenario
 /// above a cap is skipped (not clamped, so every input replays unchanged with
-/// `peristalsis run`). `scenario_wide` runs without them.
+/// `peristalsis run`). `scenario_wide` computes within them and only checks above them.
 #[derive(Debug, Clone, Copy)]
 pub struct Caps {
     pub segments: usize,
@@ -151,6 +151,48 @@ pub fn scenario(text: &str, caps: Option<&Caps>) {
     }
 }
 
+/// The checks a command makes before any work (the caps of `peristalsis::limits`, options of
+/// another shape, the memory estimate), without the work: they must accept or refuse quickly
+/// at any size, which libFuzzer's `-timeout` checks.
+fn validate(s: &Scenario, src: &Source) {
+    use peristalsis::{fang, gait, load_curve, optimize, simulate, wave};
+    let src = Some(src);
+    let need = match s {
+        Scenario::Wave(a) => wave::needs(a, src),
+        Scenario::Simulate(a) => simulate::needs(a, src, true),
+        Scenario::Gait(a) => gait::needs(a, src, true),
+        Scenario::Fang(a) => fang::needs(a, src),
+        Scenario::Optimize(a) => optimize::needs(a, src),
+        Scenario::LoadCurve(a) => load_curve::needs(a, src),
+    };
+    if let Err(e) = need.and_then(|n| n.check()) {
+        check_error(&e)
+    }
+}
+
+/// `scenario_wide`'s path: a scenario within `caps` is computed as by [`scenario`]; above
+/// them only its checks run ([`validate`]). A size the library accepts may legitimately take
+/// minutes (its caps are set for a user's patience, e.g. 10⁶ wave samples, about 5 minutes),
+/// which is not a finding, so the fuzzer computes only what fits its own time budget.
+pub fn scenario_checked(text: &str, caps: &Caps) {
+    init();
+    let src = source("fuzz.toml", text);
+    let s = match parse_scenario(&src) {
+        Ok(s) => s,
+        Err(e) => return check_error(&e),
+    };
+    if names_files(&s) {
+        return;
+    }
+    if !within(&s, caps) {
+        return validate(&s, &src);
+    }
+    match s.compute(Some(&src), true) {
+        Ok(c) => check_computed(&c),
+        Err(e) => check_error(&e),
+    }
+}
+
 /// Seed scenarios of `scenario_wide` (the shipped configs, minus files and output keys).
 const BASES: &[&str] = &[
     include_str!("../../configs/fig4/smooth_p2.toml"),
@@ -227,8 +269,9 @@ fn typable_real(u: &mut Unstructured) -> ArbResult<toml::Value> {
 }
 
 /// `scenario_wide`: a shipped scenario with its size options (and some scale options) redrawn
-/// from the whole range a user can type, then the `scenario` path without caps. A slow run is
-/// a finding through libFuzzer's `-timeout`, a large allocation through `-rss_limit_mb`.
+/// from the whole range a user can type. Within the `scenario` target's caps it is computed;
+/// above them the command's checks run alone ([`scenario_checked`]): a slow check is a finding
+/// through libFuzzer's `-timeout`, a large allocation through `-rss_limit_mb`.
 ///
 /// With `PERISTALSIS_FUZZ_PRINT=1` in the environment the scenario text is printed to stderr
 /// first (to turn a finding into a file for `peristalsis run`), and with `=only` not run.
@@ -243,7 +286,7 @@ pub fn scenario_wide(data: &[u8]) {
             return;
         }
     }
-    scenario(&text, None);
+    scenario_checked(&text, &SMALL);
 }
 
 /// The scenario text `scenario_wide` runs for `data` (also for replaying a finding).

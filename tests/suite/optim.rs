@@ -282,6 +282,56 @@ fn both_cost_terms_pick_a_single_harmonic_which_brute_force_confirms() {
     }
 }
 
+/// The search over harmonics ends by `k ≤ λ_B c T/(2π Δ_1) + 1`; a search that could pass
+/// `MAX_HARMONIC` is refused up front. The `scenario_wide` finding (L = 1.68·10⁻¹¹⁸,
+/// w = 1.5·10⁻¹⁷⁸: B ≈ 0 against A = I) had scanned 100000 eigenproblems and reported the last
+/// as optimal. A long period with the optimum at a high harmonic is still solved, and brute
+/// force over every harmonic up to past it agrees.
+#[test]
+fn harmonic_search_is_refused_when_it_cannot_end_and_exact_when_it_can() {
+    let mut pr = problem(
+        10,
+        0.0,
+        1.535e-178,
+        CostMatrix::Identity,
+        CostMatrix::Dissipation,
+        1.0,
+    );
+    pr.length = 1.68e-118;
+    match pr.solve() {
+        Err(OptimError::HarmonicSearch { bound, max }) => {
+            assert_eq!(max, peristalsis_optim::gait::MAX_HARMONIC);
+            assert!(bound > max as f64, "{bound:e}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let (n, t) = (6, 300.0);
+    let mut pr = problem(
+        n,
+        3.0,
+        0.5,
+        CostMatrix::Identity,
+        CostMatrix::Dissipation,
+        0.2,
+    );
+    pr.period = t;
+    let gait = pr.solve().unwrap();
+    assert!(gait.harmonic >= 5, "k* = {}", gait.harmonic);
+    let v = v_matrix(n, 1.0, pmodel(3.0)).unwrap();
+    let g = g_matrix(n, 1.0, 0.5).unwrap();
+    let id = Mat::<f64>::identity(n, n);
+    let (best, kbest) = brute_force_optimum(
+        &rows(&v),
+        Some(&rows(&id)),
+        Some(&rows(&g)),
+        t,
+        0.2,
+        gait.harmonic + 3,
+    );
+    assert_eq!(kbest, gait.harmonic);
+    assert!((gait.predicted_displacement - best).abs() <= 1e-9 * best);
+}
+
 #[test]
 fn frequency_prescribed_case_b_zero() {
     let gait = problem(9, 50.0, 1.0, CostMatrix::Identity, CostMatrix::Zero, 0.4)

@@ -861,3 +861,76 @@ fn fuzzed_scenarios_run_and_square_wave_at_whole_periods_is_exact() {
         );
     }
 }
+
+/// The `scenario_wide` fuzz finding of the CI run on 80c85de: a Fourier profile of 8192
+/// harmonics (any count was accepted) spent its time in the grid search for the stationary
+/// points, 64·K points of K terms each, before any quadrature; a smooth wave of wavelength
+/// L/1000 ran for minutes. Both counts are now bounded (`WAVE_MAX_FEATURES`) and refused
+/// before the profile is built, naming the key; at the limit a scenario still runs.
+#[test]
+fn wave_fields_with_too_many_stationary_points_are_refused() {
+    assert_eq!(limits::WAVE_MAX_FEATURES, 256.0);
+    let help = String::from_utf8(run(&["wave", "--help"]).stdout).unwrap();
+    assert!(help.contains("at most 64 harmonics"), "{help}");
+    assert!(help.contains("λ ≥ L/127"), "{help}");
+    let dir = tempfile::tempdir().unwrap();
+    let fourier = |k: usize, extra: &str| {
+        let c = vec![format!("{:?}", 0.3 / k as f64); k].join(", ");
+        format!(
+            "command = \"wave\"\nshape = \"fourier\"\ncos = [{c}]\nsin = [{c}]\nspeed = 1.0\nlength = 1.0\np = 10\nt-end = 2.0\n{extra}"
+        )
+    };
+    for k in [65, 8192] {
+        let path = scenario(dir.path(), &format!("k{k}.toml"), &fourier(k, ""));
+        let err = refused(
+            &run_guarded(&["run", s(&path), "--format", "json"]),
+            &[
+                &format!("k{k}.toml:3"),
+                "cos",
+                &format!("{k} harmonics"),
+                "the limit is 256",
+            ],
+        );
+        assert!(err.contains("eq. (5)"), "{err}");
+    }
+    let smooth = |wavelength: &str| {
+        run_guarded(&[
+            "wave",
+            "--shape",
+            "smooth",
+            "--amplitude",
+            "0.3",
+            "--speed",
+            "1",
+            "--length",
+            "1",
+            "--wavelength",
+            wavelength,
+            "--p",
+            "2",
+            "--t-end",
+            "0.01",
+            "--samples",
+            "2",
+            "--format",
+            "json",
+        ])
+    };
+    refused(
+        &smooth("0.001"),
+        &[
+            "option --wavelength",
+            "wavelength = 0.001",
+            "the limit is 256",
+        ],
+    );
+    // L/λ = 127: 2 · (127 + 1) = 256, at the limit, runs
+    let at = smooth(&(1.0 / 127.0).to_string());
+    assert!(
+        at.status.success(),
+        "{}",
+        String::from_utf8_lossy(&at.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&at.stdout).unwrap();
+    assert!(num(&v, "mean_velocity").is_finite());
+}

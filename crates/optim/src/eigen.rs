@@ -71,6 +71,13 @@ pub fn largest_eigenpair(
     // eigenvector of iS for +σ (iS u = iSx − S²x/σ = σ(Sx/σ)i + σx). Real arithmetic is about
     // four times cheaper than the complex Hermitian eigensolver.
     let m = sk.transpose() * &sk;
+    // SᵀS squares V's scale |p − 1|·L²: beyond ~10¹⁵⁰ it overflows, and the eigensolver would
+    // see inf/NaN (reported before as "V = 0" or as a failure to converge)
+    if !(0..n).all(|j| (0..n).all(|i| m[(i, j)].is_finite())) {
+        return Err(OptimError::Overflow {
+            what: "|p − 1| or L too large for f64 (the gait's shape depends on p − 1 only through its sign, so a smaller |p − 1| gives the same gait): SᵀS of the reduced pencil (iV, B), of size ((p − 1)L)², would",
+        });
+    }
     let evd = m.self_adjoint_eigen(Side::Lower).map_err(|_| {
         OptimError::EigenSolver("the symmetric eigensolver did not converge".into())
     })?;
@@ -195,6 +202,27 @@ mod tests {
                 (a.re.to_bits(), a.im.to_bits()),
                 (b.re.to_bits(), b.im.to_bits())
             );
+        }
+    }
+
+    /// V is linear in p − 1 (`matrices::v_entries`): at p = 10¹⁰ the eigenvalue is
+    /// (10¹⁰ − 1)/(3 − 1) times that of p = 3 and the gait is the same; at p = 1.5·10²⁰⁹,
+    /// where SᵀS overflows, the error says so (it had read "p = 1: V = 0").
+    #[test]
+    fn huge_p_scales_the_eigenvalue_or_is_reported_as_overflow() {
+        let (n, length, w) = (8, 1.0, 10.0);
+        let g = crate::matrices::g_matrix(n, length, w).unwrap();
+        let solve = |p: f64| {
+            let friction = peristalsis_friction::PModel::new(p).unwrap();
+            let v = crate::matrices::v_matrix(n, length, friction).unwrap();
+            largest_eigenpair(&v, &g, "G")
+        };
+        let (base, big) = (solve(3.0).unwrap(), solve(1e10).unwrap());
+        let ratio = (1e10 - 1.0) / 2.0;
+        assert!((big.lambda / (base.lambda * ratio) - 1.0).abs() <= 1e-12);
+        match solve(1.528e209) {
+            Err(OptimError::Overflow { what }) => assert!(what.contains("p − 1"), "{what}"),
+            other => panic!("{other:?}"),
         }
     }
 }

@@ -30,6 +30,13 @@ use faer::{Mat, c64};
 use peristalsis_friction::PModel;
 use std::f64::consts::{PI, TAU};
 
+/// The largest harmonic the search of the case A, B ≠ 0 examines. The scan ends at the first
+/// `k` whose bound `λ_B c T/(2πk)` (module docs) is below the best displacement so far; one
+/// that has not ended by this harmonic is an error ([`OptimError::HarmonicSearch`]), not an
+/// answer (the scan had stopped at 100000 and reported it as optimal with the displacement
+/// still growing). Each harmonic is one eigenproblem: 10⁴ of them take about 0.1 s at N = 10.
+pub const MAX_HARMONIC: usize = 10_000;
+
 /// Which eigensolver runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Solver {
@@ -424,8 +431,12 @@ impl GaitProblem {
                         best = Some((e, k, d));
                     }
                     k += 1;
-                    if k > 100_000 {
-                        break;
+                    if k > MAX_HARMONIC {
+                        let best = best.as_ref().map_or(0.0, |b| b.2);
+                        return Err(OptimError::HarmonicSearch {
+                            bound: eb.lambda * c * t / (TAU * best),
+                            max: MAX_HARMONIC,
+                        });
                     }
                 }
                 let (e, k, _) = best.expect("at least one harmonic");

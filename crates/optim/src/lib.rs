@@ -69,6 +69,13 @@ pub enum OptimError {
         "the largest-modulus eigenspace of (iV, B) is more than one-dimensional (λ₁ = {lambda}, λ₂ = {second}): the optimal gait is not unique and the single-harmonic theorem's hypothesis fails"
     )]
     DegenerateEigenspace { lambda: f64, second: f64 },
+    /// The search over harmonics of the case A, B ≠ 0 did not end by
+    /// [`gait::MAX_HARMONIC`]: its stopping bound (module docs of [`gait`]) stays above the
+    /// best displacement found up to harmonic `bound`.
+    #[error(
+        "the optimal harmonic may lie beyond k = {max}: the bound λ_B·c·T/(2πk) on the displacement of harmonic k stays above the best one found up to k ≈ {bound:.3e}, so the search did not end (the rate cost B is small against the amplitude cost A; harmonic k costs A + (2πk/T)²·B: raise w, lower the period, or weigh b more)"
+    )]
+    HarmonicSearch { bound: f64, max: usize },
     #[error("{0}")]
     EigenSolver(String),
     #[error("{what} overflow")]

@@ -139,7 +139,9 @@ pub struct WaveArgs {
     /// Reference length L of the body
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub length: f64,
-    /// Wavelength λ of the profile [default: L, as in the paper]
+    /// Wavelength λ of the profile [default: L, as in the paper]; the field may have at most
+    /// 256 stationary points and jumps along the body, 2K·(L/λ + 1) for K harmonics (K = 1 for
+    /// smooth and square): λ ≥ L/127 for those, and at most 64 harmonics at λ = L
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
     pub wavelength: Option<f64>,
@@ -157,7 +159,8 @@ pub struct WaveArgs {
     )]
     #[serde(default)]
     pub mean: f64,
-    /// Fourier profile only: cosine coefficients, comma separated
+    /// Fourier profile only: cosine coefficients, comma separated (at most 64 harmonics at
+    /// λ = L; see --wavelength)
     #[cfg_attr(
         feature = "clap",
         arg(long, value_delimiter = ',', allow_negative_numbers = true)

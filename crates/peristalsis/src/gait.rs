@@ -53,7 +53,12 @@ fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
             )
         }
         OptimError::NoMotion => anyhow!("{}: {e}", describe(src, "p")),
-        OptimError::NoCost => anyhow!("{}: {e}", describe(src, "b")),
+        OptimError::Overflow { what } if what.contains("p − 1") => {
+            anyhow!("{}: {e}", describe(src, "p"))
+        }
+        OptimError::NoCost | OptimError::HarmonicSearch { .. } => {
+            anyhow!("{}: {e}", describe(src, "b"))
+        }
         OptimError::NotPositiveDefinite { .. } => anyhow!("{}: {e}", describe(src, "w")),
         _ => anyhow!("{e}"),
     }
@@ -267,9 +272,29 @@ fn periodic_residual(
         .map(|(v, m)| c64::new(0.0, 1.0) * v - m * lambda)
         .collect();
     let mean = r.iter().sum::<c64>() / n as f64;
-    let r2: f64 = r.iter().map(|z| (z - mean).norm_sqr()).sum();
-    let e2: f64 = e.iter().map(|z| z.norm_sqr()).sum();
-    Ok(r2.sqrt() / (pencil.v_frobenius() * e2.sqrt()).max(f64::MIN_POSITIVE))
+    let centred: Vec<c64> = r.iter().map(|z| z - mean).collect();
+    let (rn, en) = (norm2(&centred), norm2(e));
+    let denominator = pencil.v_frobenius() * en;
+    Ok(if denominator.is_finite() {
+        rn / denominator.max(f64::MIN_POSITIVE)
+    } else {
+        rn / pencil.v_frobenius() / en
+    })
+}
+
+/// `‖z‖₂`: the plain sum of squares where it neither overflows nor underflows (so the bits of
+/// ordinary cases are those of `√Σ|z|²`), else scaled by the largest modulus first (as BLAS's
+/// `dznrm2`): at |p − 1| ~ 10²⁰⁰ the residual's entries are ~10²⁰⁷ and their squares overflow.
+fn norm2(z: &[faer::c64]) -> f64 {
+    let plain: f64 = z.iter().map(|x| x.norm_sqr()).sum();
+    if plain.is_finite() && plain >= f64::MIN_POSITIVE / f64::EPSILON {
+        return plain.sqrt();
+    }
+    let scale = z.iter().map(|x| x.norm()).fold(0.0, f64::max);
+    if scale == 0.0 || !scale.is_finite() {
+        return scale;
+    }
+    scale * z.iter().map(|x| (x / scale).norm_sqr()).sum::<f64>().sqrt()
 }
 
 /// The solver that runs for `a` (the periodic crawler has its own).
@@ -806,6 +831,41 @@ impl Chain<'_> {
 mod tests {
     use super::*;
     use faer::c64;
+
+    /// `norm2` is `√Σ|z|²` bit for bit where the squares are representable, and right where
+    /// they overflow or underflow (references by hand: √2·10²⁰⁰, 5·10⁻²⁰⁰).
+    #[test]
+    fn norm2_is_exact_beyond_the_range_of_the_squares() {
+        let z = [c64::new(0.3, -1.7), c64::new(2.5, 0.125)];
+        let plain = z.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        assert_eq!(norm2(&z).to_bits(), plain.to_bits());
+        let big = norm2(&[c64::new(1e200, 0.0), c64::new(0.0, 1e200)]);
+        assert!((big / (std::f64::consts::SQRT_2 * 1e200) - 1.0).abs() <= 4.0 * f64::EPSILON);
+        let small = norm2(&[c64::new(3e-200, 4e-200)]);
+        assert!((small / 5e-200 - 1.0).abs() <= 4.0 * f64::EPSILON);
+        assert_eq!(norm2(&[c64::new(0.0, 0.0)]), 0.0);
+    }
+
+    /// The `scenario_wide` finding: a periodic gait at p = 1.528·10²⁰⁹ had an infinite
+    /// residual (its entries ~10²⁰⁷ squared). V is linear in p − 1 and G does not depend on p,
+    /// so the exact eigenpair's relative residual is rounding-sized at any p.
+    #[test]
+    fn periodic_residual_is_finite_at_huge_p() {
+        let (n, length, w) = (8, 1.0, 10.0);
+        for p in [1.528e209, 1e300] {
+            let friction = PModel::new(p).unwrap();
+            let opt =
+                peristalsis_optim::periodic_optimum_with(n, length, friction, w, false).unwrap();
+            let k = opt.wavenumber;
+            let sgn = opt.mode_eigenvalues[k].signum();
+            let theta = TAU * k as f64 / n as f64;
+            let e: Vec<c64> = (0..n)
+                .map(|j| c64::from_polar(1.0, sgn * theta * j as f64))
+                .collect();
+            let r = periodic_residual(n, length, friction, w, false, opt.eigenvalue, &e).unwrap();
+            assert!(r.is_finite() && r <= 1e-14, "p = {p:e}: residual {r:e}");
+        }
+    }
 
     /// The periodic residual is computed from the finite crawler's products, so it sees a
     /// wrong eigenvalue or a wrong mode (the Fourier construction cannot check itself).

@@ -59,6 +59,15 @@ pub const FANG_MAX_STARTS: usize = 10_000;
 /// Largest `--samples` for `wave` (each sample is a space quadrature of eq. 5 and a piece of
 /// the time quadrature: about 0.3 ms, so 10⁶ samples take about 5 minutes).
 pub const WAVE_MAX_SAMPLES: usize = 1_000_000;
+/// Largest number of stationary points and jumps of the strain field along the body for
+/// `wave`, counted by the bound `2K·(L/λ + 1)` (a Fourier profile of `K` harmonics has at most
+/// `2K` stationary points a wavelength; the smooth and square waves count as `K = 1`). Each one
+/// ends a piece of the space quadrature of eq. (5) at every evaluation of the velocity, and
+/// moves the pieces of the time quadrature, so the work grows faster than this count (measured
+/// at p = 10 with 401 samples on a 2-core machine: 10 s at K = 16 and 235 s at K = 64 with
+/// λ = L; the smooth wave at p = 2: 19 s at λ = L/100, over 5 minutes at λ = L/1000). 256 admits
+/// 64 harmonics at λ = L and the smooth wave down to λ ≈ L/127.
+pub const WAVE_MAX_FEATURES: f64 = 256.0;
 /// Largest t-end of `wave`, in wave periods λ/|c|: the field's phase X − ct is evaluated at
 /// the sample times, and its rounding (ε·|c|t) moves the field's stationary points off the
 /// quadrature's partition; the quadrature of eq. (5) then fails to converge at every sample

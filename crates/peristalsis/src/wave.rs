@@ -215,6 +215,7 @@ pub fn needs(a: &WaveArgs, src: Option<&Source>) -> Result<Need> {
     )?;
     // t-end in wave periods λ/|c|, when both are numbers the library will accept
     let wavelength = a.wavelength.unwrap_or(a.length);
+    features(a, wavelength, src)?;
     let periods = a.t_end * a.speed.abs() / wavelength;
     if a.t_end.is_finite() && wavelength > 0.0 && periods > WAVE_MAX_PERIODS {
         bail!(
@@ -231,6 +232,38 @@ pub fn needs(a: &WaveArgs, src: Option<&Source>) -> Result<Need> {
         "the trajectory and its table",
         a.samples as f64 * PER_SAMPLE,
     ))
+}
+
+/// Refuses a field with more stationary points and jumps along the body than
+/// [`WAVE_MAX_FEATURES`](crate::limits::WAVE_MAX_FEATURES), before the profile is built (a
+/// Fourier profile's stationary points are searched on a grid of 64 points a harmonic).
+fn features(a: &WaveArgs, wavelength: f64, src: Option<&Source>) -> Result<()> {
+    use crate::limits::WAVE_MAX_FEATURES;
+    let harmonics = match a.shape {
+        Shape::Fourier => a.cos.len().max(a.sin.len()).max(1),
+        Shape::Smooth | Shape::Square => 1,
+    };
+    // lengths the library will refuse anyway are left to its own message
+    let waves = a.length / wavelength;
+    if !(waves.is_finite() && waves > 0.0) {
+        return Ok(());
+    }
+    let count = 2.0 * harmonics as f64 * (waves + 1.0);
+    if count <= WAVE_MAX_FEATURES {
+        return Ok(());
+    }
+    let (key, given) = if 4.0 * harmonics as f64 > WAVE_MAX_FEATURES {
+        ("cos", format!("{harmonics} harmonics"))
+    } else {
+        (
+            "wavelength",
+            format!("wavelength = {wavelength} (L/λ = {waves:.4e} wavelengths along the body)"),
+        )
+    };
+    bail!(
+        "{}: with {given} the field has up to {count:.4e} stationary points and jumps along the body (2 a harmonic a wavelength: 2 · {harmonics} · (L/λ + 1)); the limit is {WAVE_MAX_FEATURES}: each ends a piece of the quadrature of eq. (5), and the work grows faster than their number (about 4 minutes at 64 harmonics with λ = L; see --help)",
+        describe(src, key)
+    )
 }
 
 /// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the
