@@ -1439,7 +1439,37 @@ pub trait Progress: Sync {
     fn point_done(&self) {}
     /// Every point is done (the CSV is then written).
     fn finish(&self) {}
+    /// Whether to stop: asked before each point, and the run then ends with [`Interrupted`]
+    /// after writing the points already done to the checkpoint (`resume` finishes it). The
+    /// points in flight complete first, so a stop takes at most the time of one point.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
+
+/// A run stopped by [`Progress::cancelled`]: the points done are in the checkpoint.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// Points of this run in the checkpoint (done before and now).
+    pub done: usize,
+    /// Points this run computes in all.
+    pub points: usize,
+    pub dir: PathBuf,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted: {} of {} points are done in {}; resume to finish",
+            self.done,
+            self.points,
+            self.dir.display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 /// No progress reports.
 pub struct Silent;
@@ -1505,7 +1535,19 @@ pub fn default_out(file: &Path) -> PathBuf {
 /// points (in parallel, checkpointed after every chunk), writes `sweep.csv` in grid order and
 /// marks the manifest complete. Points that fail are recorded in [`Finished::failed`].
 pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
-    let sweep = load(file)?;
+    run_sweep(load(file)?, o, progress)
+}
+
+/// [`run`] for a sweep given as text (e.g. built by a front end; its messages name
+/// `src.path`, its relative paths resolve against `src.base_dir()`). Without `o.out` the
+/// directory is [`default_out`] of `src.path`.
+pub fn run_source(src: Source, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
+    run_sweep(from_source(src)?, o, progress)
+}
+
+fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
+    let file = sweep.src.path.clone();
+    let file = file.as_path();
     let dir = o.out.clone().unwrap_or_else(|| default_out(file));
     let threads = match o.threads {
         Some(0) => bail!("option --threads: 0 is not allowed: at least 1 thread"),
@@ -1594,16 +1636,20 @@ pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finis
         .with_context(|| format!("cannot write {}", dir.join(CHECKPOINT).display()))?;
     let mut last_sync = std::time::Instant::now();
     for chunk in todo.chunks(sweep.checkpoint_every.max(1)) {
+        // a cancelled run skips the points not started; those done are written as usual
         let results: Vec<(usize, Outcome)> = pool.install(|| {
             chunk
                 .par_iter()
-                .map(|&i| {
+                .filter_map(|&i| {
+                    if progress.cancelled() {
+                        return None;
+                    }
                     let o = sweep
                         .command
                         .evaluate(&sweep.table_at(i), &sweep.src)
                         .map_err(|e| format!("{e:#}"));
                     progress.point_done();
-                    (i, o)
+                    Some((i, o))
                 })
                 .collect()
         });
@@ -1618,6 +1664,15 @@ pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finis
             last_sync = std::time::Instant::now();
         }
         done.extend(results);
+        if progress.cancelled() {
+            log.sync_data()?;
+            return Err(Interrupted {
+                done: done.len(),
+                points: done.len() + todo.iter().filter(|i| !done.contains_key(i)).count(),
+                dir,
+            }
+            .into());
+        }
     }
     log.sync_data()?;
     progress.finish();
@@ -2135,5 +2190,51 @@ mod tests {
         assert!("2/2".parse::<Shard>().is_err());
         assert!("0/0".parse::<Shard>().is_err());
         assert!("a/b".parse::<Shard>().is_err());
+    }
+
+    /// A run stopped through `Progress::cancelled` keeps the points it finished in the
+    /// checkpoint, writes no CSV, ends with `Interrupted`, and a resume completes it to the
+    /// CSV of an uninterrupted run, byte for byte.
+    #[test]
+    fn a_cancelled_run_resumes_to_the_same_csv() {
+        use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+        struct StopAfter(AtomicUsize, usize);
+        impl Progress for StopAfter {
+            fn point_done(&self) {
+                self.0.fetch_add(1, Relaxed);
+            }
+            fn cancelled(&self) -> bool {
+                self.0.load(Relaxed) >= self.1
+            }
+        }
+        let text = "command = \"gait\"\nlength = 1.0\np = 100\nw = 1.0\n[grid]\n\
+                    segments = { range = [3, 40] }\n[sweep]\ncheckpoint-every = 5\n";
+        let dir = tempfile::tempdir().unwrap();
+        let o = |sub: &str, resume| RunOptions {
+            out: Some(dir.path().join(sub)),
+            resume,
+            shard: None,
+            threads: Some(2),
+        };
+        let whole = run_source(src(text), &o("whole", false), &Silent).unwrap();
+        let e = run_source(
+            src(text),
+            &o("cut", false),
+            &StopAfter(AtomicUsize::new(0), 7),
+        )
+        .unwrap_err();
+        let i = e
+            .downcast_ref::<Interrupted>()
+            .expect("an Interrupted error");
+        assert!(i.done >= 7 && i.done < 38 && i.points == 38, "{i}");
+        let cut = dir.path().join("cut");
+        assert!(!cut.join(CSV).exists());
+        let log = std::fs::read_to_string(cut.join(CHECKPOINT)).unwrap();
+        assert_eq!(log.lines().count(), i.done);
+        let resumed = run_source(src(text), &o("cut", true), &Silent).unwrap();
+        assert_eq!(
+            std::fs::read(&resumed.csv).unwrap(),
+            std::fs::read(&whole.csv).unwrap()
+        );
     }
 }
