@@ -72,14 +72,21 @@ def sweep_times(rounds):
     return statistics.median(py), statistics.median(rs)
 
 
+def load() -> str:
+    return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+
+
 def main():
-    small = dict(segments=15, length=1.0, p=100, w=1.0)
-    large = dict(segments=10**6, length=1.0, p=100, w=1.0, summary=True)
+    print(f"load average before: {load()}")
     rows = []
-    py, rs = overhead(small, rounds=5 if QUICK else 21, calls=50 if QUICK else 400)
-    rows.append(("`gait(segments=15)`", f"{rs * 1e6:.1f} µs", f"{py * 1e6:.1f} µs",
-                 f"**{(py - rs) * 1e6:+.1f} µs** ({py / rs:.3f}×)", "< 20 µs"))
-    py, rs = overhead(large, rounds=3 if QUICK else 7, calls=1 if QUICK else 2)
+    for n in (15, 2):
+        kw = dict(segments=n, length=1.0, p=100, w=1.0)
+        py, rs = overhead(kw, rounds=5 if QUICK else 21, calls=50 if QUICK else 400)
+        rows.append((f"`gait(segments={n})`", f"{rs * 1e6:.1f} µs", f"{py * 1e6:.1f} µs",
+                     f"**{(py - rs) * 1e6:+.1f} µs** ({py / rs:.3f}×)",
+                     "< 20 µs" if n == 15 else "(the constant part)"))
+    large = dict(segments=10**6, length=1.0, p=100, w=1.0, summary=True)
+    py, rs = overhead(large, rounds=3 if QUICK else 31, calls=1)
     rows.append(("`gait(segments=10**6, summary=True)`", f"{rs * 1e3:.1f} ms", f"{py * 1e3:.1f} ms",
                  f"**{(py / rs - 1) * 100:+.2f} %**", "< 5 %"))
     py, rs = sweep_times(rounds=1 if QUICK else 5)
@@ -89,6 +96,7 @@ def main():
     print("|---|---|---|---|---|")
     for r in rows:
         print("| " + " | ".join(r) + " |")
+    print(f"load average after: {load()}")
 
 
 if __name__ == "__main__":

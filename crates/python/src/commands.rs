@@ -335,9 +335,9 @@ fn serde_error(e: toml::de::Error) -> anyhow::Error {
     }
 }
 
-/// Whether the computation is short enough (well under [`crate::watch::POLL`]) to run on the
-/// calling thread. Only small finite gaits are: every other command integrates an ODE or a
-/// quadrature over time, or runs an optimizer, for milliseconds at least.
+/// Whether the computation is short enough (a few milliseconds at most) to run on the calling
+/// thread. Only small gaits are: every other command integrates an ODE or a quadrature over
+/// time, or runs an optimizer, for milliseconds at least.
 fn short(s: &Scenario) -> bool {
     match s {
         Scenario::Gait(a) => short_gait(a),
@@ -351,15 +351,15 @@ fn short_gait(a: &GaitArgs) -> bool {
         && (a.solver == SolverArg::Dense
             || (a.solver == SolverArg::Auto && n < peristalsis_optim::AUTO_THRESHOLD));
     let band = a.band.unwrap_or(0);
-    // dense: O(N³) (0.3 ms at N = 27); structured and periodic: O(N log N), with the
-    // nonlinear check of eq. (11) O(N) per quadrature node up to N = 5000
+    // dense: O(N³); structured and periodic: O(N log N), plus the nonlinear check of eq. (11),
+    // O(N) per quadrature node, up to N = 5000
     let small = if dense { n <= 32 } else { n <= 200 };
     small && band <= 8 && a.field_samples <= 1000
 }
 
 /// Where tables are needed: `--out`, or the caller asked. By default only the trajectories
 /// of `wave` and `simulate`, which the JSON does not hold; the other commands' tables repeat
-/// arrays of their JSON (and cost: a third of a small gait's time goes into its tables).
+/// arrays of their JSON (and building them is a large part of a small gait's time).
 fn wants_tables(s: &Scenario, tables: Option<bool>, out: bool) -> bool {
     out || tables.unwrap_or(matches!(s, Scenario::Wave(_) | Scenario::Simulate(_)))
 }
@@ -466,7 +466,8 @@ pub fn run(
 }
 
 /// For `benches/`: seconds per call of the library's computation alone (the same scenario,
-/// parsed once, computed `repeat` times in Rust on this thread), one entry per call.
+/// parsed once, computed and its result freed `repeat` times in Rust on this thread), one
+/// entry per call.
 #[pyfunction]
 #[pyo3(signature = (command, kwargs, repeat, tables=None))]
 pub fn time_library<'py>(
@@ -483,11 +484,10 @@ pub fn time_library<'py>(
     let times = py.detach(|| {
         let mut times = Vec::with_capacity(repeat);
         for _ in 0..repeat {
+            // what a Rust caller's loop does: compute, and free the result
             let start = std::time::Instant::now();
-            let c = s.compute(None, tables);
-            let dt = start.elapsed().as_secs_f64();
-            std::hint::black_box(c)?;
-            times.push(dt);
+            drop(std::hint::black_box(s.compute(None, tables)?));
+            times.push(start.elapsed().as_secs_f64());
         }
         Ok::<_, anyhow::Error>(times)
     });

@@ -7,10 +7,11 @@
 //! exception a signal handler raises) is raised within [`POLL`] of the signal. The library
 //! has no cancellation points inside a single command, so the interrupted computation runs to
 //! its end on its thread and its result is dropped; a sweep stops between points instead
-//! (`crate::sweep`). Workers are kept for the next call ([`IDLE`]). A call is short enough to run on the calling thread (no thread to start,
-//! which costs about as much as the whole call at small sizes) when [`crate::commands`]
-//! estimates it well under [`POLL`], or when the caller is not the main thread (signals never
-//! reach it).
+//! (`crate::sweep`). Workers are kept for the next call ([`IDLE`]). A call runs on the
+//! calling thread instead (no hand-over to a worker, which at small sizes costs about as much
+//! as the computation) when [`crate::commands`] estimates it at a few milliseconds at most (a
+//! Ctrl-C then waits for it), or when the caller is not the main thread (signals never reach
+//! it).
 
 use pyo3::prelude::*;
 use std::sync::{Mutex, mpsc};
@@ -68,7 +69,7 @@ struct Worker {
 
 /// Idle workers, kept (at most [`IDLE_MAX`]) so that a call reuses a thread and its
 /// allocator's warm pages instead of starting one: a new thread's first large solve pays for
-/// faulting in fresh memory (a tenth of a structured solve at N = 10⁶). Never waited on: a
+/// faulting in fresh memory (benches/README.md, "Python bindings"). Never waited on: a
 /// lock held by another thread (or by a thread that did not survive a fork) means a new
 /// worker instead.
 static IDLE: Mutex<Vec<Worker>> = Mutex::new(Vec::new());

@@ -274,7 +274,7 @@ def gait(
     Parameters
     ----------
     segments : int
-        Number of segments N ≥ 2 (any N with the structured solver: 10⁶ in about a second).
+        Number of segments N ≥ 2 (the structured solver takes any N).
     length : float
         Reference length L of one segment.
     p : float
@@ -307,7 +307,7 @@ def gait(
         summary.json there (the forms ``simulate`` and ``load_curve`` read).
     tables : bool, optional
         Compute ``result.tables`` (gait, field, strain_log, band) [default: False: they
-        repeat the arrays above, and cost a third of a small gait's time].
+        repeat the arrays above].
 
     Returns
     -------
