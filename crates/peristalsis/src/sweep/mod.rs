@@ -65,7 +65,8 @@ pub use heatmap::Heatmap;
 pub use merge::{Merged, Shard, merge};
 pub use plan::{Plan, plan};
 pub use run::{
-    Evaluated, Finished, PointsFailed, Progress, RunOptions, Silent, default_out, evaluate, run,
+    Evaluated, Finished, Interrupted, PointsFailed, Progress, RunOptions, Silent, default_out,
+    evaluate, run, run_source,
 };
 
 /// A sweep file given as text, for the unit tests.

@@ -76,7 +76,37 @@ pub trait Progress: Sync {
     fn point_done(&self) {}
     /// Every point is done (the CSV is then written).
     fn finish(&self) {}
+    /// Whether to stop: asked before each point, and the run then ends with [`Interrupted`]
+    /// after writing the points already done to the checkpoint (`resume` finishes it). The
+    /// points in flight complete first, so a stop takes at most the time of one point.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
+
+/// A run stopped by [`Progress::cancelled`]: the points done are in the checkpoint.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// Points of this run in the checkpoint (done before and now).
+    pub done: usize,
+    /// Points this run computes in all.
+    pub points: usize,
+    pub dir: PathBuf,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted: {} of {} points are done in {}; resume to finish",
+            self.done,
+            self.points,
+            self.dir.display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 /// No progress reports.
 pub struct Silent;
@@ -142,7 +172,19 @@ pub fn default_out(file: &Path) -> PathBuf {
 /// points (in parallel, checkpointed after every chunk), writes `sweep.csv` in grid order and
 /// marks the manifest complete. Points that fail are recorded in [`Finished::failed`].
 pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
-    let sweep = load(file)?;
+    run_sweep(load(file)?, o, progress)
+}
+
+/// [`run`] for a sweep given as text (e.g. built by a front end; its messages name
+/// `src.path`, its relative paths resolve against `src.base_dir()`). Without `o.out` the
+/// directory is [`default_out`] of `src.path`.
+pub fn run_source(src: Source, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
+    run_sweep(from_source(src)?, o, progress)
+}
+
+fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Finished> {
+    let file = sweep.src.path.clone();
+    let file = file.as_path();
     let dir = o.out.clone().unwrap_or_else(|| default_out(file));
     let threads = match o.threads {
         Some(0) => bail!("option --threads: 0 is not allowed: at least 1 thread"),
@@ -261,6 +303,10 @@ pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finis
                             let mut results = Vec::with_capacity(block.len());
                             let mut lines = String::with_capacity(48 * block.len());
                             for &i in block {
+                                // a cancelled run skips the points not started
+                                if progress.cancelled() {
+                                    break;
+                                }
                                 let o = sweep.outcome(options, i);
                                 record_into(&mut lines, i, &o);
                                 progress.point_done();
@@ -295,6 +341,25 @@ pub fn run(file: &Path, o: &RunOptions, progress: &dyn Progress) -> Result<Finis
                     f.sync_data()?;
                     last_sync = std::time::Instant::now();
                 }
+            }
+            if progress.cancelled() {
+                // the points done so far reach the checkpoint (after its manifest), then stop
+                for h in header.take().into_iter().flatten() {
+                    joined(h, MANIFEST)?;
+                }
+                let f = match &mut log {
+                    Some(f) => f,
+                    None => log.insert(open_log()?),
+                };
+                f.write_all(pending.as_bytes())
+                    .with_context(|| format!("cannot write {}", checkpoint.display()))?;
+                f.sync_data()?;
+                return Err(Interrupted {
+                    done: resumed.len() + done.len(),
+                    points: resumed.len() + todo.len(),
+                    dir: dir.clone(),
+                }
+                .into());
             }
         }
         for h in header.take().into_iter().flatten() {
@@ -526,5 +591,51 @@ mod tests {
         let want = crate::want::Want::only(vec!["wavenumber".into()]);
         o.cells(&src(""), &want, &["wavenumber".into()]).unwrap();
         assert_eq!(PERIODIC_GAITS.with(|c| c.get()), before + 1);
+    }
+
+    /// A run stopped through `Progress::cancelled` keeps the points it finished in the
+    /// checkpoint, writes no CSV, ends with `Interrupted`, and a resume completes it to the
+    /// CSV of an uninterrupted run, byte for byte.
+    #[test]
+    fn a_cancelled_run_resumes_to_the_same_csv() {
+        use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+        struct StopAfter(AtomicUsize, usize);
+        impl Progress for StopAfter {
+            fn point_done(&self) {
+                self.0.fetch_add(1, Relaxed);
+            }
+            fn cancelled(&self) -> bool {
+                self.0.load(Relaxed) >= self.1
+            }
+        }
+        let text = "command = \"gait\"\nlength = 1.0\np = 100\nw = 1.0\n[grid]\n\
+                    segments = { range = [3, 40] }\n[sweep]\ncheckpoint-every = 5\n";
+        let dir = tempfile::tempdir().unwrap();
+        let o = |sub: &str, resume| RunOptions {
+            out: Some(dir.path().join(sub)),
+            resume,
+            shard: None,
+            threads: Some(2),
+        };
+        let whole = run_source(src(text), &o("whole", false), &Silent).unwrap();
+        let e = run_source(
+            src(text),
+            &o("cut", false),
+            &StopAfter(AtomicUsize::new(0), 7),
+        )
+        .unwrap_err();
+        let i = e
+            .downcast_ref::<Interrupted>()
+            .expect("an Interrupted error");
+        assert!(i.done >= 7 && i.done < 38 && i.points == 38, "{i}");
+        let cut = dir.path().join("cut");
+        assert!(!cut.join(CSV).exists());
+        let log = std::fs::read_to_string(cut.join(CHECKPOINT)).unwrap();
+        assert_eq!(log.lines().count(), i.done);
+        let resumed = run_source(src(text), &o("cut", true), &Silent).unwrap();
+        assert_eq!(
+            std::fs::read(&resumed.csv).unwrap(),
+            std::fs::read(&whole.csv).unwrap()
+        );
     }
 }
