@@ -90,6 +90,10 @@ pub const GRIP_MAX_SEGMENTS: usize = 10_000;
 /// Bytes per output cell of a sweep (its key and text in the checkpoint and the CSV).
 pub const SWEEP_PER_CELL: f64 = 200.0;
 
+/// Needs below this many bytes (16 MiB) are not checked against the memory available: a
+/// process that runs at all has that much room, and small calls skip the reads of `/proc`.
+pub const UNCHECKED_NEED: f64 = 16.0 * 1024.0 * 1024.0;
+
 /// The memory this process can still allocate, and where the figure comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Memory {
@@ -264,8 +268,13 @@ impl Need {
         )
     }
 
-    /// [`check_against`](Self::check_against) the memory of this process now.
+    /// [`check_against`](Self::check_against) the memory of this process now. A need under
+    /// [`UNCHECKED_NEED`] is accepted without reading `/proc` (three files, about 10 µs: a
+    /// third of the overhead of a small call from Python).
     pub fn check(&self) -> Result<()> {
+        if self.total() < UNCHECKED_NEED {
+            return Ok(());
+        }
         self.check_against(&Memory::current())
     }
 }

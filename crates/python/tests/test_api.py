@@ -136,3 +136,15 @@ def test_p_attribute_is_a_number():
     w = peristalsis.wave(**CASES["wave_square_pinf"][1])
     assert w.p == math.inf and w.to_dict()["p"] == "inf" and '"p": "inf"' in w.to_json()
     assert peristalsis.gait(segments=6, length=1.0, p=100, w=1.0).p == 100.0
+
+
+def test_samples_per_period_is_another_name_for_field_samples():
+    """`gait(samples_per_period=...)` is `--samples-per-period`, the alias of `--field-samples`."""
+    kw = dict(segments=6, length=1.0, p=100, w=1.0, tables=True)
+    a = peristalsis.gait(samples_per_period=7, **kw)
+    b = peristalsis.gait(field_samples=7, **kw)
+    c = peristalsis.gait(**kw)
+    assert a.to_json() == b.to_json()
+    # the field table has samples + 1 times (both ends of the period) of the 6 segments
+    assert len(a.tables["field"]["t"]) == len(b.tables["field"]["t"]) == 8 * 6
+    assert len(c.tables["field"]["t"]) == 51 * 6

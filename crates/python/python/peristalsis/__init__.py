@@ -261,6 +261,7 @@ def gait(
     band: Optional[int] = None,
     summary: bool = False,
     field_samples: int = 50,
+    samples_per_period: Optional[int] = None,
     out: Optional[PathLike] = None,
     tables: Optional[bool] = None,
 ) -> GaitResult:
@@ -302,6 +303,9 @@ def gait(
         ``ipd.relative_errors``); and the tables unless ``tables=True``.
     field_samples : int, default 50
         Time samples per period of ``tables["field"]``.
+    samples_per_period : int, optional
+        Another name for ``field_samples`` (``simulate``'s name for samples per period, as
+        ``--samples-per-period`` on the command line); give one of the two.
     out : path, optional
         Also write gait.csv, field.csv, harmonics.toml, strain_log.csv, coefficients.json and
         summary.json there (the forms ``simulate`` and ``load_curve`` read).
