@@ -841,3 +841,83 @@ fn fang_compares_the_harmonic_optimum_with_the_eigen_gait() {
     bad.extend(["--out", "/proc/version/x"]);
     fails_with(&bad, &["output directory"]);
 }
+
+/// Issue 17: `simulate --nodes --out DIR` writes every node's trajectory. Each segment's
+/// length x_k − x_{k−1} is L(1 + ε_k(t)) with ε_k = ρ sin(2πt/T + kΔφ) evaluated here, the
+/// first column is trajectory.csv's x0 and the last its xN (the same sum, so to the bit);
+/// without --out the option is refused, naming it.
+#[test]
+fn simulate_nodes_writes_every_nodes_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let (n, l, rho, dphi, period) = (5usize, 0.2, 0.15, 0.9, 2.0);
+    let args = |extra: &[&str]| {
+        let mut v = vec![
+            "simulate".to_owned(),
+            "--segments".into(),
+            n.to_string(),
+            "--length".into(),
+            l.to_string(),
+            "--p".into(),
+            "4".into(),
+            "--amplitude".into(),
+            rho.to_string(),
+            "--phase-step".into(),
+            dphi.to_string(),
+            "--period".into(),
+            period.to_string(),
+            "--periods".into(),
+            "2".into(),
+            "--samples-per-period".into(),
+            "8".into(),
+            "--nodes".into(),
+        ];
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let owned = args(&["--out", out.to_str().unwrap(), "--format", "json"]);
+    ok(&owned.iter().map(String::as_str).collect::<Vec<_>>());
+    let read = |name: &str| -> (Vec<String>, Vec<Vec<f64>>) {
+        let text = std::fs::read_to_string(out.join(name)).unwrap();
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (header, rows)
+    };
+    let (header, nodes) = read("nodes.csv");
+    let expected: Vec<String> = std::iter::once("t".to_owned())
+        .chain((0..=n).map(|k| format!("x{k}")))
+        .collect();
+    assert_eq!(header, expected);
+    let (_, traj) = read("trajectory.csv");
+    assert_eq!(nodes.len(), traj.len());
+    assert_eq!(nodes.len(), 2 * 8 + 1);
+    for (row, tr) in nodes.iter().zip(&traj) {
+        let t = row[0];
+        assert_eq!(t.to_bits(), tr[0].to_bits());
+        assert_eq!(row[1].to_bits(), tr[1].to_bits(), "x0 at t = {t}");
+        assert_eq!(row[n + 1].to_bits(), tr[2].to_bits(), "xN at t = {t}");
+        for k in 1..=n {
+            let eps = rho * (std::f64::consts::TAU * t / period + k as f64 * dphi).sin();
+            let seg = row[k + 1] - row[k];
+            // one rounding of each node position (|x| ≤ 2) on top of L(1 + ε)
+            assert!(
+                (seg - l * (1.0 + eps)).abs() <= 8.0 * f64::EPSILON * 2.0,
+                "t = {t}, segment {k}: {seg} vs {}",
+                l * (1.0 + eps)
+            );
+        }
+    }
+    let owned = args(&["--format", "json"]);
+    fails_with(
+        &owned.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["option --nodes", "out"],
+    );
+}

@@ -337,11 +337,16 @@ pub struct SimulateArgs {
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 100))]
     #[serde(default = "default_spp")]
     pub samples_per_period: usize,
+    /// With --out, also write nodes.csv: every node's position x_0..x_N (length units) at the
+    /// trajectory's times, x_k = x_0 + L·Σ_{n≤k}(1 + ε_n) (eq. 9)
+    #[cfg_attr(feature = "clap", arg(long))]
+    #[serde(default)]
+    pub nodes: bool,
     /// Output format on stdout
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
-    /// Directory for trajectory.csv and summary.json
+    /// Directory for trajectory.csv and summary.json (and nodes.csv with --nodes)
     #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,

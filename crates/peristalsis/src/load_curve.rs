@@ -168,6 +168,7 @@ fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHist
         interpolation: a.interpolation,
         rtol: 1e-10,
         samples_per_period: 1,
+        nodes: false,
         format: Format::Table,
         out: None,
     };

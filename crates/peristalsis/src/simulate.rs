@@ -228,6 +228,12 @@ pub fn run(
     tables: bool,
 ) -> Result<Outcome<SimulateResult>> {
     needs(a, src, tables)?.check()?;
+    if a.nodes && !tables {
+        return Err(anyhow!(
+            "{}: nodes applies to the written trajectory only (nodes.csv beside trajectory.csv): give out, the directory to write it to",
+            describe(src, "nodes")
+        ));
+    }
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let history = history(a, src)?;
     let n = history.segments();
@@ -367,12 +373,61 @@ pub fn run(
             })
             .collect(),
     };
+    let mut tables = vec![("trajectory.csv", table)];
+    if a.nodes {
+        tables.push(("nodes.csv", nodes(a, src, history.as_ref(), &traj)?));
+    }
     Ok(Outcome {
         result,
-        tables: vec![("trajectory.csv", table)],
+        tables,
         files: vec![],
         warnings,
     })
+}
+
+/// Bytes per cell of `nodes.csv` (the f64 and its text).
+const PER_NODE_CELL: f64 = 40.0;
+
+/// `nodes.csv`: `t, x0, x1, …, xN` at the trajectory's times, `x_k = x_0 + L·Σ_{n≤k}(1 + ε_n(t))`
+/// (eq. 9, the body's nodes from its left end; the sum in the order of the trajectory's
+/// `xN = x_0 + L·Σ_n(1 + ε_n)`, so the last column is its `xN` to the bit).
+fn nodes(
+    a: &SimulateArgs,
+    src: Option<&Source>,
+    history: &dyn StrainHistory,
+    traj: &peristalsis_dynamics::Trajectory,
+) -> Result<Table> {
+    let n = history.segments();
+    let cells = traj.times.len() as f64 * (n + 2) as f64;
+    Need::new()
+        .add(
+            describe(src, "nodes"),
+            format!("nodes = true with {n} segments"),
+            format!("{} rows of {} node positions", traj.times.len(), n + 1),
+            cells * PER_NODE_CELL,
+        )
+        .check()?;
+    let mut header = vec!["t".to_owned()];
+    header.extend((0..=n).map(|k| format!("x{k}")));
+    let (mut strain, mut rate) = (vec![0.0; n], vec![0.0; n]);
+    let rows = traj
+        .times
+        .iter()
+        .zip(&traj.x0)
+        .map(|(&t, &x0)| {
+            history.eval(t, &mut strain, &mut rate);
+            let mut row = Vec::with_capacity(n + 2);
+            row.push(t);
+            row.push(x0);
+            let mut sum = 0.0;
+            for e in &strain {
+                sum += 1.0 + e;
+                row.push(x0 + a.length * sum);
+            }
+            row
+        })
+        .collect();
+    Ok(Table { header, rows })
 }
 
 /// `L · N · max |ε|` over 64 times of a period (at least `L · N · 10⁻⁶`): the natural scale of

@@ -148,3 +148,14 @@ def test_samples_per_period_is_another_name_for_field_samples():
     # the field table has samples + 1 times (both ends of the period) of the 6 segments
     assert len(a.tables["field"]["t"]) == len(b.tables["field"]["t"]) == 8 * 6
     assert len(c.tables["field"]["t"]) == 51 * 6
+
+
+def test_simulate_nodes_table_ends_at_the_trajectorys_xn():
+    """`simulate(nodes=True)`: every node's position; x0 and xN are the trajectory's."""
+    s = peristalsis.simulate(segments=4, length=0.25, p=4, amplitude=0.2, phase_step=1.0,
+                             period=2.0, periods=2, samples_per_period=8, nodes=True)
+    nodes, traj = s.tables["nodes"], s.tables["trajectory"]
+    assert list(nodes) == ["t", "x0", "x1", "x2", "x3", "x4"]
+    assert np.array_equal(nodes["x0"], traj["x0"]) and np.array_equal(nodes["x4"], traj["xN"])
+    assert "nodes" not in peristalsis.simulate(segments=4, length=0.25, p=4, amplitude=0.2,
+                                               phase_step=1.0, period=2.0, periods=2).tables

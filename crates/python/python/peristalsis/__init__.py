@@ -185,6 +185,7 @@ def simulate(
     interpolation: Optional[str] = None,
     rtol: float = 1e-10,
     samples_per_period: int = 100,
+    nodes: bool = False,
     out: Optional[PathLike] = None,
     tables: Optional[bool] = None,
 ) -> SimulateResult:
@@ -226,6 +227,10 @@ def simulate(
         Relative tolerance of the ODE integrator.
     samples_per_period : int, default 100
         Trajectory samples per period.
+    nodes : bool, default False
+        Also compute ``result.tables["nodes"]`` (nodes.csv with ``out``): every node's
+        position x0..xN at the trajectory's times, x_k = x0 + L·Σ_{n≤k}(1 + ε_n) (eq. 9);
+        needs the tables.
     out : path, optional
         Also write ``trajectory.csv`` and ``summary.json`` there.
     tables : bool, optional
