@@ -382,6 +382,11 @@ fn fourier_extrema(profile: &Profile, lam: f64) -> Vec<(f64, Extremum)> {
     let Profile::Fourier { cos, sin, .. } = profile else {
         return vec![];
     };
+    // a constant profile (no harmonics, or all zero) has no stationary points to partition
+    // at; the grid would see h' = 0 at each of its points and report every one of them
+    if cos.iter().chain(sin).all(|&x| x == 0.0) {
+        return vec![];
+    }
     let k = TAU / lam;
     let d = |y: f64| fourier_sum(0.0, cos, sin, k * y, 1);
     let samples = 64 * cos.len().max(1) + 64;
@@ -427,6 +432,27 @@ fn fourier_extrema(profile: &Profile, lam: f64) -> Vec<(f64, Extremum)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A fuzz finding: `wave --shape fourier` without coefficients took 1.2 s (10 s under the
+    /// sanitizer) because every grid point of h' = 0 was taken for an extremum. A constant
+    /// profile has none; a non-constant one keeps its 2 per harmonic.
+    #[test]
+    fn a_constant_fourier_profile_has_no_extrema() {
+        for (cos, sin) in [(vec![], vec![]), (vec![0.0, 0.0], vec![0.0, 0.0])] {
+            let p = Profile::Fourier {
+                mean: 0.1,
+                cos,
+                sin,
+            };
+            assert!(fourier_extrema(&p, 1.0).is_empty());
+        }
+        let p = Profile::Fourier {
+            mean: 0.0,
+            cos: vec![0.0, 0.2],
+            sin: vec![0.0, 0.0],
+        };
+        assert_eq!(fourier_extrema(&p, 1.0).len(), 4);
+    }
 
     #[test]
     fn s_dot_is_time_derivative_of_s_and_integral_of_strain_rate() {

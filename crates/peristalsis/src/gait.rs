@@ -118,8 +118,22 @@ fn periodic_gait(
             .map(|(j, c)| c * (theta * j as f64).cos())
             .sum();
         let s = (0.5 * theta).sin();
-        n as f64 * a.length * a.length * g_hat / (4.0 * s * s)
+        let plain = n as f64 * a.length * a.length * g_hat / (4.0 * s * s);
+        if plain.is_normal() {
+            plain
+        } else {
+            // L² underflows below L ~ 1e-154 while ĝ_k ~ w/L² does not: the same product in an
+            // order that stays in range (the bits of ordinary cases are the plain order's)
+            n as f64 * (a.length * (a.length * g_hat)) / (4.0 * s * s)
+        }
     };
+    if !(ebe.is_normal() && ebe > 0.0) {
+        return Err(anyhow!(
+            "numerical failure: the cost e^H B e = {ebe:e} of the periodic gait's mode is not a positive normal number ({}, {}: the length or w is too small or too large for f64)",
+            describe(src, "length"),
+            describe(src, "w")
+        ));
+    }
     let omega = TAU / a.period;
     let alpha = (2.0 * a.cost / (a.period * omega * omega * ebe)).sqrt();
     let amplitudes: Vec<c64> = e.iter().map(|z| z.conj() * alpha).collect();
@@ -864,6 +878,31 @@ mod tests {
                 .collect();
             let r = periodic_residual(n, length, friction, w, false, opt.eigenvalue, &e).unwrap();
             assert!(r.is_finite() && r <= 1e-14, "p = {p:e}: residual {r:e}");
+        }
+    }
+
+    /// The `scenario_wide` finding: a periodic gait at L = w = p = 1.535·10⁻¹⁷⁵ had NaN moduli
+    /// (L² underflowed in the mode's cost N L² ĝ_k/(4 sin²(θ/2)) while ĝ_k ~ w/L² did not).
+    /// Exact peristalsis has equal moduli; they are now finite, positive and equal.
+    #[test]
+    fn periodic_moduli_are_finite_for_tiny_lengths() {
+        let tiny = 1.5349999999999997e-175;
+        let text = format!(
+            "command = \"gait\"\nsegments = 8\nlength = {tiny:e}\np = {tiny:e}\nw = {tiny:e}\nperiod = 1.0\nperiodic = true\n"
+        );
+        let src = Source::inline(text);
+        let crate::scenario::Scenario::Gait(args) = crate::scenario::Scenario::parse(&src).unwrap()
+        else {
+            unreachable!()
+        };
+        let r = run(&args, Some(&src), false).unwrap().result;
+        let moduli = r.moduli.expect("moduli");
+        assert!(
+            moduli.iter().all(|m| m.is_finite() && *m > 0.0),
+            "{moduli:?}"
+        );
+        for m in &moduli {
+            assert!((m / moduli[0] - 1.0).abs() <= 1e-14);
         }
     }
 
