@@ -134,6 +134,31 @@ pub fn residual(v: &Mat<f64>, b: &Mat<f64>, lambda: f64, e: &[c64]) -> f64 {
         num += r.norm_sqr();
         enorm += e[i].norm_sqr();
     }
+    let plain = num.sqrt() / (vnorm.sqrt() * enorm.sqrt()).max(f64::MIN_POSITIVE);
+    if plain.is_finite() || n == 0 {
+        return plain;
+    }
+    // the squares overflowed (|p − 1|·L beyond ~10¹⁵⁰): the ratio does not change when V and
+    // λB are divided by their largest entry and e by its, so recompute in range
+    let s = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| v[(i, j)].abs().max((lambda * b[(i, j)]).abs()))
+        .fold(0.0, f64::max);
+    let se = e.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    if !(s.is_finite() && s > 0.0 && se.is_finite() && se > 0.0) {
+        return plain;
+    }
+    let (mut num, mut vnorm, mut enorm) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let mut r = c64::new(0.0, 0.0);
+        for j in 0..n {
+            let (vij, bij) = (v[(i, j)] / s, lambda * b[(i, j)] / s);
+            r += c64::new(0.0, vij) * (e[j] / se) - c64::new(bij, 0.0) * (e[j] / se);
+            vnorm += vij * vij;
+        }
+        num += r.norm_sqr();
+        enorm += (e[i] / se).norm_sqr();
+    }
     num.sqrt() / (vnorm.sqrt() * enorm.sqrt()).max(f64::MIN_POSITIVE)
 }
 
@@ -224,5 +249,26 @@ mod tests {
             Err(OptimError::Overflow { what }) => assert!(what.contains("p − 1"), "{what}"),
             other => panic!("{other:?}"),
         }
+    }
+
+    /// The residual is a ratio, unchanged when V and B are scaled together; at a scale whose
+    /// squares overflow (the `scenario_wide` finding at p = 1.5·10²⁹⁰) it is still the same
+    /// number, not inf.
+    #[test]
+    fn residual_is_scale_invariant_beyond_the_range_of_the_squares() {
+        let (n, length, w) = (6, 1.0, 0.5);
+        let friction = peristalsis_friction::PModel::new(3.0).unwrap();
+        let v = crate::matrices::v_matrix(n, length, friction).unwrap();
+        let g = crate::matrices::g_matrix(n, length, w).unwrap();
+        let pair = largest_eigenpair(&v, &g, "G").unwrap();
+        let base = residual(&v, &g, pair.lambda, &pair.vector);
+        let s = 1e290;
+        let vs = Mat::from_fn(n, n, |i, j| v[(i, j)] * s);
+        let big = residual(&vs, &g, pair.lambda * s, &pair.vector);
+        assert!(big.is_finite(), "{big:e}");
+        assert!(
+            (big - base).abs() <= 1e-15 + 1e-6 * base,
+            "{big:e} vs {base:e}"
+        );
     }
 }

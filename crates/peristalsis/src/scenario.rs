@@ -147,15 +147,21 @@ impl Scenario {
 
     /// The subcommand's computation (no printing, no files): its JSON summary and, when
     /// `tables`, its CSV tables.
+    /// A summary holding a number that is not finite is an error ("numerical failure"), never
+    /// a result: every front end gets the same refusal the CLI's JSON writer makes.
     pub fn compute(&self, src: Option<&Source>, tables: bool) -> Result<Computed> {
-        match self {
+        let c = match self {
             Self::Wave(a) => crate::wave::compute(a, src, tables),
             Self::Simulate(a) => crate::simulate::compute(a, src, tables),
             Self::Gait(a) => crate::gait::compute(a, src, tables),
             Self::Fang(a) => crate::fang::compute(a, src, tables),
             Self::Optimize(a) => crate::optimize::compute(a, src, tables),
             Self::LoadCurve(a) => crate::load_curve::compute(a, src, tables),
+        }?;
+        for (key, value) in &c.summary {
+            crate::output::check_finite(value, &format!("summary.{key}"))?;
         }
+        Ok(c)
     }
 
     /// Parses a scenario text (see [`parse_scenario`]).
