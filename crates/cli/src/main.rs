@@ -101,6 +101,11 @@ enum Command {
         #[arg(value_parser = clap::builder::PossibleValuesParser::new(peristalsis::scenario::COMMANDS))]
         command: String,
     },
+    /// Serve the web explorer on this machine: one page (controls, plots, the crawler animated)
+    /// and a JSON API, `POST /api/run` with a scenario's TOML keys as JSON; assets embedded,
+    /// nothing loaded from the network; Ctrl-C stops it
+    #[command(after_help = SERVE_HELP)]
+    Serve(peristalsis_serve::ServeArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell) to stdout
     #[command(
         after_help = "Example: peristalsis completions bash > ~/.local/share/bash-completion/completions/peristalsis"
@@ -116,6 +121,11 @@ const EXIT_CODES: &str = "Exit status: 0 success (also when stdout is closed ear
 1 error (bad input, a refused limit, a numerical failure, a failed `reproduce` claim); \
 2 command-line usage error; 3 a sweep in which some points failed (its CSV is written, \
 failed points in the `error` column).";
+
+/// `serve --help`: the API's statuses and interactive caps (`peristalsis_serve::api::CAPS`).
+const SERVE_HELP: &str = "Example: peristalsis serve --port 8080   (then open http://127.0.0.1:8080/?command=gait&segments=15&length=1&p=100&w=1)
+API: POST /api/run with {\"command\": \"gait\", \"segments\": 15, \"length\": 1, \"p\": 100, \"w\": 1} answers what `peristalsis run` prints as JSON (\"format\": \"csv\" or \"table\" for those). 400 {\"error\", \"option\"}: bad JSON or a scenario `run` refuses, and keys naming files (gait-csv, coefficients-json, out); 413: a body over 1 MiB; 422 {\"error\", \"option\", \"cap\"}: above an interactive cap; 503: past the time limit (--timeout).
+Interactive caps: gait segments <= 1000000 (dense solver <= 1000), band <= 16, segments*field-samples <= 1000000 (format csv); simulate segments <= 10000, periods*samples-per-period <= 1000000 (format csv); wave samples <= 10000; fang segments <= 200, starts <= 100; optimize segments*harmonics <= 160; load-curve points <= 1000, segments <= 10000 (GET /api/caps lists them).";
 
 /// mimalloc: it keeps freed pages for the next vectors, where the system allocator returns
 /// them to the kernel and a structured solve at N = 10⁶ spends ~20 % of its time faulting in
@@ -192,6 +202,13 @@ fn run() -> Result<()> {
             std::io::stdout().lock().write_all(text.as_bytes())?;
             Ok(())
         }
+        Command::Serve(a) => peristalsis_serve::run(&a, |url| {
+            let _ = writeln!(
+                std::io::stdout(),
+                "peristalsis serve: listening on {url} (Ctrl-C stops it)"
+            );
+            let _ = std::io::stdout().flush();
+        }),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut out = Vec::new();
