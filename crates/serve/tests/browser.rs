@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 fn tool(env: &str, candidates: &[&str]) -> Option<PathBuf> {
     if let Ok(p) = std::env::var(env) {
-        return Some(PathBuf::from(p));
+        return Some(PathBuf::from(p)).filter(|p| p.exists());
     }
     candidates.iter().map(PathBuf::from).find(|p| p.exists())
 }
@@ -215,6 +215,20 @@ async fn the_page_in_chromium() {
         .await
         .unwrap();
     assert_eq!(moduli[0], "30");
+    // the plotted data are the API's moduli and phases for N = 30
+    let plotted = c
+        .execute("return [last.result.moduli, last.result.phases]", vec![])
+        .await
+        .unwrap();
+    let floats = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(floats(&plotted[0]), floats(&want["moduli"]));
+    assert_eq!(floats(&plotted[1]), floats(&want["phases"]));
     let after = [
         canvas("plot-moduli").await,
         canvas("plot-phases").await,
