@@ -73,8 +73,8 @@ fn simulate_wave_fang_optimize_load_curve_are_the_library_summaries() {
     );
     same_as_library(
         json!({"command": "fang", "segments": 8, "length": 1, "p": 100,
-               "amplitude": 0.0009765625, "period": 6.283185307179586, "starts": 2}),
-        "command = \"fang\"\nsegments = 8\nlength = 1.0\np = 100\namplitude = 0.0009765625\nperiod = 6.283185307179586\nstarts = 2\n",
+               "amplitude": 0.0009765625, "period": 2, "starts": 2}),
+        "command = \"fang\"\nsegments = 8\nlength = 1.0\np = 100\namplitude = 0.0009765625\nperiod = 2.0\nstarts = 2\n",
     );
     same_as_library(
         json!({"command": "optimize", "segments": 4, "length": 1, "p": 100, "w": 1, "cost": 1,
@@ -347,7 +347,7 @@ fn the_time_limit_and_the_bound_on_computations() {
             &json!({"command": "gait", "segments": 1000, "length": 1, "p": 100, "w": 1, "solver": "dense", "summary": true}),
         )
     });
-    std::thread::sleep(Duration::from_millis(30));
+    std::thread::sleep(Duration::from_millis(50));
     let short = run(
         addr,
         &json!({"command": "gait", "segments": 15, "length": 1, "p": 100, "w": 1}),
