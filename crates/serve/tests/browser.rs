@@ -238,6 +238,13 @@ async fn the_page_in_chromium() {
         assert_ne!(b, a, "plot {i} did not change with N");
     }
     save(&shots, "2-gait-n30", &c.screenshot().await.unwrap());
+    // the TOML the download button writes is a scenario `peristalsis run` computes to the same
+    let toml = c.execute("return toml(scenario())", vec![]).await.unwrap();
+    let src = peristalsis::scenario::Source::inline(toml.as_str().unwrap());
+    let lib = peristalsis::scenario::Scenario::parse(&src)
+        .and_then(|s| s.compute(Some(&src), false))
+        .unwrap_or_else(|e| panic!("{e:#}: {toml}"));
+    assert_eq!(lib.summary["eigenvalue"].as_f64(), Some(eig30), "{toml}");
 
     // 3. an invalid value: the error next to the control, the last good result kept
     let n = c.find(Locator::Id("ctl-segments")).await.unwrap();
@@ -284,6 +291,21 @@ async fn the_page_in_chromium() {
         "the crawler is not drawn: {crawler}"
     );
     save(&shots, "4-simulate", &c.screenshot().await.unwrap());
+    // the other commands' views load with their defaults
+    for command in ["wave", "fang", "optimize"] {
+        c.goto(&format!("{base}/?command={command}")).await.unwrap();
+        rendered(1, "ok").await;
+        let url = c.current_url().await.unwrap();
+        assert!(
+            url.query().unwrap().contains(&format!("command={command}")),
+            "{url}"
+        );
+        save(
+            &shots,
+            &format!("5-{command}"),
+            &c.screenshot().await.unwrap(),
+        );
+    }
     c.close().await.unwrap();
     eprintln!("browser screenshots: {}", shots.display());
 }
