@@ -429,6 +429,12 @@ fn check_table(tab: &Tabulated, times: &[f64], rows: &[Vec<f64>], interp: Interp
     let mut rate = vec![0.0; n];
     let t0 = times[0];
     let mut at = |t: f64| -> Vec<f64> {
+        // a query time the harness makes from a period near f64::MAX can overflow (t0 − 7.5·T);
+        // a time that is not a number is not a question (no caller forms one: simulated times
+        // are checked finite up front), so only finite times are asked
+        if !t.is_finite() {
+            return Vec::new();
+        }
         tab.eval(t, &mut strain, &mut rate);
         for k in 0..n {
             assert!(

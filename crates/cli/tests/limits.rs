@@ -383,6 +383,42 @@ fn issue_21_regressions() {
         ]),
         &["option --period", "too small"],
     );
+    // 6. simulate, period = 1e308: the end time overflowed ("non-finite x0 at inf"); now the
+    //    period is refused above its limit, naming the key, and a period at the limit runs
+    let f = scenario(
+        d,
+        "huge.toml",
+        "command = \"simulate\"\nsegments = 3\nlength = 1.0\np = 2\namplitude = 0.1\nphase-step = 1.0\nperiod = 1e308\nperiods = 5\n",
+    );
+    refused(
+        &run_guarded(&["run", s(&f), "--format", "json"]),
+        &[
+            "huge.toml:7:1: key `period`",
+            "period = 1e308",
+            "too large",
+            &format!("period ≤ {:e}", limits::SIMULATE_MAX_PERIOD),
+        ],
+    );
+    let at_max = json(&[
+        "simulate",
+        "--segments",
+        "5",
+        "--length",
+        "1",
+        "--p",
+        "2",
+        "--amplitude",
+        "0.3",
+        "--phase-step",
+        "0.6",
+        "--period",
+        &limits::SIMULATE_MAX_PERIOD.to_string(),
+        "--periods",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!((num(&at_max, "displacement_per_period") - dpp).abs() <= 1e-8 * dpp);
     // the limit is not above what the integrator does: a period at it runs
     let at_limit = json(&[
         "simulate",

@@ -83,6 +83,12 @@ pub const WAVE_MAX_PERIODS: f64 = 100.0;
 /// 1e-14 on; at 1e-300 it ran its 10⁷ steps at t = 0). Without a force eq. (11) is
 /// rate-independent, so the period only sets the time unit.
 pub const SIMULATE_MIN_PERIOD: f64 = 1e-9;
+/// Largest period of `simulate`: the times of the trajectory (up to `periods · T`) and the
+/// integrator's trial steps must stay inside f64. At `T = 1e308` the end time or a trial step
+/// overflowed (`non-finite x0 at inf`, or the integrator stopped at its own time); up to
+/// 1e305 IPD runs gave the displacement per period of `T = 1` to 1e-10 (rtol). Without a
+/// force the period only sets the time unit.
+pub const SIMULATE_MAX_PERIOD: f64 = 1e300;
 /// Most segments of a crawler at `p = inf` (`simulate`, `load-curve`, `animate`): the exact
 /// lower envelope of the strains costs `O(N)` per change of the gripping segment, and IPD
 /// peristalsis changes it `N` times a period.

@@ -54,6 +54,14 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             crate::limits::SIMULATE_MIN_PERIOD
         ));
     }
+    if a.period > crate::limits::SIMULATE_MAX_PERIOD {
+        return Err(anyhow!(
+            "{}: period = {:e} is too large: the times of the trajectory (up to periods · period) and the integrator's steps must stay inside f64; the limit is period ≤ {:e} (without a force the motion per period does not depend on the period: give it in a smaller unit)",
+            describe(src, "period"),
+            a.period,
+            crate::limits::SIMULATE_MAX_PERIOD
+        ));
+    }
     if a.gait_csv.is_none() && a.interpolation.is_some() {
         return Err(anyhow!(
             "{}: interpolation applies to a strain log only; give gait-csv or drop interpolation",

@@ -18,6 +18,29 @@ const Plot = (() => {
     return (a !== 0 && (a < 1e-3 || a >= 1e4)) ? v.toExponential(1) : String(+v.toPrecision(3));
   }
 
+  // round tick positions in [lo, hi]: multiples of 1, 2, 2.5 or 5 × 10^k, about six of
+  // them; each with a label that has just the decimals its step needs
+  function ticks(lo, hi) {
+    const raw = (hi - lo) / 6;
+    if (!(raw > 0) || !Number.isFinite(raw)) return [{ v: lo, label: fmt(lo) }];
+    const e = Math.floor(Math.log10(raw));
+    const mag = Math.pow(10, e);
+    const m = [1, 2, 2.5, 5, 10].find(m => m * mag >= raw * (1 - 1e-12));
+    const step = m * mag;
+    // decimals of the step (2.5 × 10^e needs one more than 10^e)
+    const dec = Math.max(0, -e + (m === 2.5 ? 1 : 0));
+    const big = Math.max(Math.abs(lo), Math.abs(hi));
+    const sci = big >= 1e5 || big < 1e-3;
+    const out = [];
+    for (let k = Math.ceil(lo / step - 1e-9); k * step <= hi + 1e-9 * step; k++) {
+      const v = k * step;
+      const label = k === 0 ? "0" : sci ? v.toExponential(Math.min(12, Math.max(1, Math.ceil(Math.log10(big / step)))))
+        : v.toFixed(Math.min(dec, 20));
+      out.push({ v, label });
+    }
+    return out;
+  }
+
   function frame(canvas, xr, yr, xlabel) {
     const ctx = canvas.getContext("2d");
     const W = canvas.width, H = canvas.height;
@@ -27,12 +50,10 @@ const Plot = (() => {
     ctx.strokeStyle = "#888"; ctx.lineWidth = 1;
     ctx.strokeRect(M.l, M.t, W - M.l - M.r, H - M.t - M.b);
     ctx.fillStyle = "#333"; ctx.font = "11px sans-serif";
-    for (let i = 0; i <= 4; i++) {
-      const y = yr[0] + (yr[1] - yr[0]) * i / 4;
-      ctx.textAlign = "right"; ctx.fillText(fmt(y), M.l - 4, py(y) + 4);
-      const x = xr[0] + (xr[1] - xr[0]) * i / 4;
-      ctx.textAlign = "center"; ctx.fillText(fmt(x), px(x), H - M.b + 13);
-    }
+    ctx.textAlign = "right";
+    for (const t of ticks(yr[0], yr[1])) ctx.fillText(t.label, M.l - 4, py(t.v) + 4);
+    ctx.textAlign = "center";
+    for (const t of ticks(xr[0], xr[1])) ctx.fillText(t.label, px(t.v), H - M.b + 13);
     if (xlabel) { ctx.textAlign = "center"; ctx.fillText(xlabel, (M.l + W - M.r) / 2, H - 3); }
     return { ctx, px, py };
   }
@@ -87,5 +108,5 @@ const Plot = (() => {
     ctx.fillText(text, canvas.width / 2, canvas.height / 2);
   }
 
-  return { dotsAndLine, heatmap, colour, clear, range };
+  return { dotsAndLine, heatmap, colour, clear, range, ticks };
 })();
