@@ -636,8 +636,17 @@ impl Tabulated {
         let (ya, yb) = (self.values[k][j], self.values[k][j + 1]);
         match self.interpolation {
             Interpolation::Linear => {
+                // from the nearer sample: `ya + s (τ − ta)` alone cancels near `tb` when
+                // |ya| ≫ |yb| (3e44 and 0.1 gave 0 at τ → tb, below both samples); from the
+                // nearer end the value is exact at both samples and never leaves [ya, yb] by
+                // more than one rounding of the larger sample
                 let s = (yb - ya) / h;
-                (ya + s * (tau - ta), s)
+                let v = if tau - ta <= tb - tau {
+                    ya + s * (tau - ta)
+                } else {
+                    yb - s * (tb - tau)
+                };
+                (v, s)
             }
             Interpolation::CubicSpline => {
                 let (ma, mb) = (self.second[k][j], self.second[k][j + 1]);
@@ -984,6 +993,59 @@ mod tests {
                     h.means()[i] + h.amplitudes()[i] * (TAU * t / 1.7 + h.phases()[i]).sin();
                 assert!((e[i] - direct).abs() < 1e-14);
             }
+        }
+    }
+
+    /// Fuzz finding (strain_csv): samples 3.3·10⁴⁴ and 0.1 one interval apart; the linear piece
+    /// formed `ya + s (τ − ta)` and gave 0 near the second sample, below both samples and below
+    /// the reported minimum. The linear interpolant (the cubic one needs three samples) stays
+    /// at or above the minimum it reports and hits the samples.
+    #[test]
+    fn interpolants_stay_above_their_minimum_next_to_a_huge_sample() {
+        let times = vec![12e-3, 33333335.0];
+        // the fuzzer's value, 46 digits (3.33e44 itself happens to round the other way)
+        let huge: f64 = "0333333333333333333333333333333333333333333333"
+            .parse()
+            .unwrap();
+        let rows = vec![vec![-0.5, huge], vec![0.3, 0.1]];
+        // the period of a log: one spacing past the last row (the closing piece runs from
+        // 0.1 back to 3.33e44)
+        let period = 2.0 * (times[1] - times[0]);
+        {
+            let interp = Interpolation::Linear;
+            let tab = Tabulated::new(times.clone(), rows.clone(), period, interp).unwrap();
+            let minima = tab.minima();
+            let (mut e, mut r) = (vec![0.0; 2], vec![0.0; 2]);
+            // approach both samples of both pieces, where the cancellation was: the times
+            // the fuzz harness asked (t0 − (i + ½)·T wraps to a hair below the second sample)
+            // and times one to 64 units in the last place from each sample
+            let ulp = 2f64.powi(-27);
+            let ts = (0..8)
+                .map(|i| times[0] - period * (i as f64 + 0.5))
+                .chain((1..=64).flat_map(|k| {
+                    let d = k as f64 * ulp;
+                    [
+                        times[0] + d,
+                        times[1] - d,
+                        times[1] + d,
+                        times[0] + period - d,
+                    ]
+                }));
+            for t in ts {
+                tab.eval(t, &mut e, &mut r);
+                for (i, m) in minima.iter().enumerate() {
+                    assert!(
+                        e[i] >= m.value - 1e-9 * (1.0 + e[i].abs()),
+                        "{interp:?}, t = {t}: segment {i}: {} below the minimum {}",
+                        e[i],
+                        m.value
+                    );
+                }
+            }
+            tab.eval(times[0], &mut e, &mut r);
+            assert_eq!(e, vec![-0.5, huge]);
+            tab.eval(times[1], &mut e, &mut r);
+            assert_eq!(e, vec![0.3, 0.1]);
         }
     }
 

@@ -52,6 +52,9 @@ impl Answer {
 /// answer (413) is read while the body is still being sent.
 pub fn request(addr: SocketAddr, method: &str, path: &str, body: &[u8]) -> Answer {
     let mut s = TcpStream::connect(addr).unwrap();
+    // the head and the body are two writes: without TCP_NODELAY the second waits for the
+    // server's delayed ACK of the first (tens of ms per request)
+    s.set_nodelay(true).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
     let head = format!(
         "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
