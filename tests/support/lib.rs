@@ -271,3 +271,238 @@ pub fn sampled_pair_roots(
     }
     out
 }
+
+/// A heterogeneous body for the references below: per-segment lengths, coefficients,
+/// exponents (finite, moderate: plain powers) and passive flags.
+#[derive(Debug, Clone)]
+pub struct BodyRef {
+    pub lengths: Vec<f64>,
+    pub mus: Vec<f64>,
+    pub ps: Vec<f64>,
+}
+
+impl BodyRef {
+    /// The node velocities `ẋ_0..ẋ_N` of a body with strains `ε` and rates `ε̇` under the
+    /// external force `F`, by a direct force balance in the *current* configuration, solved as
+    /// one dense `(N+1) × (N+1)` linear system (nalgebra LU): rows `1..N` are the kinematic
+    /// constraints `ẋ_n − ẋ_{n−1} = L_n ε̇_n` (segment n's current length is `L_n(1+ε_n)`), row 0
+    /// the balance `Σ_n F_n + F = 0` with the p-model force of segment n,
+    /// `F_n = −μ_n (1+ε_n)^{−p_n} ∫_{x_{n−1}}^{x_n} v dx = −μ_n (1+ε_n)^{−p_n} L_n(1+ε_n)
+    /// (ẋ_{n−1} + ẋ_n)/2` (the velocity is linear along the segment, the trapezoid is exact).
+    /// No code or rearrangement shared with eq. (11).
+    pub fn node_velocities(&self, strain: &[f64], rate: &[f64], force: f64) -> Vec<f64> {
+        let (a, rhs) = self.system(strain, rate, force);
+        let x = a.lu().solve(&rhs).expect("the balance is solvable");
+        x.iter().copied().collect()
+    }
+
+    /// The 2-norm condition number of the system of [`BodyRef::node_velocities`] (SVD): its LU
+    /// solution has a relative error of order `cond · (N+1) · ε_mach`.
+    pub fn condition(&self, strain: &[f64]) -> f64 {
+        let n = strain.len();
+        let (a, _) = self.system(strain, &vec![0.0; n], 0.0);
+        let sv = a.singular_values();
+        let (max, min) = sv
+            .iter()
+            .fold((0.0f64, f64::INFINITY), |(a, b), &x| (a.max(x), b.min(x)));
+        max / min
+    }
+
+    fn system(
+        &self,
+        strain: &[f64],
+        rate: &[f64],
+        force: f64,
+    ) -> (nalgebra::DMatrix<f64>, nalgebra::DVector<f64>) {
+        use nalgebra::{DMatrix, DVector};
+        let n = strain.len();
+        let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
+        let mut rhs = DVector::<f64>::zeros(n + 1);
+        for s in 0..n {
+            let g = self.mus[s] * (1.0 + strain[s]).powf(-self.ps[s]);
+            let k = g * self.lengths[s] * (1.0 + strain[s]) / 2.0;
+            a[(0, s)] += k;
+            a[(0, s + 1)] += k;
+            a[(s + 1, s + 1)] = 1.0;
+            a[(s + 1, s)] = -1.0;
+            rhs[s + 1] = self.lengths[s] * rate[s];
+        }
+        rhs[0] = force;
+        // the balance row scaled to unit maximum (the constraint rows have entries ±1)
+        let big = (0..=n).map(|j| a[(0, j)].abs()).fold(0.0, f64::max);
+        for j in 0..=n {
+            a[(0, j)] /= big;
+        }
+        rhs[0] /= big;
+        (a, rhs)
+    }
+
+    /// `ẋ_0` of [`BodyRef::node_velocities`].
+    pub fn velocity(&self, strain: &[f64], rate: &[f64], force: f64) -> f64 {
+        self.node_velocities(strain, rate, force)[0]
+    }
+
+    /// The friction power `d₁ = Σ_n μ_n (1+ε_n)^{−p_n} ∫_{x_{n−1}}^{x_n} v² dx` at `F = 0`, with
+    /// `∫ v² dx = ℓ_n (v_a² + v_a v_b + v_b²)/3` for the linear velocity between the nodes
+    /// (exact), from [`BodyRef::node_velocities`].
+    pub fn dissipation(&self, strain: &[f64], rate: &[f64]) -> f64 {
+        let x = self.node_velocities(strain, rate, 0.0);
+        (0..strain.len())
+            .map(|s| {
+                let g = self.mus[s] * (1.0 + strain[s]).powf(-self.ps[s]);
+                let len = self.lengths[s] * (1.0 + strain[s]);
+                let (va, vb) = (x[s], x[s + 1]);
+                g * len * (va * va + va * vb + vb * vb) / 3.0
+            })
+            .sum()
+    }
+
+    /// `D(ε)` by polarisation of [`BodyRef::dissipation`]:
+    /// `D_ij = (d₁(e_i + e_j) − d₁(e_i − e_j))/4`, all `N` segments.
+    pub fn dissipation_matrix(&self, strain: &[f64]) -> Vec<Vec<f64>> {
+        let n = strain.len();
+        let unit = |i: usize, j: usize, s: f64| {
+            let mut r = vec![0.0; n];
+            r[i] += 1.0;
+            r[j] += s;
+            r
+        };
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        (self.dissipation(strain, &unit(i, j, 1.0))
+                            - self.dissipation(strain, &unit(i, j, -1.0)))
+                            / 4.0
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// `∂v/∂ε` at `ε = 0` by central differences of step `h` of the coefficients
+    /// `v_k(ε) = ẋ_0(ε, e_k, F = 0)` of [`BodyRef::velocity`], all `N` segments:
+    /// `jac[k][j] = ∂v_k/∂ε_j`.
+    pub fn velocity_jacobian(&self, h: f64) -> Vec<Vec<f64>> {
+        let n = self.lengths.len();
+        let coeff = |strain: &[f64], k: usize| {
+            let mut r = vec![0.0; n];
+            r[k] = 1.0;
+            self.velocity(strain, &r, 0.0)
+        };
+        (0..n)
+            .map(|k| {
+                (0..n)
+                    .map(|j| {
+                        let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+                        plus[j] = h;
+                        minus[j] = -h;
+                        (coeff(&plus, k) - coeff(&minus, k)) / (2.0 * h)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// The largest eigenvalue of the Hermitian-definite pencil `iV e = λ M e` (`V` real skew, `M`
+/// symmetric positive definite) and its eigenvector (`e^H M e = 1`, as `(re, im)` pairs), by
+/// nalgebra only: Cholesky `M = LLᵀ`, `S = L⁻¹VL⁻ᵀ`, the real symmetric embedding
+/// `[[0, −S], [S, 0]]` of the Hermitian `iS` (its eigenvector `(x; y)` is `u = x + iy`), and
+/// `e = L⁻ᵀu`. Also returns the next eigenvalue below (the embedding doubles each one).
+pub fn top_pencil_eigenpair(v: &[Vec<f64>], m: &[Vec<f64>]) -> (f64, Vec<(f64, f64)>, f64) {
+    use nalgebra::DMatrix;
+    let n = v.len();
+    let vm = DMatrix::from_fn(n, n, |i, j| v[i][j]);
+    let mm = DMatrix::from_fn(n, n, |i, j| m[i][j]);
+    let chol = nalgebra::Cholesky::new(mm).expect("M positive definite");
+    let l = chol.l();
+    let li = l.clone().try_inverse().expect("invertible");
+    let s = &li * vm * li.transpose();
+    let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            let sij = 0.5 * (s[(i, j)] - s[(j, i)]);
+            h[(i, n + j)] = -sij;
+            h[(n + i, j)] = sij;
+        }
+    }
+    let eig = nalgebra::SymmetricEigen::new(h);
+    let mut order: Vec<usize> = (0..2 * n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let top = order[0];
+    let lambda = eig.eigenvalues[top];
+    let second = if 2 * n > 2 {
+        eig.eigenvalues[order[2]]
+    } else {
+        0.0
+    };
+    let col = eig.eigenvectors.column(top);
+    let norm: f64 = col.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let lt_inv = li.transpose();
+    let (x, y): (Vec<f64>, Vec<f64>) = (
+        (0..n).map(|i| col[i] / norm).collect(),
+        (0..n).map(|i| col[n + i] / norm).collect(),
+    );
+    let e: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for k in 0..n {
+                re += lt_inv[(i, k)] * x[k];
+                im += lt_inv[(i, k)] * y[k];
+            }
+            (re, im)
+        })
+        .collect();
+    (lambda, e, second)
+}
+
+/// The `p = ∞` displacement per period of a heterogeneous body, as
+/// [`grip_displacement_reference`] (pieces between the caller's events, the lowest group read
+/// off at each piece's middle), with the group's grip shared in proportion to `μ_n L_n`: on a
+/// piece the weighted middle `Σ_S μ_n L_n x_mid,n / Σ_S μ_n L_n` stays put, so
+/// `Δx0 = −[Φ(b) − Φ(a)]`, `Φ = Σ_S μ_n L_n (Σ_{m<n} L_m ε_m + L_n ε_n/2) / Σ_S μ_n L_n`.
+pub fn body_grip_displacement_reference(
+    h: &dyn peristalsis_kinematics::StrainHistory,
+    lengths: &[f64],
+    mus: &[f64],
+    events: &[f64],
+    tie: f64,
+) -> f64 {
+    let n = h.segments();
+    let period = h.period();
+    let mut ts: Vec<f64> = events
+        .iter()
+        .map(|t| t.rem_euclid(period))
+        .chain([0.0, period])
+        .collect();
+    ts.sort_by(f64::total_cmp);
+    ts.dedup();
+    let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let potential = |e: &[f64], group: &[usize]| {
+        let (mut total, mut weight) = (0.0, 0.0);
+        for &g in group {
+            let before: f64 = (0..g).map(|m| lengths[m] * e[m]).sum();
+            let a = mus[g] * lengths[g];
+            total += a * (before + 0.5 * lengths[g] * e[g]);
+            weight += a;
+        }
+        total / weight
+    };
+    let mut dx = 0.0;
+    for w in ts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b - a <= 0.0 {
+            continue;
+        }
+        h.eval(0.5 * (a + b), &mut e, &mut r);
+        let min = e.iter().copied().fold(f64::INFINITY, f64::min);
+        let group: Vec<usize> = (0..n).filter(|&k| e[k] <= min + tie).collect();
+        h.eval(b, &mut e, &mut r);
+        let pb = potential(&e, &group);
+        h.eval(a, &mut e, &mut r);
+        let pa = potential(&e, &group);
+        dx -= pb - pa;
+    }
+    dx
+}

@@ -11,23 +11,38 @@
 //! period (eq. 12) is a pure time integral; [`simulate`] integrates it with diffsol's
 //! error-controlled Tsitouras 5(4) pair (dense output), and [`period_displacement`] computes it
 //! independently by adaptive Gauss–Legendre quadrature, which the tests compare.
+//!
+//! A heterogeneous body ([`Body`], eq. 11 re-derived in [`crate::body`]) enters through
+//! [`Crawler::with_body`]; every function here takes either kind of crawler. A body whose
+//! lengths, coefficients and actuated exponents are all equal runs the homogeneous arithmetic
+//! below (the same bits as [`Crawler::new`]); otherwise the body's weights
+//! `c_n = μ_n L_n (1+ε_n)^{1−p_n}`. Passive segments are checked on every evaluation of the
+//! history ([`DynamicsError::PassiveStrain`]).
 
 use crate::DynamicsError;
-use crate::grip::{GripSchedule, exact_compliance, exact_samples, grip_potential};
+use crate::body::{Body, PassiveChecked, check_passive_history};
+use crate::grip::{GripSchedule, exact_compliance, exact_samples};
 use crate::quadrature::Adaptive;
 use diffsol::error::{DiffsolError, OdeSolverError};
 use diffsol::{NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{StrainHistory, check_admissible};
+use std::borrow::Cow;
 use std::cell::RefCell;
+use std::sync::Arc;
 
-/// An N-segment crawler: `N` segments of reference length `L`, friction law and coefficient μ.
+/// An N-segment crawler: `N` segments of reference length `L`, friction law and coefficient μ
+/// ([`Crawler::new`]), or any [`Body`] ([`Crawler::with_body`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Crawler {
     segments: usize,
     length: f64,
     friction: PModel,
     mu: f64,
+    /// The body of [`Crawler::with_body`] (`None` for [`Crawler::new`]).
+    body: Option<Arc<Body>>,
+    /// The body's own weights are needed (it is not homogeneous): eq. (11) of [`crate::body`].
+    general: bool,
 }
 
 /// Per-call scratch space for [`Crawler::body_velocity`].
@@ -66,20 +81,107 @@ impl Crawler {
             length,
             friction,
             mu,
+            body: None,
+            general: false,
         })
+    }
+
+    /// The crawler of a heterogeneous body ([`crate::body`]). When [`Body::homogeneous`] holds
+    /// (equal lengths, coefficients and actuated exponents, passive segments or not) it runs the
+    /// arithmetic of [`Crawler::new`] with those values, so the results are the same bits;
+    /// passive segments are checked either way.
+    pub fn with_body(body: Body) -> Crawler {
+        let segments = body.segments();
+        let (length, friction, mu, general) = match body.homogeneous() {
+            Some((l, f, m)) => (l, f, m, false),
+            None => (
+                body.total_length() / segments as f64,
+                body.representative_law(),
+                body.lengths()
+                    .iter()
+                    .zip(body.mus())
+                    .map(|(l, m)| l * m)
+                    .sum::<f64>()
+                    / body.total_length(),
+                true,
+            ),
+        };
+        Crawler {
+            segments,
+            length,
+            friction,
+            mu,
+            body: Some(Arc::new(body)),
+            general,
+        }
     }
 
     pub fn segments(&self) -> usize {
         self.segments
     }
+    /// `L`; for a body with unequal lengths the mean `Σ L_n / N` (a scale only: the dynamics
+    /// uses the body's lengths).
     pub fn length(&self) -> f64 {
         self.length
     }
+    /// The friction law; for a body whose actuated exponents differ the one with the largest
+    /// `p` (a scale only: the dynamics uses the body's exponents).
     pub fn friction(&self) -> PModel {
         self.friction
     }
+    /// `μ`; for a heterogeneous body the length-weighted mean `Σ μ_n L_n / Σ L_n` (a scale only:
+    /// the dynamics uses the body's coefficients).
     pub fn mu(&self) -> f64 {
         self.mu
+    }
+
+    /// The body: the one given to [`Crawler::with_body`], or the uniform body of
+    /// [`Crawler::new`].
+    pub fn body(&self) -> Cow<'_, Body> {
+        match &self.body {
+            Some(b) => Cow::Borrowed(b),
+            None => Cow::Owned(
+                Body::uniform(self.segments, self.length, self.friction, self.mu)
+                    .expect("a valid crawler is a valid body"),
+            ),
+        }
+    }
+
+    /// Whether the crawler runs the body's own weights (a heterogeneous body).
+    pub fn is_heterogeneous(&self) -> bool {
+        self.general
+    }
+
+    /// The body when it is heterogeneous.
+    pub(crate) fn general_body(&self) -> Option<&Body> {
+        if self.general {
+            self.body.as_deref()
+        } else {
+            None
+        }
+    }
+
+    /// The body when it has passive segments.
+    fn passive_body(&self) -> Option<&Body> {
+        self.body.as_deref().filter(|b| b.has_passive())
+    }
+
+    /// `Σ_n L_n (1 + ε_n)`.
+    pub fn current_length(&self, strain: &[f64]) -> f64 {
+        match self.general_body() {
+            Some(b) => b.current_length(strain),
+            None => self.length * strain.iter().map(|x| 1.0 + x).sum::<f64>(),
+        }
+    }
+
+    /// `q(ε)` of eq. (11) straight from the weights (no cancellation), with the scratch.
+    fn compliance_at(&self, strain: &[f64], ws: &mut Workspace) -> Result<f64, DynamicsError> {
+        if let Some(b) = self.general_body() {
+            return b.compliance(strain, &mut ws.w);
+        }
+        let scale = self.friction.normalised_weights(strain, &mut ws.w)?;
+        let sum: f64 = ws.w.iter().sum();
+        Ok((-scale.0).exp() / (self.mu * self.length * sum))
     }
 
     /// The coefficients `v(ε)` of eq. (11) written into `v`, and `q(ε)` returned.
@@ -91,6 +193,12 @@ impl Crawler {
         let n = self.segments;
         self.check_len(strain.len())?;
         self.check_len(v.len())?;
+        if let Some(b) = self.general_body() {
+            return b.velocity_coefficients(strain, v);
+        }
+        if let Some(b) = self.passive_body() {
+            b.check_passive(strain, None)?;
+        }
         let mut w = vec![0.0; n];
         let scale = self.friction.normalised_weights(strain, &mut w)?;
         let sum: f64 = w.iter().sum();
@@ -123,6 +231,12 @@ impl Crawler {
         force: f64,
         ws: &mut Workspace,
     ) -> Result<f64, DynamicsError> {
+        if let Some(b) = self.general_body() {
+            return b.velocity(strain, rate, force, &mut ws.w);
+        }
+        if let Some(b) = self.passive_body() {
+            b.check_passive(strain, Some(rate))?;
+        }
         let scale = self.friction.normalised_weights(strain, &mut ws.w)?;
         let (mut num, mut den, mut prefix) = (0.0, 0.0, 0.0);
         for (w, r) in ws.w.iter().zip(rate) {
@@ -193,7 +307,36 @@ fn default_atol(crawler: &Crawler, history: &dyn StrainHistory, rtol: f64) -> f6
         history.eval(j as f64 * history.period() / 64.0, &mut e, &mut r);
         amp = e.iter().fold(amp, |a, x| a.max(x.abs()));
     }
-    rtol * crawler.length * n as f64 * amp.max(1e-6)
+    match crawler.general_body() {
+        Some(b) => rtol * b.total_length() * amp.max(1e-6),
+        None => rtol * crawler.length * n as f64 * amp.max(1e-6),
+    }
+}
+
+/// Runs `f` on the history, checked on every evaluation when the crawler has passive segments
+/// (their strains and rates must be exactly 0; first at sample times, [`check_passive_history`],
+/// then at every evaluation, [`PassiveChecked`]); a violation is the error, whatever `f` gave.
+pub(crate) fn checked<R>(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    f: impl FnOnce(&dyn StrainHistory) -> Result<R, DynamicsError>,
+) -> Result<R, DynamicsError> {
+    let Some(body) = crawler.passive_body() else {
+        return f(history);
+    };
+    if history.segments() != crawler.segments {
+        return Err(DynamicsError::LengthMismatch {
+            got: history.segments(),
+            expected: crawler.segments,
+        });
+    }
+    check_passive_history(body, history)?;
+    let watched = PassiveChecked::new(history, body);
+    let out = f(&watched);
+    match watched.violation() {
+        Some(e) => Err(e),
+        None => out,
+    }
 }
 
 fn validate(
@@ -240,6 +383,18 @@ fn is_grip_limit(crawler: &Crawler) -> bool {
 /// time (the kinks of a piecewise-linear history). `force(t)` is the external force.
 /// Returns `x0` at `samples` (sorted, ≥ 0) and the number of steps.
 pub fn integrate(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: &dyn Fn(f64) -> f64,
+    samples: &[f64],
+    opts: &SimulationOptions,
+) -> Result<(Vec<f64>, usize), DynamicsError> {
+    checked(crawler, history, |h| {
+        integrate_unchecked(crawler, h, force, samples, opts)
+    })
+}
+
+fn integrate_unchecked(
     crawler: &Crawler,
     history: &dyn StrainHistory,
     force: &dyn Fn(f64) -> f64,
@@ -424,15 +579,15 @@ fn integrate_grip(
             Err(DiffsolError::OdeSolverError(OdeSolverError::StopTimeAtCurrentTime)) => {
                 let (e, r) = &mut *scratch.borrow_mut();
                 history.eval(t_a, e, r);
-                let phi_a = grip_potential(crawler.length, e, group);
+                let phi_a = crawler.group_potential(e, group);
                 let mut x_at = |t: f64| -> Result<f64, DynamicsError> {
                     history.eval(t, e, r);
-                    let phi = grip_potential(crawler.length, e, group);
+                    let phi = crawler.group_potential(e, group);
                     let f = force(t);
                     let q = if f == 0.0 {
                         0.0
                     } else {
-                        crawler.grip_compliance(e[group[0]], group.len(), f)?
+                        crawler.grip_compliance(e[group[0]], group, f)?
                     };
                     Ok(start - (phi - phi_a) + f * q * (t - t_a))
                 };
@@ -496,6 +651,18 @@ pub fn simulate(
     periods: usize,
     opts: &SimulationOptions,
 ) -> Result<Trajectory, DynamicsError> {
+    checked(crawler, history, |h| {
+        simulate_unchecked(crawler, h, force, periods, opts)
+    })
+}
+
+fn simulate_unchecked(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: f64,
+    periods: usize,
+    opts: &SimulationOptions,
+) -> Result<Trajectory, DynamicsError> {
     if periods == 0 {
         return Err(DynamicsError::InvalidParameter {
             name: "periods",
@@ -525,7 +692,7 @@ pub fn simulate(
     let (x_one, steps) = match &schedule {
         // exact: the interval sums of the grip module (the ODE path is `integrate`)
         Some(s) => (exact_samples(crawler, history, s, force, &one)?.0, 0),
-        None => integrate(crawler, history, &|_| force, &one, opts)?,
+        None => integrate_unchecked(crawler, history, &|_| force, &one, opts)?,
     };
     let delta = x_one[m];
     let n = crawler.segments;
@@ -543,7 +710,7 @@ pub fn simulate(
             force,
             scratch,
         )?);
-        len_one.push(crawler.length * e.iter().map(|x| 1.0 + x).sum::<f64>());
+        len_one.push(crawler.current_length(&e));
     }
     let total = periods * m + 1;
     let mut times = Vec::with_capacity(total);
@@ -662,6 +829,17 @@ pub fn period_displacement(
     force: f64,
     rel_tol: f64,
 ) -> Result<f64, DynamicsError> {
+    checked(crawler, history, |h| {
+        period_displacement_unchecked(crawler, h, force, rel_tol)
+    })
+}
+
+fn period_displacement_unchecked(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    force: f64,
+    rel_tol: f64,
+) -> Result<f64, DynamicsError> {
     validate(crawler, history, &SimulationOptions::default())?;
     let n = crawler.segments;
     let schedule = grip_schedule(crawler, history)?;
@@ -720,6 +898,16 @@ pub fn load_line(
     history: &dyn StrainHistory,
     rel_tol: f64,
 ) -> Result<LoadLine, DynamicsError> {
+    checked(crawler, history, |h| {
+        load_line_unchecked(crawler, h, rel_tol)
+    })
+}
+
+fn load_line_unchecked(
+    crawler: &Crawler,
+    history: &dyn StrainHistory,
+    rel_tol: f64,
+) -> Result<LoadLine, DynamicsError> {
     validate(crawler, history, &SimulationOptions::default())?;
     let n = crawler.segments;
     if let Some(schedule) = grip_schedule(crawler, history)? {
@@ -754,25 +942,15 @@ pub fn load_line(
         history.eval(t, &mut e, &mut r);
         let drift = crawler.body_velocity(&e, &r, 0.0, &mut ws);
         // q(ε) = (v(ε; F = 1) − v(ε; F = 0)) would cancel digits: from the weights directly
-        let q = crawler
-            .friction
-            .normalised_weights(&e, &mut ws.w)
-            .map(|scale| {
-                let sum: f64 = ws.w.iter().sum();
-                (-scale.0).exp() / (crawler.mu * crawler.length * sum)
-            });
+        let q = crawler.compliance_at(&e, &mut ws);
         match (drift, q) {
             (Ok(v), Ok(q)) if q.is_finite() => [v, q],
             (Ok(_), Ok(_)) => {
                 failure.get_or_insert(DynamicsError::FreeSlip { force: 1.0 });
                 [0.0, 0.0]
             }
-            (Err(err), _) => {
+            (Err(err), _) | (_, Err(err)) => {
                 failure.get_or_insert(err);
-                [0.0, 0.0]
-            }
-            (_, Err(err)) => {
-                failure.get_or_insert(err.into());
                 [0.0, 0.0]
             }
         }

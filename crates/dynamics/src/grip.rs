@@ -87,7 +87,8 @@ pub fn grip_potential(length: f64, strain: &[f64], group: &[usize]) -> f64 {
 
 impl Crawler {
     /// `ẋ0` of eq. (11) at `p = ∞` with the grip on `group` (sorted, the lowest segments):
-    /// `−(L/k) Σ_{n∈S} (ε̇_n/2 + Σ_{m<n} ε̇_m) + q F`, `q` as in the module docs.
+    /// `−(L/k) Σ_{n∈S} (ε̇_n/2 + Σ_{m<n} ε̇_m) + q F`, `q` as in the module docs (for a
+    /// heterogeneous body the weighted form of [`crate::body`]).
     pub fn grip_velocity(
         &self,
         strain: &[f64],
@@ -95,24 +96,41 @@ impl Crawler {
         group: &[usize],
         force: f64,
     ) -> Result<f64, DynamicsError> {
-        let drift = -grip_potential(self.length(), rate, group);
+        let drift = -self.group_potential(rate, group);
         if force == 0.0 {
             return Ok(drift);
         }
-        Ok(drift + force * self.grip_compliance(strain[group[0]], group.len(), force)?)
+        Ok(drift + force * self.grip_compliance(strain[group[0]], group, force)?)
     }
 
-    /// `q` at `p = ∞` when the lowest strain is `lowest`, shared by `k` segments.
+    /// [`grip_potential`], or [`Body::grip_potential`](crate::Body::grip_potential) for a
+    /// heterogeneous body.
+    pub(crate) fn group_potential(&self, strain: &[f64], group: &[usize]) -> f64 {
+        match self.general_body() {
+            Some(b) => b.grip_potential(strain, group),
+            None => grip_potential(self.length(), strain, group),
+        }
+    }
+
+    /// `1/q` at `p = ∞` when the lowest strain is 0 on `group`: `μLk`, or `Σ_{n∈S} μ_n L_n`.
+    fn grip_share(&self, group: &[usize]) -> f64 {
+        match self.general_body() {
+            Some(b) => b.grip_share(group),
+            None => self.mu() * self.length() * group.len() as f64,
+        }
+    }
+
+    /// `q` at `p = ∞` when the lowest strain is `lowest`, shared by the segments of `group`.
     pub(crate) fn grip_compliance(
         &self,
         lowest: f64,
-        k: usize,
+        group: &[usize],
         force: f64,
     ) -> Result<f64, DynamicsError> {
         if lowest < 0.0 {
             Ok(0.0)
         } else if lowest == 0.0 {
-            Ok(1.0 / (self.mu() * self.length() * k as f64))
+            Ok(1.0 / self.grip_share(group))
         } else {
             Err(DynamicsError::FreeSlip { force })
         }
@@ -185,7 +203,7 @@ fn interval_compliance(
             }
         }
     }
-    Ok(zero_time / (crawler.mu() * crawler.length() * iv.group.len() as f64))
+    Ok(zero_time / crawler.grip_share(&iv.group))
 }
 
 /// Whether `f ≤ tol` on `[u, v]` (`f(u), f(v) ≤ tol` given), `|f'| ≤ rate`, to the
@@ -223,7 +241,6 @@ pub fn exact_samples(
 ) -> Result<(Vec<f64>, f64), DynamicsError> {
     let n = history.segments();
     let (mut e, mut r) = (vec![0.0; n], vec![0.0; n]);
-    let length = crawler.length();
     let mut out = Vec::with_capacity(samples.len());
     let mut col = 0;
     let mut x_start = 0.0; // x0 at the start of the current interval
@@ -234,10 +251,10 @@ pub fn exact_samples(
             0.0
         };
         history.eval(iv.start, &mut e, &mut r);
-        let phi_start = grip_potential(length, &e, &iv.group);
+        let phi_start = crawler.group_potential(&e, &iv.group);
         let at = |t: f64, e: &mut [f64], r: &mut [f64]| {
             history.eval(t, e, r);
-            x_start - (grip_potential(length, e, &iv.group) - phi_start)
+            x_start - (crawler.group_potential(e, &iv.group) - phi_start)
                 + force * compliance * (t - iv.start)
         };
         while col < samples.len() && samples[col] < iv.end {
@@ -262,8 +279,10 @@ pub fn exact_period_displacement(
     history: &dyn StrainHistory,
     force: f64,
 ) -> Result<f64, DynamicsError> {
-    let schedule = GripSchedule::new(history)?;
-    Ok(exact_samples(crawler, history, &schedule, force, &[])?.1)
+    crate::discrete::checked(crawler, history, |h| {
+        let schedule = GripSchedule::new(h)?;
+        Ok(exact_samples(crawler, h, &schedule, force, &[])?.1)
+    })
 }
 
 /// The compliance `∫_0^T q dt` at `p = ∞` (see [`interval_compliance`]).

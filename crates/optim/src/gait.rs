@@ -22,6 +22,7 @@
 //! 1 set to zero (a time shift, equally optimal).
 
 use crate::OptimError;
+use crate::cases::{Term, combine, gait_from, solve_cases, unit_scaling};
 use crate::eigen::{Eigenpair, largest_eigenpair};
 use crate::kernel::Dispatch;
 use crate::matrices::{g_matrix, v_matrix};
@@ -157,7 +158,7 @@ fn cost_matrix(kind: CostMatrix, g: &Mat<f64>) -> Option<Mat<f64>> {
     }
 }
 
-fn name(kind: CostMatrix, role: &'static str) -> &'static str {
+pub(crate) fn name(kind: CostMatrix, role: &'static str) -> &'static str {
     match (kind, role) {
         (CostMatrix::Dissipation, "a") => "A = G = D(0) + w·I",
         (CostMatrix::Dissipation, _) => "B = G = D(0) + w·I",
@@ -191,25 +192,10 @@ impl GaitProblem {
         self.solve_with(Solver::Dense)
     }
 
-    /// `sa·A + sb·B` as `scale·G(w')` or `scale·I` (`G(w') = D(0) + w' I`).
-    fn combine(&self, sa: f64, sb: f64) -> Option<(Cost, f64)> {
-        let coeff = |kind: CostMatrix, want: CostMatrix| if kind == want { 1.0 } else { 0.0 };
-        let ci =
-            sa * coeff(self.a, CostMatrix::Identity) + sb * coeff(self.b, CostMatrix::Identity);
-        let cg = sa * coeff(self.a, CostMatrix::Dissipation)
-            + sb * coeff(self.b, CostMatrix::Dissipation);
-        if cg > 0.0 {
-            Some((
-                Cost::Dissipation {
-                    w: self.w + ci / cg,
-                },
-                cg,
-            ))
-        } else if ci > 0.0 {
-            Some((Cost::Identity, ci))
-        } else {
-            None
-        }
+    /// `sa·A + sb·B` as `scale·G(w')` or `scale·I` (`G(w') = D(0) + w' I`), with the
+    /// friction coefficient `mu` of [`combine`] (1 for this problem).
+    fn combine(&self, sa: f64, sb: f64, mu: f64) -> Option<(Cost, f64)> {
+        combine(self.a, self.b, self.w, sa, sb, mu)
     }
 
     /// The structured pencil of the problem at unit length, and the factors that take its
@@ -242,17 +228,7 @@ impl GaitProblem {
     /// [`unit_pencil`](Self::unit_pencil); `None` at `L = 1` or where the scaling leaves the
     /// range of normal numbers.
     fn unit_scaling(&self, cost: Cost) -> Option<(Cost, f64, f64)> {
-        let l = self.length;
-        let (l2, l3) = (l * l, l * l * l);
-        let scaled = match cost {
-            Cost::Dissipation { w } => {
-                let w1 = w / l3;
-                (w1.is_finite() && l3.is_normal() && l2.is_normal())
-                    .then(|| (Cost::Dissipation { w: w1 }, 1.0 / l2, 1.0 / (l * l.sqrt())))
-            }
-            Cost::Identity => Some((Cost::Identity, l, 1.0)),
-        };
-        scaled.filter(|&(_, lf, vf)| l != 1.0 && lf.is_normal() && vf.is_normal())
+        unit_scaling(self.length, cost)
     }
 
     /// The dense matrices `V(1)` and `scale·M(1)` of the unit-length problem of
@@ -338,6 +314,12 @@ impl GaitProblem {
     /// The structured solver and the gait's vectorised loops run the kernel in effect on this
     /// thread ([`crate::kernel`]; [`crate::with_kernel`] forces one).
     pub fn solve_with(&self, solver: Solver) -> Result<OptimalGait, OptimError> {
+        self.solve_with_mu(solver, 1.0)
+    }
+
+    /// [`solve_with`](Self::solve_with) when the dissipation is that of friction coefficient
+    /// `mu` (`G = μ D(0) + w I`, [`combine`]); `mu = 1` is this problem (the same bits).
+    pub(crate) fn solve_with_mu(&self, solver: Solver, mu: f64) -> Result<OptimalGait, OptimError> {
         self.validate()?;
         let dispatch = Dispatch::current()?;
         let structured = solver.resolve(self.segments) == Solver::Structured;
@@ -346,10 +328,16 @@ impl GaitProblem {
             crate::matrices::check(self.segments, self.length)?;
             crate::matrices::check_w(self.w)?;
             (Mat::zeros(0, 0), Mat::zeros(0, 0))
-        } else {
+        } else if mu == 1.0 {
             (
                 v_matrix(self.segments, self.length, self.friction)?,
                 g_matrix(self.segments, self.length, self.w)?,
+            )
+        } else {
+            let g = g_matrix(self.segments, self.length, self.w / mu)?;
+            (
+                v_matrix(self.segments, self.length, self.friction)?,
+                Mat::from_fn(g.nrows(), g.ncols(), |i, j| mu * g[(i, j)]),
             )
         };
         let empty = Mat::<f64>::zeros(0, 0);
@@ -363,140 +351,62 @@ impl GaitProblem {
         } else {
             cost_matrix(self.b, &g)
         };
-        let (t, c) = (self.period, self.cost);
-        let (has_a, has_b) = (self.a != CostMatrix::Zero, self.b != CostMatrix::Zero);
-        let (eigen, harmonic, examined, lambda_m) = match (has_a, has_b) {
-            (false, true) => {
-                let (cost, sc) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
-                let e = self.eigenpair(
+        let has_a = self.a != CostMatrix::Zero;
+        let mut eig = |term: Term| {
+            let (sa, sb) = term.weights();
+            let (cost, sc) = self.combine(sa, sb, mu).ok_or(OptimError::NoCost)?;
+            match term {
+                Term::B => self.eigenpair(
                     &v,
                     b.as_ref().unwrap_or(&empty),
                     cost,
                     sc,
                     solver,
                     name(self.b, "b"),
-                )?;
-                // M_1 = (2π/T)² B: λ_M = λ_B (T/2π)², e_M = e_B (T/2π)... normalised below
-                let lm = e.lambda * (t / TAU).powi(2);
-                let d = TAU * lm * c / t;
-                (e, 1, vec![(1, d)], lm)
-            }
-            (true, false) => {
-                let (cost, sc) = self.combine(1.0, 0.0).ok_or(OptimError::NoCost)?;
-                let e = self.eigenpair(
+                ),
+                Term::A => self.eigenpair(
                     &v,
                     a.as_ref().unwrap_or(&empty),
                     cost,
                     sc,
                     solver,
                     name(self.a, "a"),
-                )?;
-                let d = TAU * e.lambda * c / t;
-                let lm = e.lambda;
-                (e, 1, vec![(1, d)], lm)
-            }
-            (true, true) => {
-                // bound from B alone
-                let (cost_b, sb) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
-                let eb = self.eigenpair(
-                    &v,
-                    b.as_ref().unwrap_or(&empty),
-                    cost_b,
-                    sb,
-                    solver,
-                    name(self.b, "b"),
-                )?;
-                let mut best: Option<(Eigenpair, usize, f64)> = None;
-                let mut examined = Vec::new();
-                let mut k = 1usize;
-                loop {
-                    let bound = eb.lambda * c * t / (TAU * k as f64);
-                    if let Some((_, _, d)) = &best
-                        && bound < *d
-                    {
-                        break;
-                    }
-                    let s = (TAU * k as f64 / t).powi(2);
+                ),
+                Term::Both(s) => {
                     let m = match (&a, &b) {
                         (Some(am), Some(bm)) => {
                             Mat::from_fn(am.nrows(), am.ncols(), |i, j| am[(i, j)] + s * bm[(i, j)])
                         }
                         _ => Mat::zeros(0, 0),
                     };
-                    let (cost_k, sk) = self.combine(1.0, s).ok_or(OptimError::NoCost)?;
-                    let e = self.eigenpair(&v, &m, cost_k, sk, solver, "A + (2πk/T)²·B")?;
-                    let d = TAU * k as f64 * e.lambda * c / t;
-                    examined.push((k, d));
-                    if best.as_ref().is_none_or(|(_, _, bd)| d > *bd) {
-                        best = Some((e, k, d));
-                    }
-                    k += 1;
-                    if k > MAX_HARMONIC {
-                        let best = best.as_ref().map_or(0.0, |b| b.2);
-                        return Err(OptimError::HarmonicSearch {
-                            bound: eb.lambda * c * t / (TAU * best),
-                            max: MAX_HARMONIC,
-                        });
-                    }
+                    self.eigenpair(&v, &m, cost, sc, solver, "A + (2πk/T)²·B")
                 }
-                let (e, k, _) = best.expect("at least one harmonic");
-                let lm = e.lambda;
-                (e, k, examined, lm)
             }
-            (false, false) => return Err(OptimError::NoCost),
         };
-        Ok(self.gait_from(eigen, harmonic, lambda_m, has_a, examined, dispatch))
-    }
-
-    /// The gait of an eigenpair of the k-th cost matrix (see the module docs).
-    fn gait_from(
-        &self,
-        eigen: Eigenpair,
-        harmonic: usize,
-        lambda_m: f64,
-        has_a: bool,
-        examined: Vec<(usize, f64)>,
-        dispatch: Dispatch,
-    ) -> OptimalGait {
-        let (t, c) = (self.period, self.cost);
-        // e normalised with e^H M e = 1 where M is the k-th cost matrix: for A = 0 the
-        // eigenvector of (iV, B) has e^H B e = 1, so e^H M e = (2π/T)²: rescale by T/2π.
-        let norm = if has_a { 1.0 } else { t / TAU };
-        let alpha = (2.0 * c / t).sqrt() * norm;
-        let predicted = TAU * harmonic as f64 * lambda_m * c / t;
-        // amplitudes and moduli (|z| without hypot's overflow guard: the amplitudes are O(√c),
-        // far from overflow); the phases relative to segment 1, ϑ_n = arg(a_n conj(a_1)), by
-        // the vectorised `atan2`, in one pass (`amplitudes_moduli_phases`), and their steps
-        let GaitArrays {
-            amplitudes,
-            moduli,
-            phases,
-            steps: phase_steps,
-            sums,
-        } = amplitudes_moduli_phases(&eigen.vector, alpha, dispatch);
-        let ipd = ipd_fit_amplitudes_with(
-            &amplitudes,
-            &moduli,
-            regression_from_sums(moduli.len(), sums),
-            dispatch,
-        );
-        OptimalGait {
+        let (eigen, harmonic, examined, lambda_m) =
+            solve_cases(self.a, self.b, self.period, self.cost, &mut eig)?;
+        Ok(gait_from(
+            self.period,
+            self.cost,
             eigen,
             harmonic,
-            amplitudes,
-            moduli,
-            phases,
-            phase_steps,
-            ipd,
-            predicted_displacement: predicted,
-            harmonics_examined: examined,
-        }
+            lambda_m,
+            has_a,
+            examined,
+            dispatch,
+        ))
     }
 
     /// The `k` best gaits (the near-optimal band, section "band" of issue 7) for `A = 0`: the
     /// eigenvectors of the `k` largest eigenvalues of `(iV, B)`, each as a gait of cost `c`, and
     /// the eigenvalue after them (`band_next`), so `(λ_k − λ_{k+1})/λ_1` is the gap after the band.
     pub fn band(&self, k: usize, solver: Solver) -> Result<Band, OptimError> {
+        self.band_mu(k, solver, 1.0)
+    }
+
+    /// [`band`](Self::band) when the dissipation is that of friction coefficient `mu`
+    /// ([`combine`]); `mu = 1` is this problem (the same bits).
+    pub(crate) fn band_mu(&self, k: usize, solver: Solver, mu: f64) -> Result<Band, OptimError> {
         self.validate()?;
         let dispatch = Dispatch::current()?;
         if self.a != CostMatrix::Zero {
@@ -514,7 +424,7 @@ impl GaitProblem {
                 allowed: "1 ≤ K ≤ ⌊N/2⌋ (the positive eigenvalues of (iV, B))",
             });
         }
-        let (cost, scale) = self.combine(0.0, 1.0).ok_or(OptimError::NoCost)?;
+        let (cost, scale) = self.combine(0.0, 1.0, mu).ok_or(OptimError::NoCost)?;
         let (pairs, next) = match solver.resolve(n) {
             Solver::Structured => {
                 let (sp, lf, vf) = self.unit_pencil(cost)?;
@@ -572,7 +482,16 @@ impl GaitProblem {
                 };
                 let lm = lambda * (self.period / TAU).powi(2);
                 let d = TAU * lm * self.cost / self.period;
-                self.gait_from(eigen, 1, lm, false, vec![(1, d)], dispatch)
+                gait_from(
+                    self.period,
+                    self.cost,
+                    eigen,
+                    1,
+                    lm,
+                    false,
+                    vec![(1, d)],
+                    dispatch,
+                )
             })
             .collect();
         Ok(Band {
@@ -650,13 +569,13 @@ fn atan2_branchless(y: f64, x: f64) -> f64 {
 }
 
 /// What [`amplitudes_moduli_phases`] computes in its pass.
-struct GaitArrays {
-    amplitudes: Vec<c64>,
-    moduli: Vec<f64>,
-    phases: Vec<f64>,
-    steps: Vec<f64>,
+pub(crate) struct GaitArrays {
+    pub(crate) amplitudes: Vec<c64>,
+    pub(crate) moduli: Vec<f64>,
+    pub(crate) phases: Vec<f64>,
+    pub(crate) steps: Vec<f64>,
     /// [`regression_sums`] of the moduli and steps (the same bits).
-    sums: (f64, f64, f64),
+    pub(crate) sums: (f64, f64, f64),
 }
 
 /// The amplitudes `a_n = conj(e_n)·α`, their moduli `|a_n|`, their phases relative to
@@ -667,7 +586,7 @@ struct GaitArrays {
 /// spare capacity (the steps and sums read each block back while it is in cache);
 /// compiled for AVX-512 or AVX2 as `d` selects ([`crate::kernel`]), with the same operations,
 /// hence the same bits, on every path (unit test).
-fn amplitudes_moduli_phases(e: &[c64], alpha: f64, d: Dispatch) -> GaitArrays {
+pub(crate) fn amplitudes_moduli_phases(e: &[c64], alpha: f64, d: Dispatch) -> GaitArrays {
     /// Segments per block (a multiple of the regression's lanes): the block's moduli and
     /// phases stay in L1 for its steps and sums.
     const BLOCK: usize = 512;
@@ -803,7 +722,7 @@ pub fn ipd_fit_amplitudes(amplitudes: &[c64], moduli: &[f64], phase_steps: &[f64
 }
 
 /// [`ipd_fit_amplitudes`] given its regression `(ρ̄, ϑ*, ϑ₀)`.
-fn ipd_fit_amplitudes_with(
+pub(crate) fn ipd_fit_amplitudes_with(
     amplitudes: &[c64],
     moduli: &[f64],
     (rho, step, theta0): (f64, f64, f64),
@@ -1058,7 +977,10 @@ fn regression_sums(moduli: &[f64], steps: &[f64]) -> (f64, f64, f64) {
 }
 
 /// `ρ̄`, `ϑ*` and `ϑ₀` from the sums of [`regression_sums`].
-fn regression_from_sums(n: usize, (rho_sum, theta_sum, sxy): (f64, f64, f64)) -> (f64, f64, f64) {
+pub(crate) fn regression_from_sums(
+    n: usize,
+    (rho_sum, theta_sum, sxy): (f64, f64, f64),
+) -> (f64, f64, f64) {
     let nf = n as f64;
     // regression of ϑ on the index j = 1..N: mean (N + 1)/2 (exact), Σ(j − j̄)² = N(N² − 1)/12
     let jm = 0.5 * (nf + 1.0);

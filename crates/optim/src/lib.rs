@@ -12,8 +12,13 @@
 //! ([`nonlinear`]). The vectorised loops and FFTs run one of several kernels (portable, AVX2,
 //! AVX-512), the best the CPU has unless one is forced ([`kernel`], `PERISTALSIS_KERNEL`). It
 //! uses the dynamics crate for `v(ε)` and the weights, and knows nothing of files or the
-//! terminal (the environment variable is read once, like a build setting).
+//! terminal (the environment variable is read once, like a build setting). Heterogeneous bodies
+//! (per-segment lengths, friction, exponents, passive segments) have their own matrices
+//! ([`body_v_matrix`], [`body_g_matrix`], [`body_dissipation_matrix`]) and gaits restricted to
+//! the actuated segments, solved densely ([`body`]).
 
+pub mod body;
+mod cases;
 pub mod eigen;
 pub mod fang;
 pub mod gait;
@@ -23,6 +28,7 @@ pub mod nonlinear;
 pub mod periodic;
 pub mod structured;
 
+pub use body::{BodyBand, BodyGait, BodyGaitProblem};
 pub use eigen::{Eigenpair, largest_eigenpair};
 pub use fang::{FangComparison, FangProblem, FangStart};
 pub use gait::{
@@ -30,7 +36,10 @@ pub use gait::{
     ipd_fit_amplitudes, wrap_angle,
 };
 pub use kernel::{KERNEL_ENV, Kernel, with_kernel};
-pub use matrices::{dissipation_matrix, g_matrix, reflect, v_matrix};
+pub use matrices::{
+    body_dissipation_matrix, body_g_matrix, body_v_matrix, dissipation_matrix, g_matrix, reflect,
+    restrict, v_matrix,
+};
 pub use nonlinear::{
     Evaluation, HarmonicGait, NonlinearOptimum, NonlinearProblem, SolveOptions, StartReport,
 };
@@ -112,6 +121,27 @@ pub enum OptimError {
         "PERISTALSIS_KERNEL = {given:?} is not a kernel: allowed are auto, portable, avx2, avx512"
     )]
     UnknownKernel { given: String },
+    /// A body gait needs at least two actuated segments (`V` on one segment is 0).
+    #[error(
+        "the body has {actuated} actuated segment(s) of {segments}: an optimal gait needs at least two actuated (non-passive) segments, as V = 0 on a single one"
+    )]
+    TooFewActuated { actuated: usize, segments: usize },
+    /// An actuated segment at `p = ∞` in the small-deformation theory.
+    #[error(
+        "ps: actuated segment {segment} has p = inf, but the small-deformation theory needs a finite p on every actuated segment (V grows like p − 1); use a large finite p, or make the segment passive"
+    )]
+    InfiniteSegmentExponent { segment: usize },
+    /// The structured solver was requested for a heterogeneous body.
+    #[error(
+        "the structured solver needs a homogeneous body (equal lengths, friction coefficients and exponents, no passive segment), but {reason}; use the dense solver (or auto, which chooses it for such bodies)"
+    )]
+    StructuredNeedsHomogeneousBody { reason: String },
+    /// A function of homogeneous crawlers was given a heterogeneous one.
+    #[error("{what} does not apply to a heterogeneous body: use {instead}")]
+    HeterogeneousBody {
+        what: &'static str,
+        instead: &'static str,
+    },
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
     #[error(transparent)]

@@ -17,10 +17,48 @@
 //! **G** `= D(0) + w I` has the closed form of section 3.2 ([`g_matrix`], 1-based `i, j`):
 //! `G_{ij} = L³/(4N) (2i−1)(2(N−j)+1)` for `i < j`, `G_{ii} = L³/(12N)[4N(3i−2) − 3(2i−1)²] + w`;
 //! the tests compare it with `dissipation_matrix(0)`.
+//!
+//! # Heterogeneous bodies (issue 20)
+//!
+//! For a [`Body`] with lengths `L_n`, coefficients `μ_n`, exponents `p_n` (eq. 11 re-derived in
+//! `peristalsis_dynamics::body`: `v_k = −L_k (c_k/2 + Σ_{n>k} c_n)/C`,
+//! `c_n = μ_n L_n (1+ε_n)^{1−p_n}`, `C = Σ c_n`), write `a_n = μ_n L_n` (the weights at rest),
+//! `A = Σ a_n`, the prefix and suffix sums `u_k = Σ_{n<k} a_n + a_k/2`, `r_k = Σ_{n>k} a_n + a_k/2`
+//! (so `u_k + r_k = A`), and `β_j = (1−p_j) a_j / A` (`∂c_j/∂ε_j = (1−p_j) a_j` at rest).
+//!
+//! **V.** Differentiating `v_k` at `ε = 0`,
+//! `∂v_k/∂ε_j = L_k β_j (r_k/A − δ_{kj}/2 − [j > k])`; the diagonal cancels in the skew part and
+//! `r_k/A − 1 = −u_k/A`, so for `k < j`
+//!
+//! `V_{kj} = −(L_k β_j u_k + L_j β_k r_j) / (2A)`, `V_{jk} = −V_{kj}`, `V_{kk} = 0`
+//!
+//! (both products have the sign of `1 − p`; no cancellation when the `p_n` agree). With equal
+//! values `a_n = a`, `u_k + r_j = a (N + k − j)` and this is the paper's Toeplitz `V`.
+//!
+//! **D(ε).** The friction power is, segment by segment (the same integral as above with
+//! per-segment `L_n`, `μ_n`, `w_n = (1+ε_n)^{1−p_n}`),
+//! `d₁ = Σ_n μ_n w_n (L_n c_n² + L_n² c_n ε̇_n + L_n³ ε̇_n²/3)`, `c_n = ẋ0 + Σ_{m<n} L_m ε̇_m = C_n·ε̇`,
+//! `C_{n,i} = v_i + L_i [i < n]`. With `b_n = μ_n w_n L_n`, `B = Σ_n b_n` and `T_k = Σ_{n>k} b_n`
+//! the sum over `n` collapses (`Σ_n b_n [i<n][j<n] = T_{max(i,j)}`), so each entry is O(1):
+//!
+//! `D_{ij} = v_i v_j B + v_i L_j T_j + v_j L_i T_i + L_i L_j T_{max(i,j)}`
+//! `       + (L_j²/2) μ_j w_j C_{j,i} + (L_i²/2) μ_i w_i C_{i,j} + δ_{ij} (L_i³/3) μ_i w_i`.
+//!
+//! This `D` carries the coefficients `μ_n` as given: the friction power itself, so a heavier
+//! segment dissipates more; the homogeneous [`dissipation_matrix`] is this at `μ = 1`
+//! ("divided by μ"). **G** `= D(0) + w I` with `w_n = 1`, `b_n = a_n`, `v = v(0)`.
+//!
+//! **Passive segments** have `ε̇_n ≡ 0`: the quadratic forms `ε̇·Vε` and `ε̇·Gε̇` only see the
+//! actuated rows and columns, so the body's matrices ([`body_v_matrix`], [`body_g_matrix`],
+//! [`body_dissipation_matrix`]) are those `M × M` blocks, in the order of
+//! `Body::actuated_indices`. They do not depend on which segments are passive beyond that
+//! (`a_n`, `A`, `u`, `r` sum over every segment; a passive segment's exponent would only enter
+//! its own column), so they are the blocks of the all-actuated body's matrices, which the suite
+//! checks. Passive segments' exponents are ignored; an actuated `p = ∞` is refused as above.
 
 use crate::OptimError;
 use faer::Mat;
-use peristalsis_dynamics::Crawler;
+use peristalsis_dynamics::{Body, Crawler};
 use peristalsis_friction::{Exponent, PModel};
 
 pub(crate) fn check(n: usize, length: f64) -> Result<(), OptimError> {
@@ -123,7 +161,16 @@ pub fn g_matrix(n: usize, length: f64, w: f64) -> Result<Mat<f64>, OptimError> {
 
 /// The exact dissipation matrix `D(ε)` (`d₁ = ε̇·D(ε)ε̇`, divided by μ) for an admissible
 /// strain vector, from the weights and `v(ε)` of the dynamics crate.
+///
+/// A heterogeneous crawler ([`Crawler::with_body`] of a body that is not homogeneous) is
+/// refused with [`OptimError::HeterogeneousBody`]: its dissipation is [`body_dissipation_matrix`].
 pub fn dissipation_matrix(crawler: &Crawler, strain: &[f64]) -> Result<Mat<f64>, OptimError> {
+    if crawler.is_heterogeneous() {
+        return Err(OptimError::HeterogeneousBody {
+            what: "dissipation_matrix (D/μ of a homogeneous crawler)",
+            instead: "body_dissipation_matrix",
+        });
+    }
     let n = crawler.segments();
     let l = crawler.length();
     let mut v = vec![0.0; n];
@@ -165,4 +212,136 @@ pub fn dissipation_matrix(crawler: &Crawler, strain: &[f64]) -> Result<Mat<f64>,
 pub fn reflect(m: &Mat<f64>) -> Mat<f64> {
     let n = m.nrows();
     Mat::from_fn(n, n, |i, j| m[(n - 1 - i, n - 1 - j)])
+}
+
+/// The small-deformation data of a body at rest (module docs): `a_n = μ_n L_n`, `A`, `u_k`, `r_k`.
+fn rest_sums(body: &Body) -> (Vec<f64>, f64, Vec<f64>, Vec<f64>) {
+    let n = body.segments();
+    let a: Vec<f64> = body
+        .lengths()
+        .iter()
+        .zip(body.mus())
+        .map(|(l, m)| m * l)
+        .collect();
+    let (mut u, mut r) = (vec![0.0; n], vec![0.0; n]);
+    let mut prefix = 0.0;
+    for k in 0..n {
+        u[k] = prefix + 0.5 * a[k];
+        prefix += a[k];
+    }
+    let mut suffix = 0.0;
+    for k in (0..n).rev() {
+        r[k] = suffix + 0.5 * a[k];
+        suffix += a[k];
+    }
+    (a, prefix, u, r)
+}
+
+/// The actuated segments of a body for the small-deformation matrices: at least two, each with
+/// a finite exponent.
+pub(crate) fn actuated_for_matrices(body: &Body) -> Result<Vec<usize>, OptimError> {
+    let act = body.actuated_indices();
+    if act.len() < 2 {
+        return Err(OptimError::TooFewActuated {
+            actuated: act.len(),
+            segments: body.segments(),
+        });
+    }
+    if let Some(&i) = act
+        .iter()
+        .find(|&&i| body.exponents()[i].exponent() == Exponent::Infinite)
+    {
+        return Err(OptimError::InfiniteSegmentExponent { segment: i + 1 });
+    }
+    Ok(act)
+}
+
+/// `V = skw(∂v/∂ε at 0)` of a body on its actuated segments (`M × M`, module docs
+/// "Heterogeneous bodies"). Fails for fewer than two actuated segments or an actuated `p = ∞`.
+pub fn body_v_matrix(body: &Body) -> Result<Mat<f64>, OptimError> {
+    let act = actuated_for_matrices(body)?;
+    let (_, total, u, r) = rest_sums(body);
+    let l = body.lengths();
+    let a: Vec<f64> = l.iter().zip(body.mus()).map(|(l, m)| m * l).collect();
+    let beta: Vec<f64> = act
+        .iter()
+        .map(|&j| (1.0 - body.exponents()[j].p()) * a[j] / total)
+        .collect();
+    let m = act.len();
+    let mut v = Mat::<f64>::zeros(m, m);
+    for x in 0..m {
+        for y in x + 1..m {
+            let (k, j) = (act[x], act[y]);
+            let e = -(l[k] * beta[y] * u[k] + l[j] * beta[x] * r[j]) / (2.0 * total);
+            v[(x, y)] = e;
+            v[(y, x)] = -e;
+        }
+    }
+    Ok(v)
+}
+
+/// `G = D(0) + w I` of a body on its actuated segments (`M × M`, module docs).
+pub fn body_g_matrix(body: &Body, w: f64) -> Result<Mat<f64>, OptimError> {
+    check_w(w)?;
+    actuated_for_matrices(body)?;
+    let mut g = body_dissipation_matrix(body, &vec![0.0; body.segments()])?;
+    for i in 0..g.nrows() {
+        g[(i, i)] += w;
+    }
+    Ok(g)
+}
+
+/// The exact dissipation matrix `D(ε)` of a body (`d₁ = ε̇·D(ε)ε̇` over the actuated rates,
+/// `M × M`, with the coefficients `μ_n` as given; module docs) for an admissible strain vector of
+/// all `N` segments (zero on the passive ones), in O(N²).
+pub fn body_dissipation_matrix(body: &Body, strain: &[f64]) -> Result<Mat<f64>, OptimError> {
+    let n = body.segments();
+    actuated_for_matrices(body)?;
+    let mut v = vec![0.0; n];
+    // the body's own formula (eq. 11 of `peristalsis_dynamics::body`), for every body
+    body.velocity_coefficients(strain, &mut v)?;
+    let mut w = vec![0.0; n];
+    let scale = body.normalised_weights(strain, &mut w)?;
+    let factor = scale.exp();
+    if !factor.is_finite() {
+        return Err(OptimError::Overflow {
+            what: "dissipation weights μ L (1+ε)^(1−p)",
+        });
+    }
+    let l = body.lengths();
+    // b_n = μ_n w_n L_n = factor · c̃_n; μ_n w_n = b_n / L_n
+    let b: Vec<f64> = w.iter().map(|x| factor * x).collect();
+    let total: f64 = b.iter().sum();
+    let mut tail = vec![0.0; n]; // T_k = Σ_{n>k} b_n
+    let mut acc = 0.0;
+    for k in (0..n).rev() {
+        tail[k] = acc;
+        acc += b[k];
+    }
+    let act = body.actuated_indices();
+    let m = act.len();
+    let c = |seg: usize, i: usize| v[i] + if i < seg { l[i] } else { 0.0 };
+    let mut d = Mat::<f64>::zeros(m, m);
+    for x in 0..m {
+        let i = act[x];
+        for y in x..m {
+            let j = act[y];
+            let mut e = v[i] * v[j] * total
+                + v[i] * l[j] * tail[j]
+                + v[j] * l[i] * tail[i]
+                + l[i] * l[j] * tail[i.max(j)];
+            e += 0.5 * l[j] * b[j] * c(j, i) + 0.5 * l[i] * b[i] * c(i, j);
+            if i == j {
+                e += l[i] * l[i] * b[i] / 3.0;
+            }
+            d[(x, y)] = e;
+            d[(y, x)] = e;
+        }
+    }
+    Ok(d)
+}
+
+/// The rows and columns `keep` of a square matrix (in that order).
+pub fn restrict(m: &Mat<f64>, keep: &[usize]) -> Mat<f64> {
+    Mat::from_fn(keep.len(), keep.len(), |i, j| m[(keep[i], keep[j])])
 }
