@@ -21,6 +21,9 @@ pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// A body as (lengths, μ, p, passive segments).
+pub(crate) type BodySpec = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<usize>);
+
 pub(crate) fn body(lengths: &[f64], mus: &[f64], ps: &[f64], passive: &[usize]) -> Body {
     Body::new(
         lengths.len(),
@@ -60,7 +63,7 @@ fn velocity_scale(b: &BodyRef, strain: &[f64], rate: &[f64], force: f64) -> f64 
 #[test]
 fn body_velocity_matches_a_direct_force_balance() {
     let mut rng = uniform(0x5eed_0020);
-    let cases: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<usize>)> = vec![
+    let cases: Vec<BodySpec> = vec![
         (vec![0.7], vec![1.3], vec![2.0], vec![]),
         (vec![1.0, 0.5], vec![1.0, 3.0], vec![0.0, 4.0], vec![]),
         (

@@ -4,6 +4,7 @@
 //! eigenproblem against an independent nalgebra solve of the projected reference matrices, and
 //! the predicted displacement against the nonlinear dynamics as the cost vanishes.
 
+use super::hetero::BodySpec;
 use faer::Mat;
 use peristalsis_dynamics::{Body, Crawler, period_displacement};
 use peristalsis_kinematics::Harmonics;
@@ -52,7 +53,7 @@ pub(crate) fn problem(
 }
 
 /// Heterogeneous test bodies: (lengths, μ, p, passive segments).
-fn bodies() -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<usize>)> {
+fn bodies() -> Vec<BodySpec> {
     vec![
         (vec![1.0, 0.5], vec![1.0, 3.0], vec![3.0, 0.5], vec![]),
         (
