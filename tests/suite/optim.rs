@@ -284,7 +284,8 @@ fn both_cost_terms_pick_a_single_harmonic_which_brute_force_confirms() {
 
 /// The search over harmonics ends by `k ≤ λ_B c T/(2π Δ_1) + 1`; a search that could pass
 /// `MAX_HARMONIC` is refused up front. The `scenario_wide` finding (L = 1.68·10⁻¹¹⁸,
-/// w = 1.5·10⁻¹⁷⁸: B ≈ 0 against A = I) had scanned 100000 eigenproblems and reported the last
+/// w = 1.5·10⁻¹⁷⁸: B ≈ 0 against A = I; that length is now refused, 10⁻⁹⁰ makes the same
+/// case) had scanned 100000 eigenproblems and reported the last
 /// as optimal. A long period with the optimum at a high harmonic is still solved, and brute
 /// force over every harmonic up to past it agrees.
 #[test]
@@ -297,7 +298,7 @@ fn harmonic_search_is_refused_when_it_cannot_end_and_exact_when_it_can() {
         CostMatrix::Dissipation,
         1.0,
     );
-    pr.length = 1.68e-118;
+    pr.length = 1e-90;
     match pr.solve() {
         Err(OptimError::HarmonicSearch { bound, max }) => {
             assert_eq!(max, peristalsis_optim::gait::MAX_HARMONIC);

@@ -38,7 +38,7 @@ fn delta_grip(length: f64, mean: &[f64], amp: &[f64], phase: &[f64]) -> f64 {
 }
 
 /// Cases of the `p = ∞` symmetry property: `PERISTALSIS_GRIP_CASES` (default 256; it was run
-/// once with 10⁵, see `tests/README.md`).
+/// once with 10⁵, recorded in `docs/correctness.md`).
 fn grip_cases() -> u32 {
     std::env::var("PERISTALSIS_GRIP_CASES")
         .ok()

@@ -224,3 +224,52 @@ fn per_segment_lists_are_checked() {
     );
     ok(&["simulate", "--help"]);
 }
+
+/// A list whose first entry is negative (`--amplitudes -0.3,0.2`) is a value, not an unknown
+/// flag: clap's `allow_negative_numbers` only accepts a whole token that is one number, so the
+/// comma lists allow hyphen values. The result is the `--amplitudes=-0.3,...` form's, bit for
+/// bit, and the numbers arrive with their signs (the mirror of the gait moves the other way).
+#[test]
+fn lists_may_start_with_a_negative_number() {
+    let args = |amps: &str, means: &str| {
+        vec![
+            "simulate".to_string(),
+            amps.to_string(),
+            "--phases".into(),
+            "0,1.3,2.1".into(),
+            means.to_string(),
+            "--length".into(),
+            "1".into(),
+            "--p".into(),
+            "3".into(),
+            "--format".into(),
+            "json".into(),
+        ]
+    };
+    let split = args("--amplitudes", "--means");
+    let mut split = split;
+    split.insert(2, "-0.3,0.2,-0.1".into());
+    split.insert(6, "-0.01,0,0.01".into());
+    let joined = args("--amplitudes=-0.3,0.2,-0.1", "--means=-0.01,0,0.01");
+    let a = json(&split.iter().map(String::as_str).collect::<Vec<_>>());
+    let b = json(&joined.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(a, b);
+    let d = num(&a, "displacement_per_period");
+    assert!(d.is_finite() && d != 0.0, "{a}");
+    // the signs arrived: the amplitudes with the opposite signs give another gait
+    let mut flipped = split.clone();
+    flipped[2] = "0.3,-0.2,0.1".into();
+    let c = json(&flipped.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_ne!(num(&c, "displacement_per_period").to_bits(), d.to_bits());
+
+    // wave's Fourier coefficients too
+    let w = |cos: &[&str]| {
+        let mut v = vec!["wave", "--shape", "fourier"];
+        v.extend_from_slice(cos);
+        v.extend_from_slice(&[
+            "--speed", "1.5", "--length", "1", "--p", "2", "--t-end", "2", "--format", "json",
+        ]);
+        json(&v)
+    };
+    assert_eq!(w(&["--cos", "-0.3,0.1"]), w(&["--cos=-0.3,0.1"]));
+}

@@ -35,7 +35,7 @@ pub enum DynamicsError {
     Friction(#[from] FrictionError),
     #[error(transparent)]
     Kinematics(#[from] KinematicsError),
-    #[error("{name} = {value} is not allowed: {allowed}")]
+    #[error("{name} = {value:?} is not allowed: {allowed}")]
     InvalidParameter {
         name: &'static str,
         value: f64,
@@ -57,7 +57,7 @@ pub enum DynamicsError {
     #[error("adaptive quadrature did not converge on [{a}, {b}] (maximum bisection depth reached)")]
     QuadratureNotConverged { a: f64, b: f64 },
     /// A per-segment parameter of a [`Body`] is out of range (`segment` is 1-based).
-    #[error("{name}: segment {segment} has {value}, which is not allowed: {allowed}")]
+    #[error("{name}: segment {segment} has {value:?}, which is not allowed: {allowed}")]
     InvalidSegmentParameter {
         name: &'static str,
         segment: usize,

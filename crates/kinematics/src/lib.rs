@@ -26,7 +26,7 @@ pub use segments::{j_matrix, relative_displacements, strains_from_displacements}
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum KinematicsError {
     /// A parameter is out of its allowed range.
-    #[error("{name} = {value} is not allowed: {allowed}")]
+    #[error("{name} = {value:?} is not allowed: {allowed}")]
     InvalidParameter {
         name: &'static str,
         value: f64,

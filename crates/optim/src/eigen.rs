@@ -55,6 +55,81 @@ fn reduce(
     Ok((llt, z))
 }
 
+/// Entries of `V` and `B` outside `[2^−RESCALE_RANGE, 2^RESCALE_RANGE]` (in their largest
+/// modulus) are brought back to ~1 before the solve.
+const RESCALE_RANGE: i32 = 64;
+
+/// An exact rescaling of the pencil `(iV, B)` by powers of two: `V' = 2^−s V`, `B' = 4^−t B`
+/// have the eigenvalues `λ' = 2^{2t−s} λ` and the eigenvectors `e' = 2^t e` (`e'^H B' e' = 1`).
+/// Every operation of the solve commutes with a power-of-two scale (the square root too, for
+/// the even power `4^t`), so the scaled solve gives the unscaled numbers, bit for bit, except
+/// where those would have left the range of `f64`: the eigenvalue `λ = σ_max` comes from
+/// `SᵀS`, whose entries square `‖V‖/‖B‖`, and at `λ ≲ 10⁻¹⁵⁴` (tiny `L`, huge `w`) they
+/// underflowed to `λ = 0`, reported as "p = 1: V = 0"; at `λ ≳ 10¹⁵⁴` (huge `|p − 1|`) they
+/// overflowed. Pencils within the range are solved as given (the same bits as before).
+struct Rescale {
+    v: Option<Mat<f64>>,
+    b: Option<Mat<f64>>,
+    /// The exponents of `V' = 2^−s V` and `B' = 4^−t B`.
+    s: i32,
+    t: i32,
+}
+
+impl Rescale {
+    fn of(v: &Mat<f64>, b: &Mat<f64>) -> Rescale {
+        let exponent = |m: &Mat<f64>| {
+            let top = (0..m.ncols())
+                .flat_map(|j| (0..m.nrows()).map(move |i| (i, j)))
+                .map(|(i, j)| m[(i, j)].abs())
+                .fold(0.0f64, f64::max);
+            if top > 0.0 && top.is_finite() {
+                top.log2().floor() as i32
+            } else {
+                0
+            }
+        };
+        let (ev, eb) = (exponent(v), exponent(b));
+        let s = if ev.abs() > RESCALE_RANGE { ev } else { 0 };
+        let t = if eb.abs() > RESCALE_RANGE { eb / 2 } else { 0 };
+        let scale = |m: &Mat<f64>, k: i32| {
+            // 2^−k in two exact steps: each factor is a normal number for |k| ≤ 2046
+            let (h1, h2) = (power_of_two(-(k / 2)), power_of_two(-(k - k / 2)));
+            Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * h1 * h2)
+        };
+        Rescale {
+            v: (s != 0).then(|| scale(v, s)),
+            b: (t != 0).then(|| scale(b, 2 * t)),
+            s,
+            t,
+        }
+    }
+
+    /// `λ = 2^{s − 2t} λ'`.
+    fn eigenvalue(&self, lambda: f64) -> f64 {
+        let k = self.s - 2 * self.t;
+        lambda * power_of_two(k / 2) * power_of_two(k - k / 2)
+    }
+
+    /// `e = 2^−t e'`.
+    fn vector(&self, mut e: Vec<c64>) -> Vec<c64> {
+        if self.t != 0 {
+            let (h1, h2) = (
+                power_of_two(-(self.t / 2)),
+                power_of_two(-(self.t - self.t / 2)),
+            );
+            for z in &mut e {
+                *z = c64::new(z.re * h1 * h2, z.im * h1 * h2);
+            }
+        }
+        e
+    }
+}
+
+/// `2^e`, exactly, for `e` in the normal exponents `[−1022, 1023]`.
+fn power_of_two(e: i32) -> f64 {
+    f64::from_bits(((e.clamp(-1022, 1023) + 1023) as u64) << 52)
+}
+
 /// Solves `iV e = λ B e` for the largest `λ`; `b_name` names `B` in errors.
 pub fn largest_eigenpair(
     v: &Mat<f64>,
@@ -62,6 +137,11 @@ pub fn largest_eigenpair(
     b_name: &'static str,
 ) -> Result<Eigenpair, OptimError> {
     let n = v.nrows();
+    let scaled = Rescale::of(v, b);
+    let (v, b) = (
+        scaled.v.as_ref().unwrap_or(v),
+        scaled.b.as_ref().unwrap_or(b),
+    );
     let (llt, z) = reduce(v, b, b_name)?;
     let l = llt.L();
     // S_ij = z_ji, kept exactly skew
@@ -111,6 +191,8 @@ pub fn largest_eigenpair(
     solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
     let vector: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
     let residual = residual(v, b, lambda, &vector);
+    let (lambda, second) = (scaled.eigenvalue(lambda), scaled.eigenvalue(second));
+    let vector = scaled.vector(vector);
     Ok(Eigenpair {
         lambda,
         vector,
@@ -173,6 +255,11 @@ pub fn top_eigenpairs(
     b_name: &'static str,
 ) -> Result<(Vec<(f64, Vec<c64>, f64)>, f64), OptimError> {
     let n = v.nrows();
+    let scaled = Rescale::of(v, b);
+    let (v, b) = (
+        scaled.v.as_ref().unwrap_or(v),
+        scaled.b.as_ref().unwrap_or(b),
+    );
     let (llt, z) = reduce(v, b, b_name)?;
     let l = llt.L();
     let h = Mat::<c64>::from_fn(n, n, |i, j| c64::new(0.0, 0.5 * (z[(j, i)] - z[(i, j)])));
@@ -189,10 +276,10 @@ pub fn top_eigenpairs(
         solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
         let e: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
         let r = residual(v, b, lambda, &e);
-        out.push((lambda, e, r));
+        out.push((scaled.eigenvalue(lambda), scaled.vector(e), r));
     }
     let next = if n > k {
-        vals[n - 1 - k].re.max(0.0)
+        scaled.eigenvalue(vals[n - 1 - k].re.max(0.0))
     } else {
         0.0
     };
@@ -231,24 +318,91 @@ mod tests {
     }
 
     /// V is linear in p − 1 (`matrices::v_entries`): at p = 10¹⁰ the eigenvalue is
-    /// (10¹⁰ − 1)/(3 − 1) times that of p = 3 and the gait is the same; at p = 1.5·10²⁰⁹,
-    /// where SᵀS overflows, the error says so (it had read "p = 1: V = 0").
+    /// (10¹⁰ − 1)/(3 − 1) times that of p = 3 and the gait is the same; at p = 1.5·10²⁰⁹, where
+    /// SᵀS of the unscaled pencil overflows (reported as such before the pencil was rescaled;
+    /// earlier still as "p = 1: V = 0"), the same law holds.
     #[test]
-    fn huge_p_scales_the_eigenvalue_or_is_reported_as_overflow() {
+    fn huge_p_scales_the_eigenvalue() {
         let (n, length, w) = (8, 1.0, 10.0);
         let g = crate::matrices::g_matrix(n, length, w).unwrap();
         let solve = |p: f64| {
             let friction = peristalsis_friction::PModel::new(p).unwrap();
             let v = crate::matrices::v_matrix(n, length, friction).unwrap();
-            largest_eigenpair(&v, &g, "G")
+            largest_eigenpair(&v, &g, "G").unwrap()
         };
-        let (base, big) = (solve(3.0).unwrap(), solve(1e10).unwrap());
-        let ratio = (1e10 - 1.0) / 2.0;
-        assert!((big.lambda / (base.lambda * ratio) - 1.0).abs() <= 1e-12);
-        match solve(1.528e209) {
-            Err(OptimError::Overflow { what }) => assert!(what.contains("p − 1"), "{what}"),
-            other => panic!("{other:?}"),
+        let base = solve(3.0);
+        for p in [1e10, 1.528e209] {
+            let big = solve(p);
+            let ratio = (p - 1.0) / 2.0;
+            assert!((big.lambda / (base.lambda * ratio) - 1.0).abs() <= 1e-12);
+            // the same gait: e^H G e = 1 fixes its scale, so the vectors agree up to a phase
+            let phase = big.vector[0] / base.vector[0];
+            for (a, b) in big.vector.iter().zip(&base.vector) {
+                assert!(
+                    (*a - *b * phase).norm() <= 1e-12 * b.norm().max(1e-3),
+                    "p = {p:e}"
+                );
+            }
+            assert!(big.residual <= 1e-12, "{:e}", big.residual);
         }
+    }
+
+    /// The pencil is solved at any scale of `V` and `B` that `f64` holds: `(iV, B)` and
+    /// `(2^a iV, 2^b B)` have the eigenvalues `λ 2^{a−b}` and the eigenvectors `2^{−b/2} e`
+    /// (exact laws of the pencil). Before the rescaling, `λ ≲ 10⁻¹⁵⁴` underflowed in `SᵀS` to
+    /// `λ = 0` and was reported as "p = 1: V = 0" (`gait --w 1e300`, `--length 1e-100`).
+    #[test]
+    fn pencils_at_extreme_scales_are_solved() {
+        let n = 7;
+        let friction = peristalsis_friction::PModel::new(4.0).unwrap();
+        let v = crate::matrices::v_matrix(n, 0.9, friction).unwrap();
+        let g = crate::matrices::g_matrix(n, 0.9, 0.3).unwrap();
+        let base = largest_eigenpair(&v, &g, "G").unwrap();
+        let (top, next) = top_eigenpairs(&v, &g, 2, "G").unwrap();
+        for (a, b) in [
+            (-700, 0),
+            (0, 700),
+            (-400, 400),
+            (600, -300),
+            (500, 0),
+            (0, -800),
+        ] {
+            let sa = 2f64.powi(a);
+            let sb = 2f64.powi(b);
+            let vs = Mat::from_fn(n, n, |i, j| v[(i, j)] * sa);
+            let gs = Mat::from_fn(n, n, |i, j| g[(i, j)] * sb);
+            let law = 2f64.powi(a - b);
+            let pair = largest_eigenpair(&vs, &gs, "G").unwrap();
+            assert!(
+                (pair.lambda / (base.lambda * law) - 1.0).abs() <= 1e-12,
+                "{a} {b}"
+            );
+            assert!(
+                (pair.second / (base.second * law) - 1.0).abs() <= 1e-10,
+                "{a} {b}"
+            );
+            assert!(pair.residual <= 1e-12, "{a} {b}: {:e}", pair.residual);
+            let unit = 2f64.powf(-b as f64 / 2.0);
+            let phase = pair.vector[0] / (base.vector[0] * unit);
+            for (x, y) in pair.vector.iter().zip(&base.vector) {
+                let want = *y * unit * phase;
+                assert!(
+                    (*x - want).norm() <= 1e-12 * unit * y.norm().max(1e-3),
+                    "{a} {b}"
+                );
+            }
+            let (t2, n2) = top_eigenpairs(&vs, &gs, 2, "G").unwrap();
+            for ((l2, _, r2), (l1, _, _)) in t2.iter().zip(&top) {
+                assert!((l2 / (l1 * law) - 1.0).abs() <= 1e-12, "{a} {b}");
+                assert!(*r2 <= 1e-12);
+            }
+            assert!((n2 / (next * law) - 1.0).abs() <= 1e-10 || next == 0.0);
+        }
+        // within the range nothing is rescaled: the same bits as the plain solve
+        let vs = Mat::from_fn(n, n, |i, j| v[(i, j)] * 2f64.powi(60));
+        let pair = largest_eigenpair(&vs, &g, "G").unwrap();
+        assert_eq!(Rescale::of(&vs, &g).s, 0);
+        assert!((pair.lambda / (base.lambda * 2f64.powi(60)) - 1.0).abs() <= 1e-12);
     }
 
     /// The residual is a ratio, unchanged when V and B are scaled together; at a scale whose

@@ -55,7 +55,7 @@ use peristalsis_friction::FrictionError;
 /// Errors of the optim crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OptimError {
-    #[error("{name} = {value} is not allowed: {allowed}")]
+    #[error("{name} = {value:?} is not allowed: {allowed}")]
     InvalidParameter {
         name: &'static str,
         value: f64,

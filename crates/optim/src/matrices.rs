@@ -76,8 +76,22 @@ pub(crate) fn check(n: usize, length: f64) -> Result<(), OptimError> {
             allowed: "a finite number > 0",
         });
     }
+    if !(MIN_LENGTH..=MAX_LENGTH).contains(&length) {
+        return Err(OptimError::InvalidParameter {
+            name: "length",
+            value: length,
+            allowed: "1e-100 ≤ L ≤ 1e100: the dissipation D(0) scales as L³, which must stay a normal f64 (rescale the unit of length)",
+        });
+    }
     Ok(())
 }
+
+/// The smallest segment length of the small-deformation matrices: `D(0) ∝ L³` stays a normal
+/// `f64` (`L³ ≥ 10⁻³⁰⁰`); below it `G = D(0) + wI` loses its dissipation part, and at `w = 0`
+/// its Cholesky factor fails for a reason that is not `w`.
+pub const MIN_LENGTH: f64 = 1e-100;
+/// The largest segment length: `D(0) ∝ L³` (times `N` in its sums) stays finite.
+pub const MAX_LENGTH: f64 = 1e100;
 
 /// The exponent as a finite number; `p = ∞` has no small-deformation theory.
 pub(crate) fn finite_p(friction: PModel) -> Result<f64, OptimError> {

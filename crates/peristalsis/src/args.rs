@@ -12,7 +12,8 @@ use std::path::PathBuf;
 pub enum Format {
     /// One JSON object.
     Json,
-    /// The trajectory as CSV.
+    /// The command's main table as CSV (simulate: the trajectory; wave: x1(t); gait: the
+    /// per-segment gait; fang: the phases; optimize: the coefficients; load-curve: the curve).
     Csv,
     /// A human-readable summary.
     #[default]
@@ -163,14 +164,14 @@ pub struct WaveArgs {
     /// λ = L; see --wavelength)
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true)
+        arg(long, value_delimiter = ',', allow_hyphen_values = true)
     )]
     #[serde(default)]
     pub cos: Vec<f64>,
     /// Fourier profile only: sine coefficients, comma separated
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true)
+        arg(long, value_delimiter = ',', allow_hyphen_values = true)
     )]
     #[serde(default)]
     pub sin: Vec<f64>,
@@ -264,7 +265,7 @@ pub struct SimulateArgs {
         arg(
             long,
             value_delimiter = ',',
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             conflicts_with_all = ["amplitude", "phase_step", "gait_csv"],
             requires = "phases"
         )
@@ -278,7 +279,7 @@ pub struct SimulateArgs {
         arg(
             long,
             value_delimiter = ',',
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             requires = "amplitudes"
         )
     )]
@@ -290,7 +291,7 @@ pub struct SimulateArgs {
         arg(
             long,
             value_delimiter = ',',
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             requires = "amplitudes"
         )
     )]
@@ -489,7 +490,9 @@ pub struct GaitArgs {
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
     pub format: Format,
-    /// Directory for gait.csv, field.csv and summary.json
+    /// Directory for gait.csv, field.csv, summary.json and the files the other commands read:
+    /// harmonics.toml (`peristalsis run`), strain_log.csv (`simulate --gait-csv`) and
+    /// coefficients.json (`load-curve --coefficients-json`)
     #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub out: Option<PathBuf>,
