@@ -229,12 +229,52 @@ pub struct SimulateArgs {
     #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub segments: Option<usize>,
-    /// Reference length L of one segment
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub length: f64,
-    /// Friction exponent p ≥ 0, or `inf`
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub p: PValue,
+    /// Reference length L of one segment (or --lengths)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, required_unless_present = "lengths", conflicts_with = "lengths")
+    )]
+    #[serde(default)]
+    pub length: Option<f64>,
+    /// Friction exponent p ≥ 0, or `inf` (or --ps)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, required_unless_present = "ps", conflicts_with = "ps")
+    )]
+    #[serde(default)]
+    pub p: Option<PValue>,
+    /// Heterogeneous body (issue 20): the reference length L_n of each segment, comma
+    /// separated: N values, or one for all segments; instead of --length; a passive segment's amplitude must be 0 (--amplitudes) and it gets none from --amplitude
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub lengths: Vec<f64>,
+    /// Heterogeneous body: the friction coefficient μ_n > 0 of each segment: N values, or one
+    /// for all segments [default: μ = 1 (gait) or --mu on every segment]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub mus: Vec<f64>,
+    /// Heterogeneous body: the friction exponent p_n ≥ 0 (or `inf`) of each segment: N values,
+    /// or one for all segments; instead of --p
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub ps: Vec<PValue>,
+    /// Heterogeneous body: passive segments (numbers 1..N, comma separated), whose strain is
+    /// identically zero
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', value_name = "I,J,..")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub passive: Vec<usize>,
     /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
     #[cfg_attr(
         feature = "clap",
@@ -366,6 +406,35 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
 }
 
+/// One value or a list of values (`mus = 2` or `mus = [1, 2, 1]`), each entry's errors
+/// naming its position.
+fn one_or_many<'de, D, T>(d: D) -> Result<Vec<T>, D::Error>
+where
+    D: Deserializer<'de>,
+    T: serde::de::DeserializeOwned,
+{
+    let v = toml::Value::deserialize(d)?;
+    let entry = |x: toml::Value| T::deserialize(x).map_err(|e| e.message().trim().to_string());
+    match v {
+        toml::Value::Array(items) => items
+            .into_iter()
+            .enumerate()
+            .map(|(i, x)| {
+                entry(x).map_err(|e| {
+                    serde::de::Error::custom(format!(
+                        "entry {} (segment {}): {e}; expected a list with one value per segment, or one value",
+                        i + 1,
+                        i + 1
+                    ))
+                })
+            })
+            .collect(),
+        x => entry(x)
+            .map(|e| vec![e])
+            .map_err(|e| serde::de::Error::custom(format!("{e}; expected one value or a list (one per segment)"))),
+    }
+}
+
 fn one() -> f64 {
     1.0
 }
@@ -423,12 +492,52 @@ pub struct GaitArgs {
     /// Number of segments N ≥ 2
     #[cfg_attr(feature = "clap", arg(long))]
     pub segments: usize,
-    /// Reference length L of one segment
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub length: f64,
-    /// Friction exponent p ≥ 0, p ≠ 1, finite
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub p: PValue,
+    /// Reference length L of one segment (or --lengths)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, required_unless_present = "lengths", conflicts_with = "lengths")
+    )]
+    #[serde(default)]
+    pub length: Option<f64>,
+    /// Friction exponent p ≥ 0, p ≠ 1, finite (or --ps)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, allow_negative_numbers = true, required_unless_present = "ps", conflicts_with = "ps")
+    )]
+    #[serde(default)]
+    pub p: Option<PValue>,
+    /// Heterogeneous body (issue 20): the reference length L_n of each segment, comma
+    /// separated: N values, or one for all segments; instead of --length
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub lengths: Vec<f64>,
+    /// Heterogeneous body: the friction coefficient μ_n > 0 of each segment: N values, or one
+    /// for all segments [default: μ = 1 (gait) or --mu on every segment]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub mus: Vec<f64>,
+    /// Heterogeneous body: the friction exponent p_n ≥ 0 (or `inf`) of each segment: N values,
+    /// or one for all segments; instead of --p
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub ps: Vec<PValue>,
+    /// Heterogeneous body: passive segments (numbers 1..N, comma separated), whose strain is
+    /// identically zero
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', value_name = "I,J,..")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub passive: Vec<usize>,
     /// Weight w of the control cost in G = D(0) + w I
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub w: f64,
@@ -619,6 +728,38 @@ pub struct OptimizeArgs {
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 100))]
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
+    /// Heterogeneous body (issue 20): the reference length L_n of each segment, comma
+    /// separated: N values, or one for all segments; instead of --length (not supported by optimize yet: refused)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub lengths: Vec<f64>,
+    /// Heterogeneous body: the friction coefficient μ_n > 0 of each segment: N values, or one
+    /// for all segments [default: μ = 1 (gait) or --mu on every segment]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub mus: Vec<f64>,
+    /// Heterogeneous body: the friction exponent p_n ≥ 0 (or `inf`) of each segment: N values,
+    /// or one for all segments; instead of --p
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub ps: Vec<PValue>,
+    /// Heterogeneous body: passive segments (numbers 1..N, comma separated), whose strain is
+    /// identically zero
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', value_name = "I,J,..")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub passive: Vec<usize>,
     /// Output format on stdout
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
@@ -708,6 +849,38 @@ pub struct LoadCurveArgs {
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 21))]
     #[serde(default = "default_points")]
     pub points: usize,
+    /// Heterogeneous body (issue 20): the reference length L_n of each segment, comma
+    /// separated: N values, or one for all segments; instead of --length (not supported by load-curve yet: refused)
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub lengths: Vec<f64>,
+    /// Heterogeneous body: the friction coefficient μ_n > 0 of each segment: N values, or one
+    /// for all segments [default: μ = 1 (gait) or --mu on every segment]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub mus: Vec<f64>,
+    /// Heterogeneous body: the friction exponent p_n ≥ 0 (or `inf`) of each segment: N values,
+    /// or one for all segments; instead of --p
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub ps: Vec<PValue>,
+    /// Heterogeneous body: passive segments (numbers 1..N, comma separated), whose strain is
+    /// identically zero
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_delimiter = ',', value_name = "I,J,..")
+    )]
+    #[serde(default, deserialize_with = "one_or_many")]
+    pub passive: Vec<usize>,
     /// Output format on stdout
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t = Format::Table))]
     #[serde(default)]
@@ -732,3 +905,25 @@ fn solver_help() -> String {
         peristalsis_optim::AUTO_THRESHOLD
     )
 }
+
+macro_rules! scalar_body {
+    ($($t:ty),*) => {$(
+        impl $t {
+            /// The scalar length `L` (after [`crate::body::resolve`]; NaN, refused by every
+            /// check, if only `lengths` was given).
+            pub fn length(&self) -> f64 {
+                self.length.unwrap_or(f64::NAN)
+            }
+            /// The scalar exponent `p` (after [`crate::body::resolve`]; NaN if only `ps` was
+            /// given).
+            pub fn p(&self) -> PValue {
+                self.p.unwrap_or(PValue(f64::NAN))
+            }
+            /// Whether any of `lengths`, `mus`, `ps`, `passive` is given.
+            pub fn has_body_options(&self) -> bool {
+                crate::body::given(&self.lengths, &self.mus, &self.ps, &self.passive)
+            }
+        }
+    )*};
+}
+scalar_body!(GaitArgs, SimulateArgs);

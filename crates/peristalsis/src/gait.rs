@@ -30,7 +30,14 @@ use peristalsis_friction::PModel;
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{CostMatrix, GaitProblem, OptimError, Solver};
 use serde_json::{Map, Value, json};
+use peristalsis_dynamics::Body;
+use std::borrow::Cow;
 use std::f64::consts::TAU;
+
+mod body;
+mod chain;
+use chain::Chain;
+pub use chain::{STRAIN_LOG_MAX_SEGMENTS, STRAIN_LOG_SAMPLES};
 
 fn cost(c: CostArg) -> CostMatrix {
     match c {
@@ -90,7 +97,7 @@ fn periodic_gait(
         }
     }
     let n = a.segments;
-    let opt = peristalsis_optim::periodic_optimum_with(n, a.length, friction, a.w, identity)
+    let opt = peristalsis_optim::periodic_optimum_with(n, a.length(), friction, a.w, identity)
         .map_err(|e| explain(e, src))?;
     let k = opt.wavenumber;
     let theta = TAU * k as f64 / n as f64;
@@ -110,7 +117,7 @@ fn periodic_gait(
     let ebe = if identity {
         n as f64
     } else {
-        let (_, cg) = peristalsis_optim::periodic::circulant_rows(n, a.length, friction, a.w)
+        let (_, cg) = peristalsis_optim::periodic::circulant_rows(n, a.length(), friction, a.w)
             .map_err(|e| explain(e, src))?;
         let g_hat: f64 = cg
             .iter()
@@ -118,13 +125,13 @@ fn periodic_gait(
             .map(|(j, c)| c * (theta * j as f64).cos())
             .sum();
         let s = (0.5 * theta).sin();
-        let plain = n as f64 * a.length * a.length * g_hat / (4.0 * s * s);
+        let plain = n as f64 * a.length() * a.length() * g_hat / (4.0 * s * s);
         if plain.is_normal() {
             plain
         } else {
             // L² underflows below L ~ 1e-154 while ĝ_k ~ w/L² does not: the same product in an
             // order that stays in range (the bits of ordinary cases are the plain order's)
-            n as f64 * (a.length * (a.length * g_hat)) / (4.0 * s * s)
+            n as f64 * (a.length() * (a.length() * g_hat)) / (4.0 * s * s)
         }
     };
     if !(ebe.is_normal() && ebe > 0.0) {
@@ -149,7 +156,7 @@ fn periodic_gait(
         .collect();
     let ipd = peristalsis_optim::ipd_fit(&moduli, &phase_steps);
     let mu = opt.eigenvalue;
-    let residual = periodic_residual(n, a.length, friction, a.w, identity, mu, &e)
+    let residual = periodic_residual(n, a.length(), friction, a.w, identity, mu, &e)
         .map_err(|e| explain(e, src))?;
     let mut sorted: Vec<f64> = opt.mode_eigenvalues.iter().map(|m| m.abs()).collect();
     sorted.sort_by(|x, y| y.total_cmp(x));
@@ -203,10 +210,10 @@ fn periodic_wavenumber(a: &GaitArgs, friction: PModel, want: &Want) -> Option<Ma
     }
     let n = a.segments;
     let (k, mu) =
-        peristalsis_optim::optimal_wavenumber(n, a.length, friction, a.w, identity).ok()?;
+        peristalsis_optim::optimal_wavenumber(n, a.length(), friction, a.w, identity).ok()?;
     let modulus = |j: usize| {
         let (v, m) =
-            peristalsis_optim::periodic::mode_closed_forms(n, a.length, a.p.0, a.w, identity, j);
+            peristalsis_optim::periodic::mode_closed_forms(n, a.length(), a.p().0, a.w, identity, j);
         (v / m).abs()
     };
     let next = [k - 1, k + 1]
@@ -214,7 +221,7 @@ fn periodic_wavenumber(a: &GaitArgs, friction: PModel, want: &Want) -> Option<Ma
         .filter(|j| (1..=n / 2).contains(j))
         .map(modulus)
         .fold(0.0, f64::max);
-    if !(mu - next > fft_margin(n, a.length, a.w) * mu) {
+    if !(mu - next > fft_margin(n, a.length(), a.w) * mu) {
         return None;
     }
     let mut s = Map::new();
@@ -224,7 +231,7 @@ fn periodic_wavenumber(a: &GaitArgs, friction: PModel, want: &Want) -> Option<Ma
     if want.wants("wavenumber_formula") {
         s.insert(
             "wavenumber_formula".into(),
-            json!(peristalsis_optim::wavenumber_formula(n, a.length, a.w)),
+            json!(peristalsis_optim::wavenumber_formula(n, a.length(), a.w)),
         );
     }
     #[cfg(test)]
@@ -328,7 +335,8 @@ pub fn needs(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
     check_options(a, src)?;
     let n = a.segments;
     let nf = n as f64;
-    let dense = !a.periodic && solver_of(a).resolve(n) == Solver::Dense;
+    let hetero = a.has_body_options() && resolve(a, src)?.1.is_some();
+    let dense = hetero || (!a.periodic && solver_of(a).resolve(n) == Solver::Dense);
     let at = || describe(src, "segments");
     let setting = format!("segments = {n}");
     let mut need = if dense {
@@ -382,6 +390,9 @@ pub fn needs(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Need> {
 /// solver's cap.
 fn check_options(a: &GaitArgs, src: Option<&Source>) -> Result<()> {
     use crate::limits::DENSE_MAX_SEGMENTS;
+    if let (_, Some(b)) = resolve(a, src)? {
+        return body::check_options(a, &b, src);
+    }
     if a.periodic && a.solver != SolverArg::Auto {
         return Err(anyhow!(
             "{}: solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
@@ -422,9 +433,14 @@ pub fn compute_for(
     tables: bool,
     want: &Want,
 ) -> Result<Computed> {
+    let (a, body) = resolve(a, src)?;
+    let a = a.as_ref();
+    if let Some(b) = body {
+        return body::run(a, b, src, tables, want)?.into_computed();
+    }
     if a.periodic && !tables && want.within(&["wavenumber", "wavenumber_formula"]) {
         check_inputs(a, src, tables, want)?;
-        let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+        let friction = PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
         if let Some(summary) = periodic_wavenumber(a, friction, want) {
             return Ok(Computed {
                 summary,
@@ -440,7 +456,7 @@ pub fn compute_for(
 /// The checks `compute` makes before any work: p, field-samples, the options that do not
 /// apply and (unless the sweep checked it for the heaviest point) the memory.
 fn check_inputs(a: &GaitArgs, src: Option<&Source>, tables: bool, want: &Want) -> Result<()> {
-    PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.field_samples == 0 {
         return Err(anyhow!(
             "{}: field-samples must be ≥ 1",
@@ -457,7 +473,67 @@ fn check_inputs(a: &GaitArgs, src: Option<&Source>, tables: bool, want: &Want) -
 /// The computation behind the subcommand: its typed result and (when `tables`) its CSV
 /// tables and the files the other commands read.
 pub fn run(a: &GaitArgs, src: Option<&Source>, tables: bool) -> Result<Outcome<GaitResult>> {
-    run_for(a, src, tables, &Want::all())
+    let (a, body) = resolve(a, src)?;
+    match body {
+        Some(b) => body::run(a.as_ref(), b, src, tables, &Want::all()),
+        None => run_for(a.as_ref(), src, tables, &Want::all()),
+    }
+}
+
+/// The body options of `a` resolved ([`crate::body::resolve`]): the scalar crawler's options
+/// (`length` and `p` set, no list; the same bits as the scalar options), or a heterogeneous
+/// body.
+pub(crate) fn resolve<'a>(
+    a: &'a GaitArgs,
+    src: Option<&Source>,
+) -> Result<(Cow<'a, GaitArgs>, Option<Body>)> {
+    if !a.has_body_options() && a.length.is_some() && a.p.is_some() {
+        return Ok((Cow::Borrowed(a), None));
+    }
+    // what the small-deformation theory needs of the exponents, blamed on `ps` (a list of equal
+    // values is resolved to the scalar `p`, whose messages would name `p`)
+    if !a.ps.is_empty() {
+        let at = || describe(src, "ps");
+        if let Some(i) = a.ps.iter().position(|p| p.0.is_infinite()) {
+            return Err(anyhow!(
+                "{}: segment {}: p = inf is not allowed in gait: the small-deformation theory needs a finite p on every actuated segment (V grows like p − 1); use a large finite p, or make the segment passive",
+                at(),
+                i + 1
+            ));
+        }
+        let actuated = (1..=a.segments.max(a.ps.len()))
+            .filter(|s| !a.passive.contains(s))
+            .map(|s| a.ps.get(s - 1).or(a.ps.first()).map(|p| p.0));
+        if a.ps.len() <= a.segments.max(1) && actuated.clone().all(|p| p == Some(1.0)) {
+            return Err(anyhow!(
+                "{}: p = 1 on every actuated segment: V = 0, so no gait moves the body at leading order in the strain (the friction is neutral); choose p ≠ 1 on some actuated segment",
+                at()
+            ));
+        }
+    }
+    let options = crate::body::BodyOptions {
+        segments: a.segments,
+        length: a.length,
+        lengths: &a.lengths,
+        mu: None,
+        mus: &a.mus,
+        p: a.p,
+        ps: &a.ps,
+        passive: &a.passive,
+    };
+    match crate::body::resolve(&options, src)? {
+        crate::body::Resolved::Scalar { length, p, .. } => {
+            let mut s = a.clone();
+            s.length = Some(length);
+            s.p = Some(p);
+            s.lengths.clear();
+            s.mus.clear();
+            s.ps.clear();
+            s.passive.clear();
+            Ok((Cow::Owned(s), None))
+        }
+        crate::body::Resolved::Body(b) => Ok((Cow::Borrowed(a), Some(b))),
+    }
 }
 
 /// [`run`] of the outputs `want` names (see [`compute_for`]); the typed result's optional
@@ -469,10 +545,10 @@ fn run_for(
     want: &Want,
 ) -> Result<Outcome<GaitResult>> {
     check_inputs(a, src, tables, want)?;
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     let problem = GaitProblem {
         segments: a.segments,
-        length: a.length,
+        length: a.length(),
         friction,
         w: a.w,
         period: a.period,
@@ -539,8 +615,12 @@ fn run_for(
     let mut result = GaitResult {
         command: "gait",
         segments: n,
-        length: a.length,
-        p: a.p,
+        length: a.length(),
+        p: a.p(),
+        lengths: None,
+        mus: None,
+        ps: None,
+        passive: None,
         w: a.w,
         a: a.a,
         b: a.b,
@@ -576,7 +656,7 @@ fn run_for(
         // the wavenumber is the number of waves along the N segments: 2πk/N per segment
         let steps0 = gait.phase_steps.first().copied().unwrap_or(0.0).abs();
         result.wavenumber = Some((steps0 * n as f64 / TAU).round() as usize);
-        result.wavenumber_formula = Some(peristalsis_optim::wavenumber_formula(n, a.length, a.w));
+        result.wavenumber_formula = Some(peristalsis_optim::wavenumber_formula(n, a.length(), a.w));
     }
     if !a.summary {
         result.moduli = Some(gait.moduli.clone());
@@ -645,7 +725,7 @@ fn run_for(
         let sub_period = a.period / k as f64;
         let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
             .map_err(|e| anyhow!("{e}"))?;
-        let crawler = Crawler::new(n, a.length, friction, 1.0).map_err(|e| anyhow!("{e}"))?;
+        let crawler = Crawler::new(n, a.length(), friction, 1.0).map_err(|e| anyhow!("{e}"))?;
         match period_displacement(&crawler, &history, 0.0, 1e-12) {
             Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
             Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
@@ -688,12 +768,13 @@ fn run_for(
     }
     let chain = Chain {
         segments: n,
-        length: a.length,
-        p: a.p,
+        length: a.length(),
+        p: a.p(),
         period: a.period,
         harmonic: k,
         moduli: &gait.moduli,
         phases: &phases,
+        body: None,
     };
     let mut files = vec![
         ("harmonics.toml", chain.simulate_scenario()),
@@ -721,8 +802,8 @@ fn run_for(
             field.push(vec![
                 t,
                 (i + 1) as f64,
-                i as f64 * a.length,
-                (i + 1) as f64 * a.length,
+                i as f64 * a.length(),
+                (i + 1) as f64 * a.length(),
                 e,
             ]);
         }
@@ -738,107 +819,6 @@ fn run_for(
         files,
         warnings: vec![],
     })
-}
-
-/// The samples per period of `strain_log.csv`: its cubic spline reproduces
-/// `ρ sin(2πk t/T + ϑ)` to about `(5/384)(2πk/M)⁴ ρ` (`3e-10 ρ` for k = 1).
-pub const STRAIN_LOG_SAMPLES: usize = 512;
-/// `strain_log.csv` is written up to this many segments (512 rows of N strains; a longer body is
-/// replayed from `harmonics.toml`).
-pub const STRAIN_LOG_MAX_SEGMENTS: usize = 5000;
-
-/// A gait `ε_n(t) = ρ_n sin(2πk t/T + ϑ_n)` in the forms the other commands read unchanged
-/// (`gait --out`): a `simulate` scenario of per-segment harmonics, a strain log over one period
-/// for `simulate --gait-csv`, and the Fourier coefficients of `load-curve --coefficients-json`.
-struct Chain<'a> {
-    segments: usize,
-    length: f64,
-    p: crate::args::PValue,
-    period: f64,
-    harmonic: usize,
-    moduli: &'a [f64],
-    phases: &'a [f64],
-}
-
-impl Chain<'_> {
-    /// `peristalsis run harmonics.toml`: the gait replayed by the nonlinear dynamics. Harmonic k
-    /// repeats k times in T: the scenario's period is T/k and it runs k periods, so its
-    /// `displacement` is the displacement over T (`nonlinear_displacement_per_period`).
-    fn simulate_scenario(&self) -> String {
-        let list = |v: &[f64]| {
-            let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
-            format!("[{}]", items.join(", "))
-        };
-        let p = if self.p.0.is_infinite() {
-            "\"inf\"".to_string()
-        } else {
-            format!("{:?}", self.p.0)
-        };
-        format!(
-            "# The optimal gait of `peristalsis gait`, replayed by the nonlinear dynamics (eq. 11):\n\
-             # eps_n(t) = amplitudes[n] sin(2 pi t / period + phases[n]).  Run: peristalsis run harmonics.toml\n\
-             command = \"simulate\"\nsegments = {}\nlength = {:?}\np = {p}\nperiod = {:?}\nperiods = {}\namplitudes = {}\nphases = {}\n",
-            self.segments,
-            self.length,
-            self.period / self.harmonic as f64,
-            self.harmonic,
-            list(self.moduli),
-            list(self.phases)
-        )
-    }
-
-    /// `{"coefficients": {"cos": [[a_nj]], "sin": [[b_nj]]}, ...}` with K = k harmonics:
-    /// `ρ sin(kωt + ϑ) = ρ sin ϑ cos(kωt) + ρ cos ϑ sin(kωt)`, the lower harmonics zero.
-    fn coefficients_json(&self) -> Result<String> {
-        let k = self.harmonic;
-        let row = |x: f64| {
-            let mut r = vec![0.0; k];
-            r[k - 1] = x;
-            r
-        };
-        let cos: Vec<Vec<f64>> = self
-            .moduli
-            .iter()
-            .zip(self.phases)
-            .map(|(r, t)| row(r * t.sin()))
-            .collect();
-        let sin: Vec<Vec<f64>> = self
-            .moduli
-            .iter()
-            .zip(self.phases)
-            .map(|(r, t)| row(r * t.cos()))
-            .collect();
-        let v = json!({
-            "command": "gait",
-            "segments": self.segments,
-            "length": self.length,
-            "p": self.p.to_json(),
-            "period": self.period,
-            "harmonics": k,
-            "coefficients": {"cos": cos, "sin": sin},
-        });
-        Ok(serde_json::to_string_pretty(&v)? + "\n")
-    }
-
-    /// `t, eps_1, .., eps_N` at `t_j = jT/M`, `j = 0..M−1` (one period; `simulate --gait-csv
-    /// FILE --period T` interpolates it periodically).
-    fn strain_log(&self) -> Table {
-        let m = STRAIN_LOG_SAMPLES;
-        let mut header = vec!["t".to_string()];
-        header.extend((1..=self.segments).map(|i| format!("eps_{i}")));
-        let rows = (0..m)
-            .map(|j| {
-                let t = self.period * j as f64 / m as f64;
-                let mut row = Vec::with_capacity(self.segments + 1);
-                row.push(t);
-                for (r, ph) in self.moduli.iter().zip(self.phases) {
-                    row.push(r * (TAU * self.harmonic as f64 * t / self.period + ph).sin());
-                }
-                row
-            })
-            .collect();
-        Table::with_header(header, rows)
-    }
 }
 
 #[cfg(test)]

@@ -25,6 +25,7 @@
 //! ```
 
 pub mod args;
+pub mod body;
 pub mod fang;
 pub mod gait;
 pub mod gait_csv;

@@ -195,6 +195,15 @@ fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow:
 
 /// The memory of a load curve: O(N) per evaluation of eq. (11)–(12), and the forces.
 pub fn needs(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Need> {
+    crate::body::refuse(
+        "load-curve",
+        "its forces are applied to the homogeneous crawler; simulate --force runs a body under one force",
+        &a.lengths,
+        &a.mus,
+        &a.ps,
+        &a.passive,
+        src,
+    )?;
     use crate::limits::{PER_FORCE, SIMULATE_PER_SEGMENT};
     let mut need = Need::new().add(
         describe(src, "points"),

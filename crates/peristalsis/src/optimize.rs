@@ -68,6 +68,15 @@ fn line_of(
 /// The caps on the optimizer's work (N·K, max-iterations; stated in `--help`) and its memory:
 /// dense Hessians and KKT matrices of the 2NK unknowns.
 pub fn needs(a: &OptimizeArgs, src: Option<&Source>) -> Result<Need> {
+    crate::body::refuse(
+        "optimize",
+        "large-deformation optimize for bodies is not supported yet",
+        &a.lengths,
+        &a.mus,
+        &a.ps,
+        &a.passive,
+        src,
+    )?;
     use crate::limits::{OPTIMIZE_MAX_ITERATIONS, OPTIMIZE_MAX_UNKNOWNS, OPTIMIZE_PER_UNKNOWN2};
     let nk = (a.segments as f64) * (a.harmonics as f64);
     if nk > OPTIMIZE_MAX_UNKNOWNS as f64 {

@@ -29,10 +29,11 @@ use crate::scenario::{Source, describe};
 use crate::wave::explain;
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{
-    Crawler, DynamicsError, SimulationOptions, period_displacement, simulate,
+    Body, Crawler, DynamicsError, SimulationOptions, period_displacement, simulate,
 };
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Harmonics, Interpolation, KinematicsError, StrainHistory, Tabulated};
+use std::borrow::Cow;
 use std::f64::consts::TAU;
 
 /// The strain history of a simulate scenario: IPD peristalsis from `amplitude` and
@@ -144,7 +145,7 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
         }
     };
     let n = history.segments();
-    if a.p.0.is_infinite() {
+    if a.p().0.is_infinite() || a.ps.iter().any(|p| p.0.is_infinite()) {
         let key = if a.gait_csv.is_some() {
             "gait-csv"
         } else if !a.amplitudes.is_empty() {
@@ -242,10 +243,23 @@ pub fn run(
             describe(src, "nodes")
         ));
     }
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
-    let history = history(a, src)?;
+    let mut history = history(a, src)?;
     let n = history.segments();
-    let crawler = Crawler::new(n, a.length, friction, a.mu).map_err(|e| explain(e, src))?;
+    let (resolved, body) = resolve(a, n, src)?;
+    let a = resolved.as_ref();
+    let crawler = match &body {
+        None => {
+            let friction =
+                PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+            Crawler::new(n, a.length(), friction, a.mu).map_err(|e| explain(e, src))?
+        }
+        Some(b) => {
+            if let Some(h) = passive_history(a, b, src)? {
+                history = Box::new(h);
+            }
+            Crawler::with_body(b.clone())
+        }
+    };
     let opts = SimulationOptions {
         rtol: a.rtol,
         samples_per_period: a.samples_per_period,
@@ -260,6 +274,10 @@ pub fn run(
             } else {
                 "amplitude"
             };
+            anyhow!("{}: {e}", describe(src, key))
+        }
+        DynamicsError::PassiveStrain { .. } => {
+            let key = if a.gait_csv.is_some() { "gait-csv" } else { "passive" };
             anyhow!("{}: {e}", describe(src, key))
         }
         DynamicsError::Integrator(_) => anyhow!(
@@ -281,7 +299,7 @@ pub fn run(
         period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?;
     // the integrator's attainable accuracy: its absolute tolerance rtol · L · N · max|ε| (the
     // library's default atol); below it the two values agree and a displacement is zero
-    let floor = a.rtol * natural_scale(history.as_ref(), a.length);
+    let floor = a.rtol * natural_scale(history.as_ref(), a.length());
     let diff = (traj.displacement_per_period - check).abs();
     let rel_diff = diff / check.abs().max(1e-300);
     let mut warnings = Vec::new();
@@ -295,8 +313,12 @@ pub fn run(
     let mut result = SimulateResult {
         command: "simulate",
         segments: n,
-        length: a.length,
-        p: a.p,
+        length: a.length(),
+        p: a.p(),
+        lengths: None,
+        mus: None,
+        ps: None,
+        passive: None,
         gait_csv: None,
         interpolation: None,
         amplitude: None,
@@ -340,7 +362,7 @@ pub fn run(
                 WaveDirection::Standing
             });
             if wave != 0.0 {
-                let scale = amp.abs() * a.length * n as f64;
+                let scale = amp.abs() * a.length() * n as f64;
                 // zero to attainable accuracy: within the integrator's tolerance of 0, or no
                 // farther from 0 than from the quadrature's value (e.g. on either side of 0)
                 let dpp = traj.displacement_per_period;
@@ -359,6 +381,13 @@ pub fn run(
             }
         }
         _ => {}
+    }
+    if let Some(b) = &body {
+        let (lengths, mus, ps, passive) = crate::body::arrays(b);
+        result.lengths = Some(lengths);
+        result.mus = Some(mus);
+        result.ps = Some(ps);
+        result.passive = Some(passive);
     }
     if !tables {
         return Ok(Outcome {
@@ -383,7 +412,11 @@ pub fn run(
     };
     let mut tables = vec![("trajectory.csv", table)];
     if a.nodes {
-        tables.push(("nodes.csv", nodes(a, src, history.as_ref(), &traj)?));
+        let lengths = body.as_ref().map(|b| b.lengths());
+        tables.push((
+            "nodes.csv",
+            nodes(a, lengths, src, history.as_ref(), &traj)?,
+        ));
     }
     Ok(Outcome {
         result,
@@ -391,6 +424,87 @@ pub fn run(
         files: vec![],
         warnings,
     })
+}
+
+/// The body options of `a` for `n` segments resolved ([`crate::body::resolve`]): the scalar
+/// crawler's options (`length`, `p`, `mu` set, no list: the bits of the scalar options), or a
+/// heterogeneous body with `length` its mean length and `p` its largest actuated exponent.
+pub(crate) fn resolve<'a>(
+    a: &'a SimulateArgs,
+    n: usize,
+    src: Option<&Source>,
+) -> Result<(Cow<'a, SimulateArgs>, Option<Body>)> {
+    if !a.has_body_options() && a.length.is_some() && a.p.is_some() {
+        return Ok((Cow::Borrowed(a), None));
+    }
+    let options = crate::body::BodyOptions {
+        segments: n,
+        length: a.length,
+        lengths: &a.lengths,
+        mu: Some(a.mu),
+        mus: &a.mus,
+        p: a.p,
+        ps: &a.ps,
+        passive: &a.passive,
+    };
+    let mut s = a.clone();
+    match crate::body::resolve(&options, src)? {
+        crate::body::Resolved::Scalar { length, p, mu } => {
+            s.length = Some(length);
+            s.p = Some(p);
+            s.mu = mu;
+            s.lengths.clear();
+            s.mus.clear();
+            s.ps.clear();
+            s.passive.clear();
+            Ok((Cow::Owned(s), None))
+        }
+        crate::body::Resolved::Body(b) => {
+            s.length = Some(crate::body::mean_length(&b));
+            s.p = Some(crate::body::representative_p(&b));
+            Ok((Cow::Owned(s), Some(b)))
+        }
+    }
+}
+
+/// The history of a body with passive segments: per-segment harmonics must give a passive
+/// segment amplitude and mean 0 (refused otherwise, naming the segment); IPD peristalsis
+/// (`amplitude`, `phase-step`) drives the actuated segments only (`ε_n = 0` on passive ones,
+/// the others' phases `nΔφ` unchanged). `None`: the history stands (a strain log is checked
+/// by the dynamics, which names the passive segment it strains).
+fn passive_history(a: &SimulateArgs, b: &Body, src: Option<&Source>) -> Result<Option<Harmonics>> {
+    if !b.has_passive() {
+        return Ok(None);
+    }
+    if !a.amplitudes.is_empty() {
+        for s in b.passive_segments() {
+            for (key, list) in [("amplitudes", &a.amplitudes), ("means", &a.means)] {
+                if let Some(&v) = list.get(s - 1)
+                    && v != 0.0
+                {
+                    return Err(anyhow!(
+                        "{}: segment {s} is passive ({}) but has {key} entry {v}: a passive segment's strain is identically 0; give 0",
+                        describe(src, key),
+                        describe(src, "passive")
+                    ));
+                }
+            }
+        }
+        return Ok(None);
+    }
+    match (a.gait_csv.is_none(), a.amplitude, a.phase_step) {
+        (true, Some(amp), Some(dphi)) => {
+            let n = b.segments();
+            let moduli = (0..n)
+                .map(|i| if b.is_passive(i) { 0.0 } else { amp })
+                .collect();
+            let phases = (1..=n).map(|k| k as f64 * dphi).collect();
+            Harmonics::new(moduli, phases, a.period)
+                .map(Some)
+                .map_err(|e| explain(e.into(), src))
+        }
+        _ => Ok(None),
+    }
 }
 
 /// Bytes per cell of `nodes.csv` (the f64 and its text).
@@ -401,6 +515,7 @@ const PER_NODE_CELL: f64 = 40.0;
 /// `xN = x_0 + L·Σ_n(1 + ε_n)`, so the last column is its `xN` to the bit).
 fn nodes(
     a: &SimulateArgs,
+    lengths: Option<&[f64]>,
     src: Option<&Source>,
     history: &dyn StrainHistory,
     traj: &peristalsis_dynamics::Trajectory,
@@ -428,9 +543,20 @@ fn nodes(
             row.push(t);
             row.push(x0);
             let mut sum = 0.0;
-            for e in &strain {
-                sum += 1.0 + e;
-                row.push(x0 + a.length * sum);
+            match lengths {
+                None => {
+                    for e in &strain {
+                        sum += 1.0 + e;
+                        row.push(x0 + a.length() * sum);
+                    }
+                }
+                // a heterogeneous body: x_k = x_0 + Σ_{n≤k} L_n (1 + ε_n)
+                Some(l) => {
+                    for (e, l) in strain.iter().zip(l) {
+                        sum += l * (1.0 + e);
+                        row.push(x0 + sum);
+                    }
+                }
             }
             row
         })

@@ -165,7 +165,7 @@ pub fn attr_named<'py>(
 
 /// Arrays of integers that may be empty (an empty JSON array has no type): `int64` always.
 /// Other empty arrays are `float64`.
-pub const INTEGER_ARRAYS: [&str; 1] = ["active_margins"];
+pub const INTEGER_ARRAYS: [&str; 2] = ["active_margins", "passive"];
 
 fn attr<'py>(record: &Bound<'py, PyAny>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
     let py = record.py();

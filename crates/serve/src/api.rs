@@ -271,7 +271,8 @@ pub fn check_caps(s: &Scenario, tables: bool) -> Result<(), ApiError> {
     match s {
         Scenario::Gait(a) => {
             over("gait", "segments", "segments", n64(a.segments))?;
-            if a.solver == SolverArg::Dense {
+            // a heterogeneous body is solved densely whatever the solver option says
+            if a.solver == SolverArg::Dense || a.has_body_options() {
                 over(
                     "gait",
                     "segments (solver = dense)",

@@ -247,6 +247,20 @@ fn capped(scenario: Value, option: &str, cap: u64) {
     assert!(v["error"].as_str().unwrap().contains(&cap.to_string()));
 }
 
+/// A heterogeneous body is solved densely whatever `solver` says (auto chooses dense for it):
+/// the dense solver's cap applies, and a body just under it is computed.
+#[test]
+fn a_body_obeys_the_dense_cap() {
+    let body = |n: u64| {
+        json!({"command": "gait", "segments": n, "length": 1, "p": 100, "w": 1,
+               "mus": (0..n).map(|i| if i == 0 { 2.0 } else { 1.0 }).collect::<Vec<f64>>()})
+    };
+    capped(body(1001), "segments", 1000);
+    let a = run(server(), &body(6));
+    assert_eq!(a.status, 200, "{}", a.body);
+    assert_eq!(a.json()["mus"][0], 2.0);
+}
+
 #[test]
 fn sizes_above_the_interactive_caps_are_422_with_the_cap() {
     let g = |n: u64| json!({"command": "gait", "segments": n, "length": 1, "p": 100, "w": 1});

@@ -179,13 +179,13 @@ pub fn from_scenario(
                 *m *= factor;
             }
             let history = Harmonics::new(moduli, phases, period / k)?;
-            let friction = friction_of(a.p.0)?;
-            let crawler = Crawler::new(a.segments, a.length, friction, 1.0)
+            let friction = friction_of(a.p().0)?;
+            let crawler = Crawler::new(a.segments, a.length(), friction, 1.0)
                 .map_err(|e| peristalsis::wave::explain(e, Some(src)))?;
             let title = format!(
                 "Optimal gait: N = {}, p = {}, w = {}{} ({file})",
                 a.segments,
-                p_text(a.p.0),
+                p_text(a.p().0),
                 num(a.w),
                 if a.periodic { ", periodic crawler" } else { "" }
             );
@@ -233,7 +233,7 @@ pub fn from_scenario(
         }
         "simulate" => {
             let a: SimulateArgs = peristalsis::scenario::parse(src)?;
-            let friction = friction_of(a.p.0)?;
+            let friction = friction_of(a.p().0)?;
             if a.force != 0.0 {
                 bail!(
                     "{}: force = {} is not supported: animate shows the force-free motion (set force = 0)",
@@ -242,7 +242,7 @@ pub fn from_scenario(
                 );
             }
             let mut history = peristalsis::simulate::history(&a, Some(src))?;
-            let crawler = Crawler::new(history.segments(), a.length, friction, a.mu)
+            let crawler = Crawler::new(history.segments(), a.length(), friction, a.mu)
                 .map_err(|e| peristalsis::wave::explain(e, Some(src)))?;
             let what = match (&a.gait_csv, a.amplitude, a.phase_step) {
                 (Some(path), _, _) => format!(
@@ -313,7 +313,7 @@ pub fn from_scenario(
                     "Peristaltic gait"
                 },
                 crawler.segments(),
-                p_text(a.p.0)
+                p_text(a.p().0)
             );
             Ok((crawler, history, title, caption))
         }

@@ -99,10 +99,10 @@ pub(super) fn fig6(dir: &Path) -> Result<Section> {
         title: sec.title.clone(),
         caption: vec![format!(
             "N = {n}, p = {}, w = {}, T = {}, L = {} (A = 0, B = G), cost c = {}; phases unwrapped along the body.",
-            short_num(a.p.0),
+            short_num(a.p().0),
             short_num(a.w),
             short_num(a.period),
-            short_num(a.length),
+            short_num(a.length()),
             short_num(a.cost)
         )],
         panels: vec![
@@ -229,10 +229,10 @@ pub(super) fn fig7(dir: &Path) -> Result<Section> {
         title: "Figure 7: optimal strain ε*_n(t) (colour) over segments and time".into(),
         caption: format!(
             "N = {n}, p = {}, w = {}, T = {}, L = {}, cost c = {}; one period, {} time samples",
-            short_num(a.p.0),
+            short_num(a.p().0),
             short_num(a.w),
             short_num(a.period),
-            short_num(a.length),
+            short_num(a.length()),
             short_num(a.cost),
             m + 1
         ),
@@ -258,7 +258,7 @@ pub(super) fn fig7(dir: &Path) -> Result<Section> {
         .and_then(Value::as_object)
         .ok_or_else(|| anyhow!("internal: no ipd"))?;
     let step = num(ipd, "step")?;
-    let speed = -TAU / (a.period * step) * a.length;
+    let speed = -TAU / (a.period * step) * a.length();
     sec.number("mean phase step ϑ* (rad)", mean);
     sec.number("IPD phase step (rad)", step);
     sec.number("wave speed v = −(2π/T)/ϑ* · L", speed);
@@ -369,10 +369,10 @@ pub(super) fn fig9(dir: &Path) -> Result<Section> {
         title: sec.title.clone(),
         caption: vec![format!(
             "N = {n}, p = {}, w = {}, T = {}, L = {}; components scaled to the cost c = {}; labels are n.",
-            short_num(af.p.0),
+            short_num(af.p().0),
             short_num(af.w),
             short_num(af.period),
-            short_num(af.length),
+            short_num(af.length()),
             short_num(af.cost)
         )],
         panels: vec![
@@ -496,10 +496,10 @@ pub(super) fn fig9(dir: &Path) -> Result<Section> {
 /// u-pencil `(iV_u*, G_u*)` (ε = J_per u), so it has the same eigenvalues.
 fn dense_periodic(a: &GaitArgs) -> Result<(f64, Vec<faer::c64>)> {
     use faer::{Mat, c64};
-    let friction = PModel::new(a.p.0)?;
+    let friction = PModel::new(a.p().0)?;
     let n = a.segments;
-    let v = peristalsis_optim::v_matrix(n, a.length, friction)?;
-    let g = peristalsis_optim::g_matrix(n, a.length, a.w)?;
+    let v = peristalsis_optim::v_matrix(n, a.length(), friction)?;
+    let g = peristalsis_optim::g_matrix(n, a.length(), a.w)?;
     let q = Mat::from_fn(n, n - 1, |i, k| {
         let m = (k + 1) as f64;
         let norm = (m * (m + 1.0)).sqrt();

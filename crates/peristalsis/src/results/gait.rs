@@ -31,11 +31,46 @@ pub struct GaitResult {
     #[schemars(extend("x-unit" = "1"))]
     pub segments: usize,
     /// Reference length L of one segment (input `length`).
+    ///
+    /// For a heterogeneous body (inputs `lengths`, `mus`, `ps`, `passive`): the mean length
+    /// Σ L_n / N; the per-segment values are in `lengths`.
     #[schemars(extend("x-unit" = "length"))]
     pub length: f64,
     /// Friction exponent p (input `p`).
+    ///
+    /// For a heterogeneous body: the largest p_n of the actuated segments; the per-segment
+    /// values are in `ps`.
     #[schemars(extend("x-unit" = "1"))]
     pub p: PValue,
+    /// Reference lengths L_n, n = 1..N (input `lengths`).
+    ///
+    /// Heterogeneous bodies only (a body whose lengths, coefficients and exponents are all
+    /// equal, with μ = 1 and no passive segment, is the scalar crawler and reports `length` and
+    /// `p` alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "length"))]
+    pub lengths: Option<Vec<f64>>,
+    /// Friction coefficients μ_n, n = 1..N (input `mus`; 1 when not given).
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub mus: Option<Vec<f64>>,
+    /// Friction exponents p_n, n = 1..N (input `ps`, or `p` for every segment).
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub ps: Option<Vec<PValue>>,
+    /// The passive segments' numbers (input `passive`; empty if none): their strain is 0, so
+    /// their moduli and phases are 0, `phase_steps` and the IPD fit run over the actuated
+    /// segments only (consecutive actuated segments; n counts actuated segments), and gait.csv
+    /// lists the actuated segments.
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub passive: Option<Vec<usize>>,
     /// Weight w of the control cost in G = D(0) + w I (input `w`).
     #[schemars(extend("x-unit" = "cost·time"))]
     pub w: f64,
@@ -174,6 +209,10 @@ impl CommandResult for GaitResult {
         "segments",
         "length",
         "p",
+        "lengths",
+        "mus",
+        "ps",
+        "passive",
         "w",
         "a",
         "b",

@@ -32,11 +32,45 @@ pub struct SimulateResult {
     #[schemars(extend("x-unit" = "1"))]
     pub segments: usize,
     /// Reference length L of one segment (input `length`).
+    ///
+    /// For a heterogeneous body (inputs `lengths`, `mus`, `ps`, `passive`): the mean length
+    /// Σ L_n / N; the per-segment values are in `lengths`.
     #[schemars(extend("x-unit" = "length"))]
     pub length: f64,
     /// Friction exponent p (input `p`; `"inf"` for p = ∞).
+    ///
+    /// For a heterogeneous body: the largest p_n of the actuated segments; the per-segment
+    /// values are in `ps`.
     #[schemars(extend("x-unit" = "1"))]
     pub p: PValue,
+    /// Reference lengths L_n, n = 1..N (input `lengths`).
+    ///
+    /// Heterogeneous bodies only (equal values with μ_n = `mu` and no passive segment are the
+    /// scalar crawler, reported by `length`, `p` and `mu` alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "length"))]
+    pub lengths: Option<Vec<f64>>,
+    /// Friction coefficients μ_n, n = 1..N (input `mus`, which replaces `mu`; `mu` on every
+    /// segment when not given).
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub mus: Option<Vec<f64>>,
+    /// Friction exponents p_n, n = 1..N (input `ps`, or `p` for every segment).
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub ps: Option<Vec<PValue>>,
+    /// The passive segments' numbers (input `passive`; empty if none): their strain is
+    /// identically 0 (`amplitude` drives the actuated segments only; an `amplitudes` or `means`
+    /// entry other than 0 on a passive segment is refused).
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub passive: Option<Vec<usize>>,
     /// The strain log replayed, as given (input `gait-csv`).
     ///
     /// With a strain log only.
@@ -127,6 +161,10 @@ impl CommandResult for SimulateResult {
         "segments",
         "length",
         "p",
+        "lengths",
+        "mus",
+        "ps",
+        "passive",
         "amplitude",
         "phase_step",
         "gait_csv",

@@ -51,6 +51,18 @@ fn shown(v: &Value) -> String {
     }
 }
 
+/// An input as the table's first line shows it: a short flat list (at most 8 entries, the
+/// per-segment values of a small body) in full, `[1.0, 2.0, inf]`; anything else as [`shown`].
+fn shown_input(v: &Value) -> String {
+    match v {
+        Value::Array(a) if a.len() <= 8 && a.iter().all(|x| !x.is_array() && !x.is_object()) => {
+            let items: Vec<String> = a.iter().map(shown).collect();
+            format!("[{}]", items.join(", "))
+        }
+        other => shown(other),
+    }
+}
+
 /// The value at a dotted path (`ipd.rho`).
 fn at<'a>(summary: &'a Map<String, Value>, path: &str) -> Option<&'a Value> {
     let mut parts = path.split('.');
@@ -83,7 +95,7 @@ pub fn table(summary: &Map<String, Value>) -> String {
     let inputs: Vec<String> = layout
         .inputs
         .iter()
-        .filter_map(|k| at(summary, k).map(|v| format!("{k} = {}", shown(v))))
+        .filter_map(|k| at(summary, k).map(|v| format!("{k} = {}", shown_input(v))))
         .collect();
     s.push_str(&format!("  {}\n\n", inputs.join(", ")));
     let rows: Vec<(&str, String, &Field)> = layout
@@ -157,5 +169,14 @@ mod tests {
         assert_eq!(shown(&json!([])), "0 values");
         assert_eq!(shown(&json!(0.1)), "0.1");
         assert_eq!(shown(&json!(7)), "7");
+    }
+
+    #[test]
+    fn short_input_lists_are_shown_in_full() {
+        assert_eq!(shown_input(&json!([1.0, 2.5, "inf"])), "[1.0, 2.5, inf]");
+        assert_eq!(shown_input(&json!([2])), "[2]");
+        assert_eq!(shown_input(&json!([])), "[]");
+        let long: Vec<f64> = (0..9).map(f64::from).collect();
+        assert_eq!(shown_input(&json!(long)), "9 values in [0.0, 8.0]");
     }
 }

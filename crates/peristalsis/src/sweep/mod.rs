@@ -55,6 +55,7 @@ mod checkpoint;
 mod command;
 mod grid;
 mod heatmap;
+mod indexed;
 mod merge;
 mod plan;
 mod point;

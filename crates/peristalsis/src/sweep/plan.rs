@@ -74,7 +74,15 @@ impl Sweep {
     pub(super) fn table_at(&self, i: usize) -> toml::Table {
         let mut t = self.fixed.clone();
         for (axis, v) in self.axes.iter().zip(self.coordinates(i)) {
-            t.insert(axis.name.clone(), v.clone());
+            match super::indexed::parse(self.command, &axis.name) {
+                // checked when the sweep was read (`build`)
+                Some(Ok((list, k))) => {
+                    let _ = super::indexed::set(&mut t, list, k, v);
+                }
+                _ => {
+                    t.insert(axis.name.clone(), v.clone());
+                }
+            }
         }
         t
     }
@@ -376,7 +384,12 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
     let mut product = 1usize;
     for (name, v) in &grid {
         let at = || key_in(&src, "grid", name);
-        if !command.numeric().contains(&name.as_str()) {
+        if let Some(indexed) = super::indexed::parse(command, name) {
+            let (list, k) = indexed.map_err(|e| anyhow!("{}: grid key {e}", at()))?;
+            let mut t = table.clone();
+            super::indexed::set(&mut t, list, k, &toml::Value::Float(1.0))
+                .map_err(|e| anyhow!("{}: grid key {e}", at()))?;
+        } else if !command.numeric().contains(&name.as_str()) {
             bail!(
                 "{}: grid key `{name}` is not a numeric option of `{}`; allowed: {}",
                 at(),

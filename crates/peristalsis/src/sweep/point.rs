@@ -31,6 +31,58 @@ fn field<T: DeserializeOwned>(v: &toml::Value) -> Result<T, String> {
     T::deserialize(v.clone()).map_err(|e| e.message().trim().to_string())
 }
 
+/// A list of `n` values from `list` (one value or `n`) or, when it is empty, `scalar` (taken:
+/// the scalar and the list are exclusive).
+fn fill<T: Clone>(list: &mut Vec<T>, scalar: Option<T>, n: usize, name: &str) -> Result<(), String> {
+    match list.len() {
+        0 => match scalar {
+            Some(x) => *list = vec![x; n],
+            None => return Err(format!("`{name}` needs the other segments' values")),
+        },
+        1 => *list = vec![list[0].clone(); n],
+        m if m != n => return Err(format!("`{name}` has {m} values, segments is {n}")),
+        _ => {}
+    }
+    Ok(())
+}
+
+/// Sets segment K of `lengths`, `mus` or `ps` (`key` = `LIST.K`, module `indexed`).
+fn set_segment(
+    n: Option<usize>,
+    key: &str,
+    v: &toml::Value,
+    (length, lengths): (&mut Option<f64>, &mut Vec<f64>),
+    (mu, mus): (f64, &mut Vec<f64>),
+    (p, ps): (&mut Option<crate::args::PValue>, &mut Vec<crate::args::PValue>),
+) -> Result<(), String> {
+    let (base, index) = key.split_once('.').ok_or_else(|| not_numeric(key))?;
+    let k: usize = index.parse().map_err(|_| not_numeric(key))?;
+    let n = n.ok_or_else(|| format!("`{key}` needs the number of segments"))?;
+    if k == 0 || k > n {
+        return Err(format!(
+            "`{key}`: segment {k} is not a segment of this body: segments are numbered 1 to {n}"
+        ));
+    }
+    match base {
+        "lengths" => {
+            let scalar = if lengths.is_empty() { length.take() } else { None };
+            fill(lengths, scalar, n, base)?;
+            lengths[k - 1] = field(v)?;
+        }
+        "mus" => {
+            fill(mus, Some(mu), n, base)?;
+            mus[k - 1] = field(v)?;
+        }
+        "ps" => {
+            let scalar = if ps.is_empty() { p.take() } else { None };
+            fill(ps, scalar, n, base)?;
+            ps[k - 1] = field(v)?;
+        }
+        _ => return Err(not_numeric(key)),
+    }
+    Ok(())
+}
+
 impl Options {
     /// The options of `command` from a whole table (the fixed keys and one value per axis).
     pub(super) fn parse(command: Command, t: &toml::Table) -> Result<Options> {
@@ -48,6 +100,32 @@ impl Options {
     /// Sets the numeric option `key` (a name of `Command::numeric`) to `v`; the message of
     /// the field's parse on failure.
     pub(super) fn set(&mut self, key: &str, v: &toml::Value) -> Result<(), String> {
+        if key.contains('.') {
+            return match self {
+                Self::Gait(a) => set_segment(
+                    Some(a.segments),
+                    key,
+                    v,
+                    (&mut a.length, &mut a.lengths),
+                    (1.0, &mut a.mus),
+                    (&mut a.p, &mut a.ps),
+                ),
+                Self::Simulate(a) => {
+                    let n = a
+                        .segments
+                        .or((!a.amplitudes.is_empty()).then_some(a.amplitudes.len()));
+                    set_segment(
+                        n,
+                        key,
+                        v,
+                        (&mut a.length, &mut a.lengths),
+                        (a.mu, &mut a.mus),
+                        (&mut a.p, &mut a.ps),
+                    )
+                }
+                _ => Err(not_numeric(key)),
+            };
+        }
         match self {
             Self::Gait(a) => match key {
                 "segments" => a.segments = field(v)?,

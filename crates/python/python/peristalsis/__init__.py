@@ -169,10 +169,14 @@ def wave(
 
 def simulate(
     *,
-    length: float,
-    p: P,
     period: float,
     periods: int,
+    length: Optional[float] = None,
+    p: Optional[P] = None,
+    lengths: Optional[Sequence[float]] = None,
+    mus: Optional[Sequence[float]] = None,
+    ps: Optional[Sequence[P]] = None,
+    passive: Optional[Sequence[int]] = None,
     segments: Optional[int] = None,
     amplitude: Optional[float] = None,
     phase_step: Optional[float] = None,
@@ -202,9 +206,19 @@ def simulate(
     Parameters
     ----------
     length : float
-        Reference length L of one segment.
+        Reference length L of one segment (or ``lengths``).
     p : float or "inf"
-        Friction exponent p ≥ 0, or ``math.inf`` / ``"inf"`` (N ≤ 10000 there).
+        Friction exponent p ≥ 0, or ``math.inf`` / ``"inf"`` (N ≤ 10000 there; or ``ps``).
+    lengths : sequence of float (N,) or one value, optional
+        Heterogeneous body (issue 20): the reference length L_n of each segment (lists or
+        NumPy arrays; one value means every segment); instead of ``length``.
+    mus : sequence of float (N,) or one value, optional
+        Heterogeneous body: the friction coefficient μ_n > 0 of each segment [default: ``mu`` on every segment].
+    ps : sequence of float or "inf" (N,) or one value, optional
+        Heterogeneous body: the friction exponent p_n of each segment; instead of ``p``.
+    passive : sequence of int, optional
+        Heterogeneous body: passive segments (numbers 1..N), whose strain is identically 0 (``amplitude`` drives the actuated segments only; a nonzero
+        ``amplitudes`` entry on a passive segment is refused).
     period : float
         Period T of the gait (for ``gait_csv``: of the log); at least 1e-9.
     periods : int
@@ -253,9 +267,13 @@ def simulate(
 def gait(
     *,
     segments: int,
-    length: float,
-    p: P,
     w: float,
+    length: Optional[float] = None,
+    p: Optional[P] = None,
+    lengths: Optional[Sequence[float]] = None,
+    mus: Optional[Sequence[float]] = None,
+    ps: Optional[Sequence[P]] = None,
+    passive: Optional[Sequence[int]] = None,
     a: str = "zero",
     b: str = "dissipation",
     period: float = 1.0,
@@ -282,9 +300,19 @@ def gait(
     segments : int
         Number of segments N ≥ 2 (the structured solver takes any N).
     length : float
-        Reference length L of one segment.
+        Reference length L of one segment (or ``lengths``).
     p : float
-        Friction exponent p ≥ 0, p ≠ 1, finite (V is proportional to p − 1).
+        Friction exponent p ≥ 0, p ≠ 1, finite (V is proportional to p − 1; or ``ps``).
+    lengths : sequence of float (N,) or one value, optional
+        Heterogeneous body (issue 20): the reference length L_n of each segment (lists or
+        NumPy arrays; one value means every segment); instead of ``length``.
+    mus : sequence of float (N,) or one value, optional
+        Heterogeneous body: the friction coefficient μ_n > 0 of each segment [default: 1 on every segment].
+    ps : sequence of float or "inf" (N,) or one value, optional
+        Heterogeneous body: the friction exponent p_n of each segment; instead of ``p``.
+    passive : sequence of int, optional
+        Heterogeneous body: passive segments (numbers 1..N), whose strain is identically 0 (the gait of
+        the actuated segments; dense solver, N ≤ 5000; not with ``periodic``).
     w : float
         Weight w of the control cost in G = D(0) + wI (unit of D: μ·length³).
     a : {"zero", "identity", "dissipation"}, default "zero"

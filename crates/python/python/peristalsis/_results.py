@@ -226,6 +226,10 @@ class SimulateResult(Result):
     Attributes
     ----------
     segments : int; length, p, period, force, mu, rtol : float; periods : int   the inputs
+    lengths, mus, ps : float64 (segments,) or None (ps a list when it holds inf); passive :
+                                int64 or None   a heterogeneous
+                                body (then ``length`` is the mean length, ``p`` the largest
+                                actuated exponent)
     amplitude, phase_step : float or None   IPD peristalsis ρ sin(2πt/T + nΔφ)
     wave_direction : str or None   ``"right"``, ``"left"`` or ``"standing"`` (IPD only)
     direction : str or None     ``"prograde"``, ``"retrograde"`` or ``"none"``: the motion
@@ -245,6 +249,10 @@ class SimulateResult(Result):
     segments: int
     length: float
     p: float
+    lengths: Optional[FloatArray]
+    mus: Optional[FloatArray]
+    ps: Optional[FloatArray]
+    passive: Optional[IntArray]
     amplitude: Optional[float]
     phase_step: Optional[float]
     wave_direction: Optional[str]
@@ -276,6 +284,10 @@ class GaitResult(Result):
     Attributes
     ----------
     segments : int; length, p, w, period, cost : float   the inputs
+    lengths, mus, ps : float64 (segments,) or None (ps a list when it holds inf); passive :
+                                int64 or None   a heterogeneous
+                                body (then ``length`` is the mean length, ``p`` the largest
+                                actuated exponent; moduli and phases are 0 on passive segments)
     a, b : str                  the cost matrices (``"zero"``, ``"identity"``, ``"dissipation"``)
     direction : str             ``"right"`` or ``"left"``, the motion asked for
     periodic : bool             the periodic (infinite) crawler
@@ -306,6 +318,10 @@ class GaitResult(Result):
     segments: int
     length: float
     p: float
+    lengths: Optional[FloatArray]
+    mus: Optional[FloatArray]
+    ps: Optional[FloatArray]
+    passive: Optional[IntArray]
     w: float
     a: str
     b: str
