@@ -199,13 +199,14 @@ fn the_table_shows_the_body() {
     assert!(s.contains("passive = [3]"), "{s}");
 }
 
+fn g<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["gait", "--w", "1"];
+    v.extend(extra);
+    v
+}
+
 #[test]
 fn known_traps_name_the_right_option() {
-    let g = |extra: &[&str]| {
-        let mut v = vec!["gait", "--w", "1"];
-        v.extend(extra);
-        v
-    };
     // a head 1e200 times stickier: the range of μ, not p
     let e = fails_with(
         &g(&["--segments", "3", "--length", "1", "--p", "2", "--mus", "1e200,1,1"]),
@@ -341,4 +342,68 @@ fn toml_errors_are_located() {
     assert_eq!(v["ps"], serde_json::json!(["inf", "inf", "inf"]));
     let f = scenario("command = \"optimize\"\nsegments = 3\nlength = 1\np = 2\nw = 1\ncost = 0.1\nharmonics = 1\npassive = [1]\n");
     fails_with(&["run", f.path().to_str().unwrap()], &[":8:1: key `passive`", "not supported yet"]);
+}
+
+#[test]
+fn a_sweep_over_one_segments_mu_is_the_single_runs() {
+    let t = tempfile::tempdir().unwrap();
+    let f = t.path().join("s.toml");
+    std::fs::write(
+        &f,
+        "command = \"gait\"\nsegments = 4\nlengths = [1, 2, 1, 1]\np = 3\nw = 1\nmus = [1, 1, 2, 1]\n[grid]\n\"mus.1\" = [1, 2, 5]\nw = [0.5, 1.0]\n[sweep]\noutputs = [\"eigenvalue\", \"displacement_per_period\"]\n",
+    )
+    .unwrap();
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    ok(&["sweep", &s(&f), "--out", &s(&a), "--threads", "1"]);
+    ok(&["sweep", &s(&f), "--out", &s(&b), "--threads", "2"]);
+    let csv = std::fs::read_to_string(a.join("sweep.csv")).unwrap();
+    assert_eq!(csv, std::fs::read_to_string(b.join("sweep.csv")).unwrap());
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..2], ["mus.1", "w"]);
+    let ev = header.iter().position(|h| *h == "eigenvalue").unwrap();
+    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
+    assert_eq!(rows.len(), 6);
+    for row in &rows {
+        let mus = format!("{},1,2,1", row[0]);
+        let v = json(&[
+            "gait", "--segments", "4", "--lengths", "1,2,1,1", "--p", "3", "--w", &row[1],
+            "--mus", &mus, "--format", "json",
+        ]);
+        let want = num(&v, "eigenvalue");
+        assert_eq!(row[ev].parse::<f64>().unwrap().to_bits(), want.to_bits(), "{row:?}");
+    }
+}
+
+#[test]
+fn bad_indexed_grid_keys_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    let sweep = |grid: &str, command: &str| {
+        let f = t.path().join("bad.toml");
+        std::fs::write(
+            &f,
+            format!("{command}\n[grid]\n{grid}\n"),
+        )
+        .unwrap();
+        let out = t.path().join("out");
+        let _ = std::fs::remove_dir_all(&out);
+        (f.to_str().unwrap().to_string(), out.to_str().unwrap().to_string())
+    };
+    let gait = "command = \"gait\"\nsegments = 3\nlength = 1\np = 3\nw = 1";
+    for (grid, needle) in [
+        ("\"mus.0\" = [1, 2]", "segment 0 is not a segment"),
+        ("\"mus.4\" = [1, 2]", "segment 4 is not a segment"),
+        ("\"lengths.x\" = [1, 2]", "not a segment number"),
+        ("\"widths.1\" = [1, 2]", "lengths, mus, ps"),
+        ("\"lengths.2\" = [1, -2]", "segment 2: L = -2"),
+    ] {
+        let (f, out) = sweep(grid, gait);
+        fails_with(&["sweep", &f, "--out", &out], &[needle]);
+    }
+    let (f, out) = sweep(
+        "\"mus.1\" = [1, 2]",
+        "command = \"fang\"\nsegments = 3\nlength = 1\np = 3\namplitude = 0.1\nperiod = 1",
+    );
+    fails_with(&["sweep", &f, "--out", &out], &["fang", "has no option `mus`"]);
 }

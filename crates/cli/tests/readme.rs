@@ -19,7 +19,22 @@ fn section<'a>(readme: &'a str, title: &str) -> &'a str {
 #[test]
 fn quick_start_prints_what_the_readme_says() {
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let quick = section(&readme, "Quick start");
+    assert_eq!(
+        console_blocks(section(&readme, "Quick start")),
+        3,
+        "the quick start has three commands"
+    );
+}
+
+#[test]
+fn heterogeneous_bodies_prints_what_the_readme_says() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert_eq!(console_blocks(section(&readme, "Heterogeneous bodies")), 1);
+}
+
+/// Runs every `$ peristalsis …` line of the `console` blocks of `quick` and compares its stdout
+/// with the lines after it; returns how many commands ran.
+fn console_blocks(quick: &str) -> usize {
     let mut commands = 0;
     for block in quick.split("```console\n").skip(1) {
         let block = block.split("\n```").next().unwrap();
@@ -52,7 +67,7 @@ fn quick_start_prints_what_the_readme_says() {
             commands += 1;
         }
     }
-    assert_eq!(commands, 3, "the quick start has three commands");
+    commands
 }
 
 #[test]

@@ -97,8 +97,11 @@ fn either<T: Copy>(
         (Some(x), true) => Ok(vec![x; n]),
         (None, false) => expand(list, list_key, n, src),
         (None, true) => Err(anyhow!(
-            "{}: missing: give {scalar_key} (one value for all segments) or {list_key} (one per segment)",
-            describe(src, scalar_key)
+            "{}: missing {scalar_key}: give {scalar_key} (one value for all segments) or {list_key} (one per segment)",
+            match src {
+                None => format!("option --{scalar_key}"),
+                Some(s) => s.path.display().to_string(),
+            }
         )),
     }
 }
@@ -229,7 +232,7 @@ pub fn explain(e: DynamicsError, src: Option<&Source>, o: &BodyOptions) -> anyho
             "passive"
         }
         DynamicsError::InvalidSegmentParameter { name, .. }
-        | DynamicsError::SegmentCount { name, .. } => name,
+        | DynamicsError::SegmentCount { name, .. } => *name,
         _ => return anyhow!("{e}"),
     };
     anyhow!("{}: {e}", describe(src, key))

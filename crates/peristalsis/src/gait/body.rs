@@ -68,7 +68,7 @@ pub(super) fn check_options(a: &GaitArgs, body: &Body, src: Option<&Source>) -> 
 /// A library error of the body problem, blamed on the option it comes from.
 fn explain(e: OptimError, a: &GaitArgs, src: Option<&Source>) -> anyhow::Error {
     let key = match &e {
-        OptimError::InvalidParameter { name, .. } => name,
+        OptimError::InvalidParameter { name, .. } => *name,
         OptimError::NoMotion
         | OptimError::InfiniteSegmentExponent { .. }
         | OptimError::Overflow { .. } => p_key(a),
