@@ -232,14 +232,24 @@ pub struct SimulateArgs {
     /// Reference length L of one segment (or --lengths)
     #[cfg_attr(
         feature = "clap",
-        arg(long, allow_negative_numbers = true, required_unless_present = "lengths", conflicts_with = "lengths")
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "lengths",
+            conflicts_with = "lengths"
+        )
     )]
     #[serde(default)]
     pub length: Option<f64>,
     /// Friction exponent p ≥ 0, or `inf` (or --ps)
     #[cfg_attr(
         feature = "clap",
-        arg(long, allow_negative_numbers = true, required_unless_present = "ps", conflicts_with = "ps")
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "ps",
+            conflicts_with = "ps"
+        )
     )]
     #[serde(default)]
     pub p: Option<PValue>,
@@ -247,7 +257,12 @@ pub struct SimulateArgs {
     /// separated: N values, or one for all segments; instead of --length; a passive segment's amplitude must be 0 (--amplitudes) and it gets none from --amplitude
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "L1,..,LN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub lengths: Vec<f64>,
@@ -255,7 +270,12 @@ pub struct SimulateArgs {
     /// for all segments [default: μ = 1 (gait) or --mu on every segment]
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "M1,..,MN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub mus: Vec<f64>,
@@ -263,7 +283,12 @@ pub struct SimulateArgs {
     /// or one for all segments; instead of --p
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "P1,..,PN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub ps: Vec<PValue>,
@@ -495,14 +520,24 @@ pub struct GaitArgs {
     /// Reference length L of one segment (or --lengths)
     #[cfg_attr(
         feature = "clap",
-        arg(long, allow_negative_numbers = true, required_unless_present = "lengths", conflicts_with = "lengths")
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "lengths",
+            conflicts_with = "lengths"
+        )
     )]
     #[serde(default)]
     pub length: Option<f64>,
     /// Friction exponent p ≥ 0, p ≠ 1, finite (or --ps)
     #[cfg_attr(
         feature = "clap",
-        arg(long, allow_negative_numbers = true, required_unless_present = "ps", conflicts_with = "ps")
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "ps",
+            conflicts_with = "ps"
+        )
     )]
     #[serde(default)]
     pub p: Option<PValue>,
@@ -510,7 +545,12 @@ pub struct GaitArgs {
     /// separated: N values, or one for all segments; instead of --length
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "L1,..,LN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub lengths: Vec<f64>,
@@ -518,7 +558,12 @@ pub struct GaitArgs {
     /// for all segments [default: μ = 1 (gait) or --mu on every segment]
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "M1,..,MN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub mus: Vec<f64>,
@@ -526,7 +571,12 @@ pub struct GaitArgs {
     /// or one for all segments; instead of --p
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "P1,..,PN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub ps: Vec<PValue>,
@@ -732,7 +782,12 @@ pub struct OptimizeArgs {
     /// separated: N values, or one for all segments; instead of --length (not supported by optimize yet: refused)
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "L1,..,LN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub lengths: Vec<f64>,
@@ -740,7 +795,12 @@ pub struct OptimizeArgs {
     /// for all segments [default: μ = 1 (gait) or --mu on every segment]
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "M1,..,MN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub mus: Vec<f64>,
@@ -748,7 +808,12 @@ pub struct OptimizeArgs {
     /// or one for all segments; instead of --p
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "P1,..,PN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub ps: Vec<PValue>,
@@ -853,7 +918,12 @@ pub struct LoadCurveArgs {
     /// separated: N values, or one for all segments; instead of --length (not supported by load-curve yet: refused)
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "L1,..,LN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "L1,..,LN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub lengths: Vec<f64>,
@@ -861,7 +931,12 @@ pub struct LoadCurveArgs {
     /// for all segments [default: μ = 1 (gait) or --mu on every segment]
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "M1,..,MN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "M1,..,MN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub mus: Vec<f64>,
@@ -869,7 +944,12 @@ pub struct LoadCurveArgs {
     /// or one for all segments; instead of --p
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true, value_name = "P1,..,PN")
+        arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            value_name = "P1,..,PN"
+        )
     )]
     #[serde(default, deserialize_with = "one_or_many")]
     pub ps: Vec<PValue>,

@@ -4,8 +4,8 @@
 //! Each of `lengths`, `mus`, `ps` is one value (all segments) or `N` values (segment `n` at
 //! position `n`); `passive` lists segment numbers `1..=N` whose strain is identically zero.
 //! `length` and `lengths` (and `p` and `ps`) are exclusive; `mus` replaces the scalar `mu`
-//! where a command has one (`gait` has none: its `μ` is 1). A body whose values are all equal,
-//! with `μ` equal to the scalar's and no passive segment, *is* the scalar crawler: it is
+//! where a command has one (`gait` has none: its `μ` is 1). A body whose values are all equal
+//! (for `gait` with `μ = 1`) and that has no passive segment *is* the scalar crawler: it is
 //! resolved to the scalar options ([`Resolved::Scalar`]) and computed by the same code, so its
 //! output has the same bits as `--length L --p P`.
 //!
@@ -61,12 +61,7 @@ fn count(n: usize) -> String {
 }
 
 /// One value for all segments or `n`, expanded to `n`.
-fn expand<T: Copy>(
-    values: &[T],
-    key: &str,
-    n: usize,
-    src: Option<&Source>,
-) -> Result<Vec<T>> {
+fn expand<T: Copy>(values: &[T], key: &str, n: usize, src: Option<&Source>) -> Result<Vec<T>> {
     match values.len() {
         1 => Ok(vec![values[0]; n]),
         m if m == n => Ok(values.to_vec()),
@@ -106,19 +101,25 @@ fn either<T: Copy>(
     }
 }
 
+/// A number as messages show it: the shortest text that reads back to it (`1e200`, `-1`).
+fn num(x: f64) -> String {
+    if x.is_finite() && x == x.trunc() && x.abs() < 1e16 {
+        format!("{x}")
+    } else if x.is_finite() && (x.abs() >= 1e16 || x.abs() < 1e-4) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Finite and `> 0` for every entry, and the range within [`MAX_RATIO`].
-fn check_positive(
-    values: &[f64],
-    key: &str,
-    symbol: &str,
-    src: Option<&Source>,
-) -> Result<()> {
+fn check_positive(values: &[f64], key: &str, symbol: &str, src: Option<&Source>) -> Result<()> {
     if let Some(i) = values.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
         return Err(anyhow!(
             "{}: segment {}: {symbol} = {} is not allowed ({symbol} > 0, finite)",
             describe(src, key),
             i + 1,
-            values[i]
+            num(values[i])
         ));
     }
     let (mut lo, mut hi) = (0, 0);
@@ -135,9 +136,9 @@ fn check_positive(
         return Err(anyhow!(
             "{}: {symbol} ranges from {} (segment {}) to {} (segment {}), a ratio of {ratio:.3e}; at most {MAX_RATIO:e} is allowed (beyond, one segment's friction weight μ_n L_n swamps the others' in f64: the body is anchored to rounding and the gait's matrices lose every digit)",
             describe(src, key),
-            values[lo],
+            num(values[lo]),
             lo + 1,
-            values[hi],
+            num(values[hi]),
             hi + 1
         ));
     }
@@ -189,7 +190,11 @@ pub fn resolve(o: &BodyOptions, src: Option<&Source>) -> Result<Resolved> {
     } else {
         expand(o.mus, "mus", n, src)?
     };
-    let length_key = if o.lengths.is_empty() { "length" } else { "lengths" };
+    let length_key = if o.lengths.is_empty() {
+        "length"
+    } else {
+        "lengths"
+    };
     let mu_key = if o.mus.is_empty() { "mu" } else { "mus" };
     let p_key = if o.ps.is_empty() { "p" } else { "ps" };
     check_positive(&lengths, length_key, "L", src)?;
@@ -205,12 +210,14 @@ pub fn resolve(o: &BodyOptions, src: Option<&Source>) -> Result<Resolved> {
     check_passive(o.passive, n, src)?;
     let equal = |v: &[f64]| v.iter().all(|x| *x == v[0]);
     let pv: Vec<f64> = ps.iter().map(|p| p.0).collect();
-    if o.passive.is_empty() && equal(&lengths) && equal(&pv) && mus.iter().all(|m| *m == scalar_mu)
-    {
+    // equal coefficients are the scalar `mu` of a command that has one (`mus = [2, 2]` is
+    // `mu = 2`); `gait` has none, its scalar crawler is μ = 1
+    let scalar_mus = equal(&mus) && (o.mu.is_some() || mus[0] == scalar_mu);
+    if o.passive.is_empty() && equal(&lengths) && equal(&pv) && scalar_mus {
         return Ok(Resolved::Scalar {
             length: lengths[0],
             p: ps[0],
-            mu: scalar_mu,
+            mu: mus[0],
         });
     }
     Body::new(n, lengths, mus, pv, o.passive)

@@ -25,12 +25,12 @@ use crate::results::{Band, GaitResult, IpdSummary, SolverUsed};
 use crate::scenario::{Source, describe};
 use crate::want::Want;
 use anyhow::{Result, anyhow};
+use peristalsis_dynamics::Body;
 use peristalsis_dynamics::{Crawler, period_displacement};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{CostMatrix, GaitProblem, OptimError, Solver};
 use serde_json::{Map, Value, json};
-use peristalsis_dynamics::Body;
 use std::borrow::Cow;
 use std::f64::consts::TAU;
 
@@ -212,8 +212,14 @@ fn periodic_wavenumber(a: &GaitArgs, friction: PModel, want: &Want) -> Option<Ma
     let (k, mu) =
         peristalsis_optim::optimal_wavenumber(n, a.length(), friction, a.w, identity).ok()?;
     let modulus = |j: usize| {
-        let (v, m) =
-            peristalsis_optim::periodic::mode_closed_forms(n, a.length(), a.p().0, a.w, identity, j);
+        let (v, m) = peristalsis_optim::periodic::mode_closed_forms(
+            n,
+            a.length(),
+            a.p().0,
+            a.w,
+            identity,
+            j,
+        );
         (v / m).abs()
     };
     let next = [k - 1, k + 1]

@@ -277,7 +277,11 @@ pub fn run(
             anyhow!("{}: {e}", describe(src, key))
         }
         DynamicsError::PassiveStrain { .. } => {
-            let key = if a.gait_csv.is_some() { "gait-csv" } else { "passive" };
+            let key = if a.gait_csv.is_some() {
+                "gait-csv"
+            } else {
+                "passive"
+            };
             anyhow!("{}: {e}", describe(src, key))
         }
         DynamicsError::Integrator(_) => anyhow!(

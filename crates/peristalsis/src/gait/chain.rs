@@ -142,4 +142,3 @@ impl Chain<'_> {
         Table::with_header(header, rows)
     }
 }
-

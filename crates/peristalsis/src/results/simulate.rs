@@ -45,8 +45,9 @@ pub struct SimulateResult {
     pub p: PValue,
     /// Reference lengths L_n, n = 1..N (input `lengths`).
     ///
-    /// Heterogeneous bodies only (equal values with μ_n = `mu` and no passive segment are the
-    /// scalar crawler, reported by `length`, `p` and `mu` alone).
+    /// Heterogeneous bodies only (equal lengths, coefficients and exponents without a passive
+    /// segment are the scalar crawler, reported by `length`, `p` and `mu` alone, `mu` then the
+    /// common coefficient).
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schemars(extend("x-unit" = "length"))]
     pub lengths: Option<Vec<f64>>,

@@ -57,9 +57,8 @@ pub(super) fn set(
         .find(|(l, _)| *l == list)
         .map(|(_, s)| *s)
         .unwrap_or("");
-    let n = segments_of(t).ok_or_else(|| {
-        format!("`{list}.{k}` needs the number of segments: give `segments`")
-    })?;
+    let n = segments_of(t)
+        .ok_or_else(|| format!("`{list}.{k}` needs the number of segments: give `segments`"))?;
     if k > n {
         return Err(format!(
             "`{list}.{k}`: segment {k} is not a segment of this body: segments are numbered 1 to {n}"

@@ -33,7 +33,12 @@ fn field<T: DeserializeOwned>(v: &toml::Value) -> Result<T, String> {
 
 /// A list of `n` values from `list` (one value or `n`) or, when it is empty, `scalar` (taken:
 /// the scalar and the list are exclusive).
-fn fill<T: Clone>(list: &mut Vec<T>, scalar: Option<T>, n: usize, name: &str) -> Result<(), String> {
+fn fill<T: Clone>(
+    list: &mut Vec<T>,
+    scalar: Option<T>,
+    n: usize,
+    name: &str,
+) -> Result<(), String> {
     match list.len() {
         0 => match scalar {
             Some(x) => *list = vec![x; n],
@@ -53,7 +58,10 @@ fn set_segment(
     v: &toml::Value,
     (length, lengths): (&mut Option<f64>, &mut Vec<f64>),
     (mu, mus): (f64, &mut Vec<f64>),
-    (p, ps): (&mut Option<crate::args::PValue>, &mut Vec<crate::args::PValue>),
+    (p, ps): (
+        &mut Option<crate::args::PValue>,
+        &mut Vec<crate::args::PValue>,
+    ),
 ) -> Result<(), String> {
     let (base, index) = key.split_once('.').ok_or_else(|| not_numeric(key))?;
     let k: usize = index.parse().map_err(|_| not_numeric(key))?;
@@ -65,7 +73,11 @@ fn set_segment(
     }
     match base {
         "lengths" => {
-            let scalar = if lengths.is_empty() { length.take() } else { None };
+            let scalar = if lengths.is_empty() {
+                length.take()
+            } else {
+                None
+            };
             fill(lengths, scalar, n, base)?;
             lengths[k - 1] = field(v)?;
         }
