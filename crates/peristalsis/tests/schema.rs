@@ -36,6 +36,8 @@ fn committed_schemas_are_generated() {
 
 /// Inline scenarios that bring out what the shipped ones do not.
 const VARIANTS: &[&str] = &[
+    "command = \"gait\"\nsegments = 4\nlengths = [1, 2, 1, 1]\nmus = [3, 1, 1, 1]\np = 3\nw = 1\npassive = [4]",
+    "command = \"simulate\"\nsegments = 3\nlengths = [1, 2, 1]\nmus = 2\nps = [2, 3, 2]\namplitude = 0.1\nphase-step = 1\nperiod = 1\nperiods = 1\npassive = [2]",
     "command = \"wave\"\nshape = \"fourier\"\ncos = [0.3, 0.1]\nsin = [0.0, 0.05]\nspeed = 1.0\nlength = 1.0\np = 10\nt-end = 2.0\nsamples = 21",
     "command = \"wave\"\nshape = \"smooth\"\namplitude = 0.3\nspeed = -1.0\nlength = 1.0\nwavelength = 0.5\np = 0.5\nt-end = 2.0\nforce = 0.01\nsamples = 21",
     "command = \"simulate\"\nlength = 1.0\np = 100\namplitudes = [0.07, 0.08, 0.07]\nphases = [0.0, 1.0, 2.0]\nmeans = [0.01, 0.0, 0.0]\nperiod = 1.0\nperiods = 2",
