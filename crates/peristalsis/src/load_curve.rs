@@ -153,8 +153,12 @@ fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHist
     let sim = SimulateArgs {
         command: None,
         segments: a.segments,
-        length: a.length,
-        p: a.p,
+        length: Some(a.length),
+        p: Some(a.p),
+        lengths: Vec::new(),
+        mus: Vec::new(),
+        ps: Vec::new(),
+        passive: Vec::new(),
         amplitude: a.amplitude,
         phase_step: a.phase_step,
         amplitudes: Vec::new(),
@@ -195,6 +199,15 @@ fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow:
 
 /// The memory of a load curve: O(N) per evaluation of eq. (11)–(12), and the forces.
 pub fn needs(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Need> {
+    crate::body::refuse(
+        "load-curve",
+        "its forces are applied to the homogeneous crawler; simulate --force runs a body under one force",
+        &a.lengths,
+        &a.mus,
+        &a.ps,
+        &a.passive,
+        src,
+    )?;
     use crate::limits::{PER_FORCE, SIMULATE_PER_SEGMENT};
     let mut need = Need::new().add(
         describe(src, "points"),
