@@ -41,7 +41,8 @@ pub use matrices::{
     restrict, v_matrix,
 };
 pub use nonlinear::{
-    Evaluation, HarmonicGait, NonlinearOptimum, NonlinearProblem, SolveOptions, StartReport,
+    BodyNonlinearOptimum, BodyNonlinearProblem, Evaluation, HarmonicGait, NonlinearOptimum,
+    NonlinearProblem, SolveOptions, StartReport,
 };
 pub use periodic::{
     PeriodicOptimum, continuum_limit, optimal_wavenumber, periodic_optimum, periodic_optimum_with,

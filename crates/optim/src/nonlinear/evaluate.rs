@@ -5,6 +5,9 @@ use super::*;
 
 impl NonlinearProblem {
     pub(super) fn eval_flat(&self, x: &[f64], g: &Grid) -> Result<Evaluation, OptimError> {
+        if let Some(b) = &self.body {
+            return self.eval_body(b, x, g);
+        }
         let n = self.segments;
         let kk = self.harmonics;
         let l = self.length;
@@ -171,102 +174,108 @@ impl NonlinearProblem {
                 e[i] = dot(row, &be);
                 r[i] = dot(row, &br);
             }
-            let scale = self.friction.normalised_weights(&e, &mut w)?.0;
-            let big_w: f64 = w.iter().sum();
-            let mut prefix = 0.0;
-            let mut wr = 0.0;
-            for i in 0..n {
-                w1[i] = a * w[i] / (1.0 + e[i]);
-                w2[i] = a * (a - 1.0) * w[i] / ((1.0 + e[i]) * (1.0 + e[i]));
-                rho[i] = r[i] + 2.0 * prefix;
-                prefix += r[i];
-                wr += w[i] * rho[i];
-            }
-            let mut suffix = 0.0;
-            for i in (0..n).rev() {
-                big_r[i] = suffix;
-                suffix += w[i];
-            }
-            let ubar = wr / big_w;
-            let u = -0.5 * l * ubar;
-            let cq = if self.force != 0.0 {
-                self.force * (-scale).exp() / (self.mu * l)
+            if let Some(b) = &self.body {
+                self.body_node_hessian(b, &e, &r, lambda, &mut hee, &mut her, &mut hrr)?;
             } else {
-                0.0
-            };
-            // f = −(L/2) ū + F q
-            let fl = -0.5 * l;
-            for k in 0..n {
-                for m in 0..n {
-                    let mut ee = -w1[k] * w1[m] * (rho[k] + rho[m] - 2.0 * ubar) / (big_w * big_w);
-                    if k == m {
-                        ee += w2[k] * (rho[k] - ubar) / big_w;
-                    }
-                    let mut hq = 2.0 * w1[k] * w1[m] / (big_w * big_w * big_w);
-                    if k == m {
-                        hq -= w2[k] / (big_w * big_w);
-                    }
-                    hee[k * n + m] = fl * ee + cq * hq;
-                    // ∂²ū/∂e_k∂r_m = (w'_k/W)(δ_km + 2[k>m] − (w_m + 2R_m)/W)
-                    let ind = if k == m {
-                        1.0
-                    } else if k > m {
-                        2.0
-                    } else {
-                        0.0
-                    };
-                    her[k * n + m] = fl * w1[k] / big_w * (ind - (w[m] + 2.0 * big_r[m]) / big_w);
-                    hrr[k * n + m] = 0.0;
-                }
-            }
-            if lambda != 0.0 {
-                let factor = scale.exp();
-                if !factor.is_finite() {
-                    return Err(OptimError::Overflow {
-                        what: "dissipation weights (1+ε)^(1−p)",
-                    });
-                }
-                let lf = lambda * l * factor;
-                let mut p_sum = 0.0;
+                let scale = self.friction.normalised_weights(&e, &mut w)?.0;
+                let big_w: f64 = w.iter().sum();
+                let mut prefix = 0.0;
+                let mut wr = 0.0;
                 for i in 0..n {
-                    c[i] = u + l * p_sum;
-                    p_sum += r[i];
-                    phi[i] = c[i] * c[i] + l * c[i] * r[i] + l * l * r[i] * r[i] / 3.0;
-                    pu[i] = w1[i] * (2.0 * c[i] + l * r[i]);
-                    pu[n + i] = l * (w[i] + 2.0 * big_r[i]);
+                    w1[i] = a * w[i] / (1.0 + e[i]);
+                    w2[i] = a * (a - 1.0) * w[i] / ((1.0 + e[i]) * (1.0 + e[i]));
+                    rho[i] = r[i] + 2.0 * prefix;
+                    prefix += r[i];
+                    wr += w[i] * rho[i];
                 }
-                let puu = 2.0 * big_w;
+                let mut suffix = 0.0;
+                for i in (0..n).rev() {
+                    big_r[i] = suffix;
+                    suffix += w[i];
+                }
+                let ubar = wr / big_w;
+                let u = -0.5 * l * ubar;
+                let cq = if self.force != 0.0 {
+                    self.force * (-scale).exp() / (self.mu * l)
+                } else {
+                    0.0
+                };
+                // f = −(L/2) ū + F q
+                let fl = -0.5 * l;
                 for k in 0..n {
                     for m in 0..n {
-                        // Φ_ee diagonal; Φ_er[k][m] = w'_k ∂φ_k/∂r_m; Φ_rr
-                        let mut pee = if k == m { w2[k] * phi[k] } else { 0.0 };
-                        let dphi = if m < k {
-                            l * (2.0 * c[k] + l * r[k])
-                        } else if m == k {
-                            l * c[k] + 2.0 * l * l * r[k] / 3.0
+                        let mut ee =
+                            -w1[k] * w1[m] * (rho[k] + rho[m] - 2.0 * ubar) / (big_w * big_w);
+                        if k == m {
+                            ee += w2[k] * (rho[k] - ubar) / big_w;
+                        }
+                        let mut hq = 2.0 * w1[k] * w1[m] / (big_w * big_w * big_w);
+                        if k == m {
+                            hq -= w2[k] / (big_w * big_w);
+                        }
+                        hee[k * n + m] = fl * ee + cq * hq;
+                        // ∂²ū/∂e_k∂r_m = (w'_k/W)(δ_km + 2[k>m] − (w_m + 2R_m)/W)
+                        let ind = if k == m {
+                            1.0
+                        } else if k > m {
+                            2.0
                         } else {
                             0.0
                         };
-                        let mut per = w1[k] * dphi;
-                        let hi = k.max(m);
-                        let mut prr = 2.0 * big_r[hi];
-                        if k < m {
-                            prr += w[m];
-                        } else if m < k {
-                            prr += w[k];
-                        } else {
-                            prr += 2.0 * w[k] / 3.0;
-                        }
-                        let mut prr = l * l * prr;
-                        pee -= pu[k] * pu[m] / puu;
-                        per -= pu[k] * pu[n + m] / puu;
-                        prr -= pu[n + k] * pu[n + m] / puu;
-                        hee[k * n + m] -= lf * pee;
-                        her[k * n + m] -= lf * per;
-                        prr *= lf;
-                        hrr[k * n + m] -= prr;
+                        her[k * n + m] =
+                            fl * w1[k] / big_w * (ind - (w[m] + 2.0 * big_r[m]) / big_w);
+                        hrr[k * n + m] = 0.0;
                     }
-                    hrr[k * n + k] -= 2.0 * lambda * self.w;
+                }
+                if lambda != 0.0 {
+                    let factor = scale.exp();
+                    if !factor.is_finite() {
+                        return Err(OptimError::Overflow {
+                            what: "dissipation weights (1+ε)^(1−p)",
+                        });
+                    }
+                    let lf = lambda * l * factor;
+                    let mut p_sum = 0.0;
+                    for i in 0..n {
+                        c[i] = u + l * p_sum;
+                        p_sum += r[i];
+                        phi[i] = c[i] * c[i] + l * c[i] * r[i] + l * l * r[i] * r[i] / 3.0;
+                        pu[i] = w1[i] * (2.0 * c[i] + l * r[i]);
+                        pu[n + i] = l * (w[i] + 2.0 * big_r[i]);
+                    }
+                    let puu = 2.0 * big_w;
+                    for k in 0..n {
+                        for m in 0..n {
+                            // Φ_ee diagonal; Φ_er[k][m] = w'_k ∂φ_k/∂r_m; Φ_rr
+                            let mut pee = if k == m { w2[k] * phi[k] } else { 0.0 };
+                            let dphi = if m < k {
+                                l * (2.0 * c[k] + l * r[k])
+                            } else if m == k {
+                                l * c[k] + 2.0 * l * l * r[k] / 3.0
+                            } else {
+                                0.0
+                            };
+                            let mut per = w1[k] * dphi;
+                            let hi = k.max(m);
+                            let mut prr = 2.0 * big_r[hi];
+                            if k < m {
+                                prr += w[m];
+                            } else if m < k {
+                                prr += w[k];
+                            } else {
+                                prr += 2.0 * w[k] / 3.0;
+                            }
+                            let mut prr = l * l * prr;
+                            pee -= pu[k] * pu[m] / puu;
+                            per -= pu[k] * pu[n + m] / puu;
+                            prr -= pu[n + k] * pu[n + m] / puu;
+                            hee[k * n + m] -= lf * pee;
+                            her[k * n + m] -= lf * per;
+                            prr *= lf;
+                            hrr[k * n + m] -= prr;
+                        }
+                        hrr[k * n + k] -= 2.0 * lambda * self.w;
+                    }
                 }
             }
             // pull back: block (k,m)(α,β) += Σ_uv H_uv[k,m] β_u(α) β_v(β), gathered for a

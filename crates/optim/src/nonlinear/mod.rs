@@ -116,6 +116,16 @@
 //! the cubic term has no gradient in the allowed directions, the first correction comes from
 //! `R₄` and `gain − 1 = O(c²)`. Both rates are tested.
 //!
+//! # Heterogeneous bodies (issue 20)
+//!
+//! [`BodyNonlinearProblem`] poses the same problem for a `peristalsis_dynamics::Body`
+//! (per-segment `L_n`, `μ_n`, `p_n`, passive segments without unknowns): eq. (12) and eq. (28)
+//! for the body, the gradients and the Hessian above re-derived with per-segment weights
+//! `c_n = μ_n L_n (1+ε_n)^{1−p_n}` in the docs of [`BodyNonlinearProblem`] (module `body`),
+//! evaluated in `body_eval`; quadrature, optimiser and starts are shared (the start is the
+//! body's small-deformation eigen gait of [`crate::BodyGaitProblem`]). A uniform body with
+//! `μ = 1` runs the homogeneous arithmetic of this module (same bits).
+//!
 //! # Symmetry
 //!
 //! The reflection `ε_n(t) ↦ ε_{N+1−n}(−t)` (`a_{nk} ↦ a_{N+1−n,k}`, `b_{nk} ↦ −b_{N+1−n,k}`)
@@ -131,7 +141,11 @@ use peristalsis_friction::{Exponent, PModel};
 use rayon::prelude::*;
 use std::f64::consts::TAU;
 
+pub use body::{BodyNonlinearOptimum, BodyNonlinearProblem};
+
 mod admissibility;
+mod body;
+mod body_eval;
 mod evaluate;
 mod newton;
 mod scaling;
@@ -293,6 +307,10 @@ pub struct NonlinearProblem {
     /// Admissibility margin `m`: `1 + ε ≥ m`.
     pub margin: f64,
     p: f64,
+    /// A heterogeneous body ([`BodyNonlinearProblem`]): the unknowns are its actuated
+    /// segments' coefficients (`segments` counts those) and the integrands are the body's.
+    /// `None` runs the homogeneous arithmetic.
+    body: Option<body::BodyTerms>,
 }
 
 /// Trigonometric tables of one node set.
@@ -425,6 +443,7 @@ impl NonlinearProblem {
             mu,
             margin,
             p,
+            body: None,
         })
     }
 

@@ -10,6 +10,9 @@ impl NonlinearProblem {
     /// most `(K+1)(1−m)` and `|ε̇| ≤ Kω(K+1)(1−m)/2` (Bernstein); with `u = 0` in the
     /// dissipation (which `u = v·ε̇` minimises), `d₁ ≤ w_max L³ |ε̇|²_∞ N(N+1)(2N+1)/6`.
     pub fn cost_bound(&self) -> f64 {
+        if let Some(b) = &self.body {
+            return self.body_cost_bound(b);
+        }
         let (n, kf, m1) = (
             self.segments as f64,
             self.harmonics as f64,
@@ -39,6 +42,9 @@ impl NonlinearProblem {
         &self,
         c_lin: f64,
     ) -> Result<(HarmonicGait, f64), OptimError> {
+        if let Some(b) = &self.body {
+            return self.body_eigen_gait(b, c_lin);
+        }
         let g = GaitProblem {
             segments: self.segments,
             length: self.length,
