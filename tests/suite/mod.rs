@@ -6,6 +6,7 @@ mod fang;
 mod grip;
 mod hetero;
 mod hetero_gait;
+mod hetero_nonlinear;
 mod hetero_symmetry;
 mod loads;
 mod nonlinear;
