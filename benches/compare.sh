@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Runs criterion benches and their Python baselines on this machine and prints both timings and
 # their ratios: `simulate` against SciPy (issue 2), the Figure 10 wavenumber map against
-# NumPy (issue 4) and the Figure 10 sweep end to end against NumPy (issue 17).
-# Usage: benches/compare.sh [simulate|fig10|sweep|all] (default all).
+# NumPy (issue 4), the Figure 10 sweep end to end against NumPy (issue 17) and the optimal gait
+# of a heterogeneous body against SciPy's eigh on the same matrices (issue 20).
+# Usage: benches/compare.sh [simulate|fig10|sweep|body|all] (default all).
 # Needs: python3 with numpy and scipy (pip install numpy scipy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 which="${1:-all}"
-case "$which" in simulate|fig10|sweep|all) ;; *) echo "usage: $0 [simulate|fig10|sweep|all]" >&2; exit 2;; esac
+case "$which" in simulate|fig10|sweep|body|all) ;; *) echo "usage: $0 [simulate|fig10|sweep|body|all]" >&2; exit 2;; esac
 
 # median of a criterion result in seconds: criterion_median FILE NAME
 criterion_median() {
@@ -97,3 +98,17 @@ for name, t in zip(pairs[::2], map(float, pairs[1::2])):
 PY
 fi
 
+if [[ "$which" == body || "$which" == all ]]; then
+    # the bench writes the pencils it solves (BODY_GAIT_MATRICES), SciPy solves the same ones
+    mats="${BODY_GAIT_MATRICES:-/tmp/peristalsis-body-gait}"
+    mkdir -p "$mats"
+    BODY_GAIT_MATRICES="$mats" cargo bench -p peristalsis-suite --bench body_gait -- --noplot \
+        2>/tmp/peristalsis-body-stderr.txt | tee /tmp/peristalsis-body-bench.txt | grep -E "^body_gait|time:"
+    grep '^body_gait:' /tmp/peristalsis-body-stderr.txt
+    python3 benches/scipy_body_gait.py "$mats" | tee /tmp/peristalsis-scipy-body.txt
+    for n in 100 1000; do
+        t=$(criterion_median /tmp/peristalsis-body-bench.txt "body_gait/n$n")
+        s=$(sed -n "s/^scipy_body_gait_n$n \([^ ]*\) .*/\1/p" /tmp/peristalsis-scipy-body.txt)
+        python3 -c "import sys; t, s = map(float, sys.argv[2:]); print(f'body_gait/n{sys.argv[1]}: {t*1e3:.3f} ms; SciPy eigh {s*1e3:.2f} ms; ratio {s/t:.2f}x')" "$n" "$t" "$s"
+    done
+fi

@@ -12,13 +12,14 @@
 //! [`Section`] and [`Claim`], the helpers every figure uses, the figure list and [`run`]);
 //! each figure is made by its own file: `friction_law` (Figure 2), `waves` (Figures 4 and 5),
 //! `gaits` (Figures 6, 7 and 9), `wavenumber` (Figure 10), `fang` (Figure 11),
-//! `long_crawler` (long crawlers, issue 7), `large_deformation` (problem 29 and loads) and
-//! `animations`; `report` writes `report.html` and `report.json`.
+//! `long_crawler` (long crawlers, issue 7), `large_deformation` (problem 29 and loads),
+//! `hetero` (heterogeneous bodies, issue 20) and `animations`; `report` writes `report.html` and `report.json`.
 
 mod animations;
 mod fang;
 mod friction_law;
 mod gaits;
+mod hetero;
 mod large_deformation;
 mod long_crawler;
 mod report;
@@ -50,7 +51,7 @@ pub struct ReproduceArgs {
     #[cfg_attr(feature = "clap", arg(long))]
     pub threads: Option<usize>,
     /// Only these figures (comma-separated ids: fig2, fig4, fig5, fig6, fig7, fig9, fig10,
-    /// fig11, long, optimize, animations); the report then covers just them
+    /// fig11, long, optimize, hetero, animations); the report then covers just them
     #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
     pub only: Vec<String>,
 }
@@ -206,7 +207,7 @@ fn cell(r: &BTreeMap<String, String>, k: &str, what: &str) -> Result<f64> {
 type Step = fn(&Path) -> Result<Section>;
 
 /// `(id, progress text, step)`, in report order.
-const STEPS: [(&str, &str, Step); 11] = [
+const STEPS: [(&str, &str, Step); 12] = [
     ("fig2", "Figure 2 (friction law)", fig2),
     ("fig4", "Figure 4 (smooth wave)", fig4),
     ("fig5", "Figure 5 (square wave)", fig5),
@@ -220,6 +221,11 @@ const STEPS: [(&str, &str, Step); 11] = [
         "optimize",
         "large deformations and loads",
         large_deformation::section,
+    ),
+    (
+        "hetero",
+        "heterogeneous bodies (beyond the paper)",
+        hetero::section,
     ),
     ("animations", "animations", animations),
 ];
