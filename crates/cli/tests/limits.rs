@@ -970,3 +970,51 @@ fn wave_fields_with_too_many_stationary_points_are_refused() {
     let v: serde_json::Value = serde_json::from_slice(&at.stdout).unwrap();
     assert!(num(&v, "mean_velocity").is_finite());
 }
+
+/// The gait's nonlinear check is a quadrature whose rounding floor is first order in the
+/// amplitude while the displacement is second order: at `--cost 1e-280` it printed 1.6e-157 for
+/// a predicted 1.3e-281. Below the floor the check is not evaluated and says why; at a small but
+/// resolvable cost it is evaluated and agrees with the prediction to the O(ρ) of the expansion.
+#[test]
+fn nonlinear_check_is_skipped_below_its_rounding_floor() {
+    let gait = |cost: &str| {
+        json(&[
+            "gait",
+            "--segments",
+            "5",
+            "--length",
+            "1",
+            "--p",
+            "10",
+            "--w",
+            "1",
+            "--cost",
+            cost,
+            "--format",
+            "json",
+        ])
+    };
+    let tiny = gait("1e-280");
+    assert!(
+        tiny.get("nonlinear_displacement_per_period")
+            .is_none_or(|v| v.is_null()),
+        "{tiny}"
+    );
+    let note = tiny["nonlinear_note"].as_str().expect("a note");
+    assert!(note.contains("rounding floor"), "{note}");
+    let small = gait("1e-8");
+    let (lin, non) = (
+        num(&small, "displacement_per_period"),
+        num(&small, "nonlinear_displacement_per_period"),
+    );
+    let rho = small["moduli"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        (non - lin).abs() <= 10.0 * rho * lin.abs(),
+        "{non:e} vs {lin:e}, ρ = {rho:e}"
+    );
+}

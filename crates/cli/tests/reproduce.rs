@@ -230,6 +230,7 @@ fn reproduce_writes_every_figure_and_every_claim_passes() {
             "fig11",
             "long",
             "optimize",
+            "hetero",
             "animations"
         ]
     );

@@ -419,6 +419,27 @@ fn check_options(a: &GaitArgs, src: Option<&Source>) -> Result<()> {
 /// Relative gap below which the JSON warns that the optimum is nearly degenerate.
 const NEAR_DEGENERATE: f64 = 1e-6;
 
+/// Why the nonlinear check of a gait cannot resolve its displacement, if it cannot: the
+/// quadrature of `ẋ0 = v(ε)·ε̇` over a period (eq. 11) sums a first-order part `v(0)·ε̇`
+/// whose integral is exactly zero but whose rounding is `~ ε_mach · T · |v(0)| · max|ε̇|
+/// ≤ 2πk ε_mach (Σ L_n) max ρ_n` (|v_n(0)| ≤ Σ L_n, |ε̇_n| ≤ 2πk ρ_n/T), while the displacement
+/// is second order, `∝ ρ²` (`gait --cost 1e-280` printed 1.6e-157 for a predicted 1.3e-281).
+/// Evaluated only when 16 times that floor is below 10⁻⁶ of the predicted displacement.
+pub(crate) fn below_rounding(
+    predicted: f64,
+    moduli: &[f64],
+    total_length: f64,
+    harmonic: usize,
+) -> Option<String> {
+    let rho = moduli.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let floor = 16.0 * std::f64::consts::TAU * harmonic as f64 * f64::EPSILON * total_length * rho;
+    (floor > 1e-6 * predicted.abs()).then(|| {
+        format!(
+            "not evaluated: at these amplitudes (max ρ = {rho:e}) the displacement per period (∝ ρ², predicted {predicted:e}) is below 10⁶ times the quadrature's rounding floor (∝ ρ, {floor:e}); the small-deformation prediction is exact to O(ρ³) here"
+        )
+    })
+}
+
 /// Largest N for which the gait's nonlinear displacement is evaluated by default.
 const NONLINEAR_CHECK_MAX: usize = 5000;
 
@@ -732,9 +753,18 @@ fn run_for(
         let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
             .map_err(|e| anyhow!("{e}"))?;
         let crawler = Crawler::new(n, a.length(), friction, 1.0).map_err(|e| anyhow!("{e}"))?;
-        match period_displacement(&crawler, &history, 0.0, 1e-12) {
-            Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
-            Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
+        if let Some(note) = below_rounding(
+            result.displacement_per_period,
+            &gait.moduli,
+            n as f64 * a.length(),
+            k,
+        ) {
+            result.nonlinear_note = Some(note);
+        } else {
+            match period_displacement(&crawler, &history, 0.0, 1e-12) {
+                Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
+                Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
+            }
         }
     }
     if !tables {

@@ -178,11 +178,18 @@ pub(super) fn section(dir: &Path) -> Result<Section> {
     );
     sec.scenarios.push(FIG6.0.into());
     let a: GaitArgs = parse(&source(FIG6))?;
+    // Figure 6's scenario is homogeneous: its scalar `p` and `length`
+    let (Some(p), Some(length)) = (a.p, a.length) else {
+        anyhow::bail!(
+            "{}: Figure 6's scenario needs the scalar p and length",
+            FIG6.0
+        );
+    };
     let pr = Params {
-        p: a.p.0,
+        p: p.0,
         w: a.w,
         period: a.period,
-        length: a.length,
+        length,
         cost: a.cost,
     };
     // (a) the heavy passive head against the homogeneous robot

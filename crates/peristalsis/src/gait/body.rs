@@ -240,9 +240,18 @@ pub(super) fn run(
             let history = Harmonics::new(g.moduli.clone(), phases.clone(), a.period / k as f64)
                 .map_err(|e| anyhow!("{e}"))?;
             let crawler = Crawler::with_body(body.clone());
-            match period_displacement(&crawler, &history, 0.0, 1e-12) {
-                Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
-                Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
+            if let Some(note) = super::below_rounding(
+                result.displacement_per_period,
+                &g.moduli,
+                body.total_length(),
+                k,
+            ) {
+                result.nonlinear_note = Some(note);
+            } else {
+                match period_displacement(&crawler, &history, 0.0, 1e-12) {
+                    Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
+                    Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
+                }
             }
         }
     }
