@@ -242,6 +242,10 @@ fn lists_may_start_with_a_negative_number() {
             "1".into(),
             "--p".into(),
             "3".into(),
+            "--period".into(),
+            "1".into(),
+            "--periods".into(),
+            "1".into(),
             "--format".into(),
             "json".into(),
         ]

@@ -55,7 +55,7 @@ fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
             allowed,
         } => {
             anyhow!(
-                "{}: {name} = {value} is not allowed: {allowed}",
+                "{}: {name} = {value:?} is not allowed: {allowed}",
                 describe(src, name)
             )
         }
@@ -899,19 +899,28 @@ mod tests {
 
     /// The `scenario_wide` finding: a periodic gait at L = w = p = 1.535·10⁻¹⁷⁵ had NaN moduli
     /// (L² underflowed in the mode's cost N L² ĝ_k/(4 sin²(θ/2)) while ĝ_k ~ w/L² did not).
-    /// Exact peristalsis has equal moduli; they are now finite, positive and equal.
+    /// Exact peristalsis has equal moduli; at the smallest length allowed (with w and p far
+    /// smaller) they are finite, positive and equal; the finding's length is now refused,
+    /// naming `length` (`matrices::MIN_LENGTH`).
     #[test]
     fn periodic_moduli_are_finite_for_tiny_lengths() {
-        let tiny = 1.5349999999999997e-175;
-        let text = format!(
-            "command = \"gait\"\nsegments = 8\nlength = {tiny:e}\np = {tiny:e}\nw = {tiny:e}\nperiod = 1.0\nperiodic = true\n"
-        );
-        let src = Source::inline(text);
-        let crate::scenario::Scenario::Gait(args) = crate::scenario::Scenario::parse(&src).unwrap()
-        else {
-            unreachable!()
+        let solve = |length: f64, tiny: f64| {
+            let text = format!(
+                "command = \"gait\"\nsegments = 8\nlength = {length:e}\np = {tiny:e}\nw = {tiny:e}\nperiod = 1.0\nperiodic = true\n"
+            );
+            let src = Source::inline(text);
+            let crate::scenario::Scenario::Gait(args) =
+                crate::scenario::Scenario::parse(&src).unwrap()
+            else {
+                unreachable!()
+            };
+            run(&args, Some(&src), false).map(|o| o.result)
         };
-        let r = run(&args, Some(&src), false).unwrap().result;
+        let r = solve(
+            peristalsis_optim::matrices::MIN_LENGTH,
+            1.5349999999999997e-175,
+        )
+        .unwrap();
         let moduli = r.moduli.expect("moduli");
         assert!(
             moduli.iter().all(|m| m.is_finite() && *m > 0.0),
@@ -920,6 +929,14 @@ mod tests {
         for m in &moduli {
             assert!((m / moduli[0] - 1.0).abs() <= 1e-14);
         }
+        let e = solve(1.5349999999999997e-175, 1.5349999999999997e-175)
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains("key `length`") && e.contains("1.5349999999999997e-175"),
+            "{e}"
+        );
     }
 
     /// The periodic residual is computed from the finite crawler's products, so it sees a

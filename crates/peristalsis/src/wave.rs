@@ -48,7 +48,7 @@ pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
                 other => other,
             };
             anyhow!(
-                "{}: {key} = {value} is not allowed: {allowed}",
+                "{}: {key} = {value:?} is not allowed: {allowed}",
                 describe(src, key)
             )
         }

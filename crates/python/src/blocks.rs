@@ -48,7 +48,7 @@ fn optim_error(e: OptimError, segments_name: &str) -> PyErr {
                 };
                 (segments_name, shown)
             } else {
-                (name, format!("{name} = {value}"))
+                (name, format!("{name} = {value:?}"))
             };
             errors::message(format!(
                 "argument `{name}`: {shown} is not allowed: {allowed}"
