@@ -275,5 +275,8 @@ fn lists_may_start_with_a_negative_number() {
         ]);
         json(&v)
     };
-    assert_eq!(w(&["--cos", "-0.3,0.1"]), w(&["--cos=-0.3,0.1"]));
+    assert_eq!(
+        w(&["--cos", "-0.3,0.1", "--sin", "-0.05,0"]),
+        w(&["--cos=-0.3,0.1", "--sin=-0.05,0"])
+    );
 }
