@@ -930,8 +930,8 @@ mod tests {
             assert!((m / moduli[0] - 1.0).abs() <= 1e-14);
         }
         let e = solve(1.5349999999999997e-175, 1.5349999999999997e-175)
-            .err()
-            .expect("refused")
+            .map(|_| ())
+            .expect_err("refused")
             .to_string();
         assert!(
             e.contains("key `length`") && e.contains("1.5349999999999997e-175"),
