@@ -44,9 +44,9 @@ def test_equal_lists_are_the_scalar_crawler():
 @pytest.mark.parametrize(
     "kw, needles",
     [
-        (dict(mus=[1.0, 2.0]), ["argument mus", "2 values"]),
-        (dict(mus=[1.0, -1.0, 1.0]), ["argument mus", "segment 2"]),
-        (dict(passive=[0]), ["argument passive", "segment 0"]),
+        (dict(mus=[1.0, 2.0]), ["argument `mus`", "2 values"]),
+        (dict(mus=[1.0, -1.0, 1.0]), ["argument `mus`", "segment 2"]),
+        (dict(passive=[0]), ["argument `passive`", "segment 0"]),
         (dict(lengths=[1.0, 1.0, 1.0]), ["length", "lengths"]),
     ],
 )

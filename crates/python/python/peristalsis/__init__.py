@@ -422,6 +422,10 @@ def optimize(
     margin: float = 0.1,
     tolerance: float = 1e-10,
     max_iterations: int = 100,
+    lengths: Optional[Sequence[float]] = None,
+    mus: Optional[Sequence[float]] = None,
+    ps: Optional[Sequence[P]] = None,
+    passive: Optional[Sequence[int]] = None,
     out: Optional[PathLike] = None,
     tables: Optional[bool] = None,
 ) -> OptimizeResult:
@@ -458,6 +462,9 @@ def optimize(
         Relative projected gradient at which the optimizer has converged.
     max_iterations : int, default 100
         Newton iterations per continuation stage (at most 10000).
+    lengths, mus, ps, passive : optional
+        Heterogeneous bodies (issue 20) are not supported by this command yet: any of them is
+        refused with ``peristalsis.Error``, as on the command line.
     out : path, optional
         Also write coefficients.csv and summary.json there (``summary.json`` is what
         ``load_curve(coefficients_json=...)`` reads).
@@ -492,6 +499,10 @@ def load_curve(
     force_min: Optional[float] = None,
     force_max: Optional[float] = None,
     points: int = 21,
+    lengths: Optional[Sequence[float]] = None,
+    mus: Optional[Sequence[float]] = None,
+    ps: Optional[Sequence[P]] = None,
+    passive: Optional[Sequence[int]] = None,
     out: Optional[PathLike] = None,
     tables: Optional[bool] = None,
 ) -> LoadCurveResult:
@@ -529,6 +540,9 @@ def load_curve(
         The range of forces [default: covering 0 and 1.25 × the stall force].
     points : int, default 21
         Forces on the curve (equispaced, ≥ 2).
+    lengths, mus, ps, passive : optional
+        Heterogeneous bodies (issue 20) are not supported by this command yet: any of them is
+        refused with ``peristalsis.Error``, as on the command line.
     out : path, optional
         Also write load_curve.csv and summary.json there.
     tables : bool, optional
