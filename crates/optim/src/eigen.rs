@@ -110,6 +110,18 @@ impl Rescale {
         lambda * power_of_two(k / 2) * power_of_two(k - k / 2)
     }
 
+    /// An error when the rescaled pencil's top eigenvalue `λ' > 0` is not a normal `f64` once
+    /// scaled back (`λ = 0` or `∞` would be reported as a gait).
+    fn in_range(&self, scaled: f64, lambda: f64) -> Result<(), OptimError> {
+        if scaled > 0.0 && !(lambda.is_normal()) {
+            return Err(OptimError::EigenSolver(format!(
+                "the largest eigenvalue of (iV, B), λ = {scaled:e}·2^{}, is outside the range of f64 (its scale is that of |p − 1|·L/(w + L³)): choose units, p or w that bring it into range",
+                self.s - 2 * self.t
+            )));
+        }
+        Ok(())
+    }
+
     /// `e = 2^−t e'`.
     fn vector(&self, mut e: Vec<c64>) -> Vec<c64> {
         if self.t != 0 {
@@ -191,7 +203,9 @@ pub fn largest_eigenpair(
     solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
     let vector: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
     let residual = residual(v, b, lambda, &vector);
+    let scaled_lambda = lambda;
     let (lambda, second) = (scaled.eigenvalue(lambda), scaled.eigenvalue(second));
+    scaled.in_range(scaled_lambda, lambda)?;
     let vector = scaled.vector(vector);
     Ok(Eigenpair {
         lambda,
@@ -276,6 +290,9 @@ pub fn top_eigenpairs(
         solve_upper_triangular_in_place(l.transpose(), re.as_mut(), Par::Seq);
         let e: Vec<c64> = (0..n).map(|i| c64::new(re[(i, 0)], re[(i, 1)])).collect();
         let r = residual(v, b, lambda, &e);
+        if j == 0 {
+            scaled.in_range(lambda, scaled.eigenvalue(lambda))?;
+        }
         out.push((scaled.eigenvalue(lambda), scaled.vector(e), r));
     }
     let next = if n > k {
@@ -397,6 +414,20 @@ mod tests {
                 assert!(*r2 <= 1e-12);
             }
             assert!((n2 / (next * law) - 1.0).abs() <= 1e-10 || next == 0.0);
+        }
+        // an eigenvalue beyond the range of f64 is an error, not λ = 0 (or ∞) as a gait
+        for (a, b) in [(-1000, 1000), (1000, -1000)] {
+            let vs = Mat::from_fn(n, n, |i, j| v[(i, j)] * 2f64.powi(a / 2) * 2f64.powi(a / 2));
+            let gs = Mat::from_fn(n, n, |i, j| g[(i, j)] * 2f64.powi(b / 2) * 2f64.powi(b / 2));
+            for r in [
+                largest_eigenpair(&vs, &gs, "G").map(|_| ()),
+                top_eigenpairs(&vs, &gs, 2, "G").map(|_| ()),
+            ] {
+                match r {
+                    Err(OptimError::EigenSolver(m)) => assert!(m.contains("outside the range")),
+                    other => panic!("{a} {b}: {other:?}"),
+                }
+            }
         }
         // within the range nothing is rescaled: the same bits as the plain solve
         let vs = Mat::from_fn(n, n, |i, j| v[(i, j)] * 2f64.powi(60));
