@@ -440,6 +440,26 @@ pub(crate) fn below_rounding(
     })
 }
 
+/// The nonlinear check of a gait of harmonic `k` (its history over one sub-period): the
+/// displacement per period through eq. (11), or the note saying why it is not evaluated
+/// ([`below_rounding`], or the dynamics' error). Shared by the homogeneous and body paths.
+pub(crate) fn nonlinear_check(
+    crawler: &Crawler,
+    history: &Harmonics,
+    result: &GaitResult,
+    moduli: &[f64],
+    total_length: f64,
+    k: usize,
+) -> (Option<f64>, Option<String>) {
+    if let Some(note) = below_rounding(result.displacement_per_period, moduli, total_length, k) {
+        return (None, Some(note));
+    }
+    match period_displacement(crawler, history, 0.0, 1e-12) {
+        Ok(d) => (Some(k as f64 * d), None),
+        Err(e) => (None, Some(format!("not evaluated: {e}"))),
+    }
+}
+
 /// Largest N for which the gait's nonlinear displacement is evaluated by default.
 const NONLINEAR_CHECK_MAX: usize = 5000;
 
@@ -753,19 +773,12 @@ fn run_for(
         let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
             .map_err(|e| anyhow!("{e}"))?;
         let crawler = Crawler::new(n, a.length(), friction, 1.0).map_err(|e| anyhow!("{e}"))?;
-        if let Some(note) = below_rounding(
-            result.displacement_per_period,
-            &gait.moduli,
-            n as f64 * a.length(),
-            k,
-        ) {
-            result.nonlinear_note = Some(note);
-        } else {
-            match period_displacement(&crawler, &history, 0.0, 1e-12) {
-                Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
-                Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
-            }
-        }
+        let total_length = n as f64 * a.length();
+        let (d, note) = nonlinear_check(&crawler, &history, &result, &gait.moduli, total_length, k);
+        (
+            result.nonlinear_displacement_per_period,
+            result.nonlinear_note,
+        ) = (d, note);
     }
     if !tables {
         return Ok(Outcome {

@@ -15,7 +15,7 @@ use crate::results::{Band, GaitResult, IpdSummary, SolverUsed};
 use crate::scenario::{Source, describe};
 use crate::want::Want;
 use anyhow::{Result, anyhow};
-use peristalsis_dynamics::{Body, Crawler, period_displacement};
+use peristalsis_dynamics::{Body, Crawler};
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{BodyGaitProblem, OptimError, Solver, wrap_angle};
 use std::f64::consts::TAU;
@@ -240,19 +240,18 @@ pub(super) fn run(
             let history = Harmonics::new(g.moduli.clone(), phases.clone(), a.period / k as f64)
                 .map_err(|e| anyhow!("{e}"))?;
             let crawler = Crawler::with_body(body.clone());
-            if let Some(note) = super::below_rounding(
-                result.displacement_per_period,
+            let (d, note) = super::nonlinear_check(
+                &crawler,
+                &history,
+                &result,
                 &g.moduli,
                 body.total_length(),
                 k,
-            ) {
-                result.nonlinear_note = Some(note);
-            } else {
-                match period_displacement(&crawler, &history, 0.0, 1e-12) {
-                    Ok(d) => result.nonlinear_displacement_per_period = Some(k as f64 * d),
-                    Err(e) => result.nonlinear_note = Some(format!("not evaluated: {e}")),
-                }
-            }
+            );
+            (
+                result.nonlinear_displacement_per_period,
+                result.nonlinear_note,
+            ) = (d, note);
         }
     }
     if !tables {
