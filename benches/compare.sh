@@ -105,10 +105,16 @@ if [[ "$which" == body || "$which" == all ]]; then
     BODY_GAIT_MATRICES="$mats" cargo bench -p peristalsis-suite --bench body_gait -- --noplot \
         2>/tmp/peristalsis-body-stderr.txt | tee /tmp/peristalsis-body-bench.txt | grep -E "^body_gait|time:"
     grep '^body_gait:' /tmp/peristalsis-body-stderr.txt
+    # SciPy twice: with OpenBLAS's default threads (what a script gets) and with one thread, as
+    # the Rust side runs
     python3 benches/scipy_body_gait.py "$mats" | tee /tmp/peristalsis-scipy-body.txt
+    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 python3 benches/scipy_body_gait.py "$mats" \
+        | tee /tmp/peristalsis-scipy-body-1.txt
+    echo "load average: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
     for n in 100 1000; do
         t=$(criterion_median /tmp/peristalsis-body-bench.txt "body_gait/n$n")
         s=$(sed -n "s/^scipy_body_gait_n$n \([^ ]*\) .*/\1/p" /tmp/peristalsis-scipy-body.txt)
-        python3 -c "import sys; t, s = map(float, sys.argv[2:]); print(f'body_gait/n{sys.argv[1]}: {t*1e3:.3f} ms; SciPy eigh {s*1e3:.2f} ms; ratio {s/t:.2f}x')" "$n" "$t" "$s"
+        s1=$(sed -n "s/^scipy_body_gait_n$n \([^ ]*\) .*/\1/p" /tmp/peristalsis-scipy-body-1.txt)
+        python3 -c "import sys; t, s, s1 = map(float, sys.argv[2:]); print(f'body_gait/n{sys.argv[1]}: {t*1e3:.3f} ms; SciPy eigh {s*1e3:.2f} ms (default threads), {s1*1e3:.2f} ms (1 thread); ratios {s/t:.2f}x, {s1/t:.2f}x')" "$n" "$t" "$s" "$s1"
     done
 fi

@@ -1,7 +1,8 @@
-"""Shared helpers: the release binary of the same tree, and the CLI's spelling of arguments.
+"""Shared helpers: the command-line binary of the same tree, and the CLI's spelling of arguments.
 
 The reference for every number is the `peristalsis` command line built from this tree
-(`target/release/peristalsis`, or $PERISTALSIS_BIN); scripts/test-all builds it first. A
+($PERISTALSIS_BIN, else `target/release/peristalsis`); scripts/test-all points it at the
+`target/debug/peristalsis` its `cargo test --workspace` built (opt-level 2, the same numbers). A
 missing binary is a failure, not a skip: the comparisons are the point of the suite.
 """
 
