@@ -75,6 +75,39 @@ pub struct FangStart {
     pub termination: String,
 }
 
+/// The parts of [`FangProblem::compare_parts`] that may be left out (all in by default).
+#[derive(Debug, Clone, Copy)]
+pub struct FangParts {
+    /// `quadrature_check`: the best gait's speed again at twice the quadrature nodes.
+    pub quadrature_check: bool,
+    /// `eigen_speed`: the eigen gait's exact speed.
+    pub eigen_speed: bool,
+}
+
+impl Default for FangParts {
+    fn default() -> Self {
+        FangParts {
+            quadrature_check: true,
+            eigen_speed: true,
+        }
+    }
+}
+
+/// The eigen gait at Fang's cost ([`FangProblem::eigen_side`]).
+#[derive(Debug, Clone)]
+pub struct EigenSide {
+    pub moduli: Vec<f64>,
+    pub phases: Vec<f64>,
+    /// `λ` of `(iV, I)`.
+    pub eigenvalue: f64,
+    /// `c* = (2N/T)(aπ)²`.
+    pub cost: f64,
+    /// `λc/2π`.
+    pub linear_speed: f64,
+    /// The exact speed (NaN when not asked for).
+    pub speed: f64,
+}
+
 /// The optimum over all starts and the eigen gait at the same cost.
 #[derive(Debug, Clone)]
 pub struct FangComparison {
@@ -404,9 +437,42 @@ impl FangProblem {
         Ok((x, iters))
     }
 
+    /// The eigen gait at Fang's cost alone (no optimisation of the phases): moduli, phases,
+    /// `λ`, the linear speed `λc/2π` and, when `speed`, its exact speed at the quadrature of
+    /// [`Self::compare`]'s check (NaN otherwise). The numbers are [`Self::compare`]'s bits.
+    pub fn eigen_side(&self, speed: bool) -> Result<EigenSide, OptimError> {
+        let (moduli, phases, lambda) = self.eigen_gait()?;
+        let cost = self.cost();
+        let speed = if speed {
+            self.speed_of(&moduli, &phases, 2 * self.nodes)?
+        } else {
+            f64::NAN
+        };
+        Ok(EigenSide {
+            linear_speed: lambda * cost / TAU,
+            speed,
+            cost,
+            moduli,
+            phases,
+            eigenvalue: lambda,
+        })
+    }
+
     /// Multi-start optimisation of the phases (linear stage, then nonlinear) and the eigen
     /// gait at the same cost.
     pub fn compare(&self, starts: usize, seed: u64) -> Result<FangComparison, OptimError> {
+        self.compare_parts(starts, seed, FangParts::default())
+    }
+
+    /// [`Self::compare`] without the parts `parts` leaves out (their fields NaN): the
+    /// quadrature check of the best gait at twice the nodes, the eigen gait's exact speed.
+    /// The other numbers are [`Self::compare`]'s bits.
+    pub fn compare_parts(
+        &self,
+        starts: usize,
+        seed: u64,
+        parts: FangParts,
+    ) -> Result<FangComparison, OptimError> {
         if starts == 0 {
             return Err(OptimError::InvalidParameter {
                 name: "starts",
@@ -457,10 +523,18 @@ impl FangProblem {
         let symmetry_error = (0..pd.len())
             .map(|i| wrap(pd[i] - pd[pd.len() - 1 - i]).abs())
             .fold(0.0, f64::max);
-        let a = vec![self.amplitude; n];
-        let check = self.speed_of(&a, &best.phases, 2 * self.nodes)?;
-        let quadrature_check = (best.speed - check).abs() / check.abs().max(f64::MIN_POSITIVE);
-        let eigen_speed = self.speed_of(&moduli, &phases, 2 * self.nodes)?;
+        let quadrature_check = if parts.quadrature_check {
+            let a = vec![self.amplitude; n];
+            let check = self.speed_of(&a, &best.phases, 2 * self.nodes)?;
+            (best.speed - check).abs() / check.abs().max(f64::MIN_POSITIVE)
+        } else {
+            f64::NAN
+        };
+        let eigen_speed = if parts.eigen_speed {
+            self.speed_of(&moduli, &phases, 2 * self.nodes)?
+        } else {
+            f64::NAN
+        };
         Ok(FangComparison {
             best,
             starts: starts_v,

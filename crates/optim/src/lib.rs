@@ -30,7 +30,7 @@ pub mod structured;
 
 pub use body::{BodyBand, BodyGait, BodyGaitProblem};
 pub use eigen::{Eigenpair, largest_eigenpair};
-pub use fang::{FangComparison, FangProblem, FangStart};
+pub use fang::{EigenSide, FangComparison, FangParts, FangProblem, FangStart};
 pub use gait::{
     AUTO_THRESHOLD, CostMatrix, GaitProblem, IpdFit, OptimalGait, Solver, ipd_fit,
     ipd_fit_amplitudes, wrap_angle,

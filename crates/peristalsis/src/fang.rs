@@ -21,9 +21,53 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Direction, FangResult};
 use crate::scenario::{Source, describe};
+use crate::want::Want;
 use anyhow::{Result, anyhow};
 use peristalsis_friction::PModel;
-use peristalsis_optim::{FangProblem, OptimError};
+use peristalsis_optim::{EigenSide, FangParts, FangProblem, OptimError};
+
+/// The result of the eigen gait alone: the multi-start's fields NaN, empty or a placeholder
+/// (removed by [`compute_for`]).
+fn eigen_only(a: &FangArgs, e: EigenSide) -> Outcome<FangResult> {
+    let eigen_steps: Vec<f64> = e
+        .phases
+        .windows(2)
+        .map(|w| peristalsis_optim::wrap_angle(w[1] - w[0]))
+        .collect();
+    let result = FangResult {
+        command: "fang",
+        segments: a.segments,
+        length: a.length,
+        p: a.p,
+        amplitude: a.amplitude,
+        period: a.period,
+        cost: e.cost,
+        fang_speed: f64::NAN,
+        eigen_speed: e.speed.abs(),
+        gain: f64::NAN,
+        fang_linear_speed: f64::NAN,
+        eigen_linear_speed: e.linear_speed,
+        eigenvalue: e.eigenvalue,
+        fang_direction: Direction::Prograde,
+        eigen_direction: direction(&eigen_steps),
+        motion: "right",
+        phase_differences: vec![],
+        symmetry_error: f64::NAN,
+        starts: a.starts,
+        starts_at_best: 0,
+        relative_gradient: f64::NAN,
+        quadrature_check: f64::NAN,
+        eigen_moduli: e.moduli,
+        eigen_phases: e.phases,
+        fang_phases: vec![],
+    };
+    Outcome {
+        result,
+        tables: vec![],
+        files: vec![],
+        warnings: vec![],
+    }
+}
 
 fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
     match &e {
@@ -83,8 +127,98 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, tables: bool) -> Result<Compu
     run(a, src, tables)?.into_computed()
 }
 
+/// The outputs of the eigen gait alone (and the inputs): a selection within them skips the
+/// multi-start optimisation.
+const EIGEN_SIDE: [&str; 15] = [
+    "command",
+    "segments",
+    "length",
+    "p",
+    "amplitude",
+    "period",
+    "starts",
+    "motion",
+    "cost",
+    "eigenvalue",
+    "eigen_linear_speed",
+    "eigen_speed",
+    "eigen_direction",
+    "eigen_moduli",
+    "eigen_phases",
+];
+/// The outputs of the multi-start optimisation, absent from a summary that skipped it.
+const MULTISTART: [&str; 10] = [
+    "fang_speed",
+    "gain",
+    "fang_linear_speed",
+    "fang_direction",
+    "phase_differences",
+    "symmetry_error",
+    "starts_at_best",
+    "relative_gradient",
+    "quadrature_check",
+    "fang_phases",
+];
+
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static MULTISTARTS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static QUADRATURE_CHECKS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static EIGEN_SPEEDS: Cell<usize> = const { Cell::new(0) };
+    }
+}
+
+/// [`compute`] of the outputs `want` names (a sweep's `[sweep] outputs`): outputs of the eigen
+/// gait alone (`eigenvalue`, `eigen_speed`, `eigen_linear_speed`, `eigen_moduli`,
+/// `eigen_phases`, `cost`) skip the multi-start optimisation; the best gait's quadrature check
+/// runs only for `quadrature_check`, the eigen gait's exact speed only for `eigen_speed` or
+/// `gain`. The outputs skipped are absent from the summary; every output computed has the bits
+/// of [`compute`]'s.
+pub fn compute_for(
+    a: &FangArgs,
+    src: Option<&Source>,
+    tables: bool,
+    want: &Want,
+) -> Result<Computed> {
+    let parts = FangParts {
+        quadrature_check: tables || want.wants("quadrature_check"),
+        eigen_speed: tables || want.any(&["eigen_speed", "gain"]),
+    };
+    let multistart = tables || !want.within(&EIGEN_SIDE);
+    let mut c = run_for(a, src, multistart, parts)?.into_computed()?;
+    let mut skipped: Vec<&str> = Vec::new();
+    if !multistart {
+        skipped.extend(MULTISTART);
+    }
+    if !parts.quadrature_check {
+        skipped.push("quadrature_check");
+    }
+    if !parts.eigen_speed {
+        skipped.extend(["eigen_speed", "gain"]);
+    }
+    for key in skipped {
+        c.summary.remove(key);
+    }
+    Ok(c)
+}
+
 /// The computation behind the subcommand: its typed result and the phases' table.
 pub fn run(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<FangResult>> {
+    run_for(a, src, true, FangParts::default())
+}
+
+/// [`run`] with the parts `parts` leaves out, and without the multi-start optimisation unless
+/// `multistart` (the fields of a part skipped are NaN, empty or a placeholder: [`compute_for`]
+/// removes them).
+fn run_for(
+    a: &FangArgs,
+    src: Option<&Source>,
+    multistart: bool,
+    parts: FangParts,
+) -> Result<Outcome<FangResult>> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.starts == 0 {
         return Err(anyhow!(
@@ -95,8 +229,26 @@ pub fn run(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<
     needs(a, src)?.check()?;
     let problem = FangProblem::new(a.segments, a.length, friction, a.amplitude, a.period)
         .map_err(|e| explain(e, src))?;
+    #[cfg(test)]
+    {
+        let bump = |c: &'static std::thread::LocalKey<std::cell::Cell<usize>>, on: bool| {
+            c.with(|c| c.set(c.get() + usize::from(on)))
+        };
+        bump(&counters::MULTISTARTS, multistart);
+        bump(
+            &counters::QUADRATURE_CHECKS,
+            multistart && parts.quadrature_check,
+        );
+        bump(&counters::EIGEN_SPEEDS, parts.eigen_speed);
+    }
+    if !multistart {
+        let e = problem
+            .eigen_side(parts.eigen_speed)
+            .map_err(|e| explain(e, src))?;
+        return Ok(eigen_only(a, e));
+    }
     let c = problem
-        .compare(a.starts, a.seed)
+        .compare_parts(a.starts, a.seed, parts)
         .map_err(|e| explain(e, src))?;
     let eigen_steps: Vec<f64> = c
         .eigen_phases

@@ -27,6 +27,7 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::LoadCurveResult;
 use crate::scenario::{Source, describe};
+use crate::want::Want;
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{Crawler, DynamicsError, load_line, period_displacement};
 use peristalsis_friction::PModel;
@@ -231,11 +232,48 @@ pub fn compute(a: &LoadCurveArgs, src: Option<&Source>, tables: bool) -> Result<
     run(a, src, tables)?.into_computed()
 }
 
+/// [`compute`] of the outputs `want` names (a sweep's `[sweep] outputs`): the two
+/// independent quadratures of eq. (12) behind `linearity_check` run only when it is wanted
+/// (otherwise it is absent from the summary); every output computed has the bits of
+/// [`compute`]'s.
+pub fn compute_for(
+    a: &LoadCurveArgs,
+    src: Option<&Source>,
+    tables: bool,
+    want: &Want,
+) -> Result<Computed> {
+    let check = tables || want.wants("linearity_check");
+    let mut c = run_for(a, src, check)?.into_computed()?;
+    if !check {
+        c.summary.remove("linearity_check");
+    }
+    Ok(c)
+}
+
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static LINEARITY_CHECKS: Cell<usize> = const { Cell::new(0) };
+    }
+}
+
 /// The computation behind the subcommand: its typed result and the CSV of the curve.
 pub fn run(
     a: &LoadCurveArgs,
     src: Option<&Source>,
     _tables: bool,
+) -> Result<Outcome<LoadCurveResult>> {
+    run_for(a, src, true)
+}
+
+/// [`run`], with the linearity check only when `check` (NaN otherwise: [`compute_for`]
+/// removes it).
+fn run_for(
+    a: &LoadCurveArgs,
+    src: Option<&Source>,
+    check: bool,
 ) -> Result<Outcome<LoadCurveResult>> {
     let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
     if a.points < 2 {
@@ -307,11 +345,16 @@ pub fn run(
         .iter()
         .fold(line.free_displacement.abs(), |m, d| m.max(d.abs()))
         .max(f64::MIN_POSITIVE);
-    let mut linearity = 0.0f64;
-    for (&f, &d) in [
+    let mut linearity = if check { 0.0f64 } else { f64::NAN };
+    #[cfg(test)]
+    if check {
+        counters::LINEARITY_CHECKS.with(|c| c.set(c.get() + 1));
+    }
+    let ends = [
         (&lo, &displacements[0]),
         (&hi, &displacements[a.points - 1]),
-    ] {
+    ];
+    for (&f, &d) in ends.into_iter().filter(|_| check) {
         let q = period_displacement(&crawler, history.as_ref(), f, 1e-12)
             .map_err(|e| explain(e, a, src))?;
         linearity = linearity.max((q - d).abs() / scale);

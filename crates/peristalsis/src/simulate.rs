@@ -26,10 +26,11 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Direction, SimulateResult, WaveDirection};
 use crate::scenario::{Source, describe};
+use crate::want::Want;
 use crate::wave::explain;
 use anyhow::{Result, anyhow};
 use peristalsis_dynamics::{
-    Body, Crawler, DynamicsError, SimulationOptions, period_displacement, simulate,
+    Body, Crawler, DynamicsError, SimulationOptions, Trajectory, period_displacement, simulate,
 };
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Harmonics, Interpolation, KinematicsError, StrainHistory, Tabulated};
@@ -229,12 +230,72 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
     run(a, src, tables)?.into_computed()
 }
 
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static INTEGRATIONS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static QUADRATURES: Cell<usize> = const { Cell::new(0) };
+    }
+}
+
+/// The outputs only the ODE integration gives.
+const INTEGRATED: [&str; 5] = [
+    "displacement",
+    "displacement_per_period",
+    "mean_velocity",
+    "steps_per_period",
+    "direction",
+];
+/// The outputs that need the independent quadrature of eq. (12) (`direction` compares the
+/// integrator's value with the quadrature's to call a displacement zero).
+const QUADRATURE: [&str; 2] = ["quadrature_displacement_per_period", "direction"];
+
+/// [`compute`] of the outputs `want` names (a sweep's `[sweep] outputs`): the ODE integration
+/// runs only for one of its outputs (`displacement`, `displacement_per_period`,
+/// `mean_velocity`, `steps_per_period`, `direction`), the quadrature of eq. (12) only for
+/// `quadrature_displacement_per_period` or `direction`; the outputs skipped are absent from the
+/// summary, and every output computed has the bits of [`compute`]'s.
+pub fn compute_for(
+    a: &SimulateArgs,
+    src: Option<&Source>,
+    tables: bool,
+    want: &Want,
+) -> Result<Computed> {
+    let integrate = tables || want.any(&INTEGRATED);
+    let quadrature = tables || want.any(&QUADRATURE);
+    let mut c = run_for(a, src, tables, integrate, quadrature)?.into_computed()?;
+    let skipped = (!integrate)
+        .then_some(&INTEGRATED[..])
+        .into_iter()
+        .chain((!quadrature).then_some(&QUADRATURE[..]))
+        .flatten();
+    for key in skipped {
+        c.summary.remove(*key);
+    }
+    Ok(c)
+}
+
 /// The computation behind the subcommand: its typed result and (when `tables`) the
 /// trajectory of every period.
 pub fn run(
     a: &SimulateArgs,
     src: Option<&Source>,
     tables: bool,
+) -> Result<Outcome<SimulateResult>> {
+    run_for(a, src, tables, true, true)
+}
+
+/// [`run`], integrating the ODE only when `integrate` and evaluating the quadrature of eq. (12)
+/// only when `quadrature` (the result's fields of a part skipped are NaN: [`compute_for`]
+/// removes them).
+fn run_for(
+    a: &SimulateArgs,
+    src: Option<&Source>,
+    tables: bool,
+    integrate: bool,
+    quadrature: bool,
 ) -> Result<Outcome<SimulateResult>> {
     needs(a, src, tables)?.check()?;
     if a.nodes && !tables {
@@ -296,18 +357,39 @@ pub fn run(
     // x0(t + kT) = x0(t) + kΔx0: without tables one period gives every number of the summary
     // (the library's `displacement` is `periods · Δx0`, formed the same way below)
     let simulated = if tables { a.periods } else { a.periods.min(1) };
-    let mut traj =
-        simulate(&crawler, history.as_ref(), a.force, simulated, &opts).map_err(on_history)?;
+    let mut traj = if integrate {
+        #[cfg(test)]
+        counters::INTEGRATIONS.with(|c| c.set(c.get() + 1));
+        simulate(&crawler, history.as_ref(), a.force, simulated, &opts).map_err(on_history)?
+    } else {
+        // the integration's numbers are not wanted: NaN, removed by `compute_for`
+        Trajectory {
+            times: vec![],
+            x0: vec![],
+            velocity: vec![],
+            body_length: vec![],
+            displacement: f64::NAN,
+            displacement_per_period: f64::NAN,
+            periods: 0,
+            period: a.period,
+            steps: 0,
+        }
+    };
     traj.displacement = a.periods as f64 * traj.displacement_per_period;
-    let check =
-        period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?;
+    let check = if quadrature {
+        #[cfg(test)]
+        counters::QUADRATURES.with(|c| c.set(c.get() + 1));
+        period_displacement(&crawler, history.as_ref(), a.force, 1e-13).map_err(on_history)?
+    } else {
+        f64::NAN
+    };
     // the integrator's attainable accuracy: its absolute tolerance rtol · L · N · max|ε| (the
     // library's default atol); below it the two values agree and a displacement is zero
     let floor = a.rtol * natural_scale(history.as_ref(), a.length());
     let diff = (traj.displacement_per_period - check).abs();
     let rel_diff = diff / check.abs().max(1e-300);
     let mut warnings = Vec::new();
-    if rel_diff > 1e4 * a.rtol && diff > floor {
+    if integrate && quadrature && rel_diff > 1e4 * a.rtol && diff > floor {
         warnings.push(format!(
             "the integrator's displacement per period {} and the quadrature's {check} differ by {rel_diff:.1e} (relative); tighten --rtol",
             traj.displacement_per_period
@@ -365,7 +447,7 @@ pub fn run(
             } else {
                 WaveDirection::Standing
             });
-            if wave != 0.0 {
+            if wave != 0.0 && integrate {
                 let scale = amp.abs() * a.length() * n as f64;
                 // zero to attainable accuracy: within the integrator's tolerance of 0, or no
                 // farther from 0 than from the quadrature's value (e.g. on either side of 0)

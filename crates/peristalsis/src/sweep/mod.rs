@@ -30,8 +30,11 @@
 //! **Outputs.** `outputs` names the CSV columns after the axes, in that order; each must be a
 //! scalar output of the command with the sweep's options (flattened: `ipd.rho`), neither an
 //! axis nor a fixed option. What nobody asked for is not computed where the command can leave
-//! it out (`gait`: the nonlinear check, the band, the gait itself for a periodic wavenumber);
-//! every column written has the bits of the sweep without `outputs`.
+//! it out (`gait`: the nonlinear check, the band, the gait itself for a periodic wavenumber;
+//! `simulate`: the ODE integration or the quadrature of eq. (12); `load-curve`: the linearity
+//! check's quadratures; `fang`: the multi-start optimisation for outputs of the eigen gait
+//! alone, the quadrature check, the eigen gait's exact speed); every column written has the
+//! bits of the sweep without `outputs`. `wave` and `optimize` have nothing to leave out.
 //!
 //! **Determinism.** Each point is computed independently (dense linear algebra single-threaded)
 //! and its outputs are stored as text in `checkpoint.jsonl`; the CSV is always assembled from

@@ -230,17 +230,19 @@ impl Options {
         }
     }
 
-    /// The command's summary at these options, of the outputs `want` names (`gait` skips the
-    /// parts nobody reads; the other commands compute everything).
+    /// The command's summary at these options, of the outputs `want` names: `gait`,
+    /// `simulate`, `fang` and `load-curve` skip the parts nobody reads (their `compute_for`
+    /// says which); `wave` and `optimize` have no part to skip (every output comes from the one
+    /// solve).
     fn summary(&self, src: &Source, want: &Want) -> Result<Map<String, Value>> {
         let src = Some(src);
         Ok(match self {
             Self::Gait(a) => crate::gait::compute_for(a, src, false, want)?.summary,
-            Self::Simulate(a) => crate::simulate::compute(a, src, false)?.summary,
+            Self::Simulate(a) => crate::simulate::compute_for(a, src, false, want)?.summary,
             Self::Wave(a) => crate::wave::compute(a, src, false)?.summary,
-            Self::Fang(a) => crate::fang::compute(a, src, false)?.summary,
+            Self::Fang(a) => crate::fang::compute_for(a, src, false, want)?.summary,
             Self::Optimize(a) => crate::optimize::compute(a, src, false)?.summary,
-            Self::LoadCurve(a) => crate::load_curve::compute(a, src, false)?.summary,
+            Self::LoadCurve(a) => crate::load_curve::compute_for(a, src, false, want)?.summary,
         })
     }
 
@@ -455,6 +457,72 @@ mod tests {
                 all.into_iter().filter(|(k, _)| some.contains(k)).collect();
             assert_eq!(got, expected, "{}", cmd.name());
         }
+    }
+
+    /// Each output asked for alone has the bits of the whole summary's, for every command
+    /// (the selections that skip a part of the work included).
+    #[test]
+    fn every_output_alone_is_the_whole_summary_s() {
+        for (cmd, base) in BASES {
+            let t: toml::Table = toml::from_str(base).unwrap();
+            let o = Options::parse(cmd, &t).unwrap();
+            let all = cells_of(&o, base, None);
+            for (k, v) in &all {
+                let got = cells_of(&o, base, Some(&[k.as_str()]));
+                assert_eq!(got.len(), 1, "{}: {k}: {got:?}", cmd.name());
+                assert_eq!(&got[k], v, "{}: {k}", cmd.name());
+            }
+        }
+    }
+
+    /// Skipping really skips for `simulate`, `load-curve` and `fang`: the integration, the
+    /// quadratures and the multi-start run only for the outputs that need them (counted where
+    /// they run, on this thread).
+    #[test]
+    fn other_commands_skip_what_nobody_reads() {
+        use crate::fang::counters::{EIGEN_SPEEDS, MULTISTARTS, QUADRATURE_CHECKS};
+        use crate::load_curve::counters::LINEARITY_CHECKS;
+        use crate::simulate::counters::{INTEGRATIONS, QUADRATURES};
+        type Counter = &'static std::thread::LocalKey<std::cell::Cell<usize>>;
+        let count = |c: Counter| c.with(|c| c.get());
+        // how many times each counter runs for the selection `some` of command `i` of BASES
+        let runs = |i: usize, some: Option<&[&str]>, counters: &[Counter]| -> Vec<usize> {
+            let (cmd, base) = BASES[i];
+            let t: toml::Table = toml::from_str(base).unwrap();
+            let o = Options::parse(cmd, &t).unwrap();
+            let before: Vec<usize> = counters.iter().map(|c| count(c)).collect();
+            cells_of(&o, base, some);
+            counters
+                .iter()
+                .zip(before)
+                .map(|(c, b)| count(c) - b)
+                .collect()
+        };
+        let sim = [&INTEGRATIONS, &QUADRATURES];
+        assert_eq!(runs(3, None, &sim), [1, 1]);
+        assert_eq!(runs(3, Some(&["displacement_per_period"]), &sim), [1, 0]);
+        assert_eq!(
+            runs(3, Some(&["quadrature_displacement_per_period"]), &sim),
+            [0, 1]
+        );
+        assert_eq!(runs(3, Some(&["direction"]), &sim), [1, 1]);
+        assert_eq!(runs(3, Some(&["segments"]), &sim), [0, 0]);
+
+        let lc = [&LINEARITY_CHECKS];
+        assert_eq!(runs(7, None, &lc), [1]);
+        assert_eq!(runs(7, Some(&["stall_force", "compliance"]), &lc), [0]);
+        assert_eq!(runs(7, Some(&["linearity_check"]), &lc), [1]);
+
+        let fang = [&MULTISTARTS, &QUADRATURE_CHECKS, &EIGEN_SPEEDS];
+        assert_eq!(runs(5, None, &fang), [1, 1, 1]);
+        assert_eq!(
+            runs(5, Some(&["eigenvalue", "eigen_linear_speed"]), &fang),
+            [0, 0, 0]
+        );
+        assert_eq!(runs(5, Some(&["eigen_speed"]), &fang), [0, 0, 1]);
+        assert_eq!(runs(5, Some(&["fang_speed"]), &fang), [1, 0, 0]);
+        assert_eq!(runs(5, Some(&["gain"]), &fang), [1, 0, 1]);
+        assert_eq!(runs(5, Some(&["quadrature_check"]), &fang), [1, 1, 0]);
     }
 
     /// Skipping really skips: on this thread, the parts of `gait` nobody reads are not run
