@@ -18,7 +18,9 @@ export RUSTC_BOOTSTRAP=1
 if ! cargo fuzz --version >/dev/null 2>&1; then
     cargo install --locked cargo-fuzz
 fi
-cargo fuzz build
+# 16 codegen units instead of cargo-fuzz's 1: the instrumented release build of every
+# dependency is CI's longest compile, and the targets run a few per cent slower at most
+cargo fuzz build --codegen-units 16
 bin=target/x86_64-unknown-linux-gnu/release
 
 work=$(mktemp -d)

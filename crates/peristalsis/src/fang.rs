@@ -160,17 +160,6 @@ const MULTISTART: [&str; 10] = [
     "fang_phases",
 ];
 
-/// How often the parts a selection of outputs may skip ran on this thread (tests only).
-#[cfg(test)]
-pub(crate) mod counters {
-    use std::cell::Cell;
-    thread_local! {
-        pub(crate) static MULTISTARTS: Cell<usize> = const { Cell::new(0) };
-        pub(crate) static QUADRATURE_CHECKS: Cell<usize> = const { Cell::new(0) };
-        pub(crate) static EIGEN_SPEEDS: Cell<usize> = const { Cell::new(0) };
-    }
-}
-
 /// [`compute`] of the outputs `want` names (a sweep's `[sweep] outputs`): outputs of the eigen
 /// gait alone (`eigenvalue`, `eigen_speed`, `eigen_linear_speed`, `eigen_moduli`,
 /// `eigen_phases`, `cost`) skip the multi-start optimisation; the best gait's quadrature check
@@ -302,4 +291,15 @@ fn run_for(
         files: vec![],
         warnings: vec![],
     })
+}
+
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static MULTISTARTS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static QUADRATURE_CHECKS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static EIGEN_SPEEDS: Cell<usize> = const { Cell::new(0) };
+    }
 }

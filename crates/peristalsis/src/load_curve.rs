@@ -250,15 +250,6 @@ pub fn compute_for(
     Ok(c)
 }
 
-/// How often the parts a selection of outputs may skip ran on this thread (tests only).
-#[cfg(test)]
-pub(crate) mod counters {
-    use std::cell::Cell;
-    thread_local! {
-        pub(crate) static LINEARITY_CHECKS: Cell<usize> = const { Cell::new(0) };
-    }
-}
-
 /// The computation behind the subcommand: its typed result and the CSV of the curve.
 pub fn run(
     a: &LoadCurveArgs,
@@ -392,4 +383,13 @@ fn run_for(
         files: vec![],
         warnings: vec![],
     })
+}
+
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static LINEARITY_CHECKS: Cell<usize> = const { Cell::new(0) };
+    }
 }

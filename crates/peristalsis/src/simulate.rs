@@ -230,16 +230,6 @@ pub fn compute(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<C
     run(a, src, tables)?.into_computed()
 }
 
-/// How often the parts a selection of outputs may skip ran on this thread (tests only).
-#[cfg(test)]
-pub(crate) mod counters {
-    use std::cell::Cell;
-    thread_local! {
-        pub(crate) static INTEGRATIONS: Cell<usize> = const { Cell::new(0) };
-        pub(crate) static QUADRATURES: Cell<usize> = const { Cell::new(0) };
-    }
-}
-
 /// The outputs only the ODE integration gives.
 const INTEGRATED: [&str; 5] = [
     "displacement",
@@ -699,4 +689,14 @@ pub fn needs(a: &SimulateArgs, src: Option<&Source>, tables: bool) -> Result<Nee
         );
     }
     Ok(need)
+}
+
+/// How often the parts a selection of outputs may skip ran on this thread (tests only).
+#[cfg(test)]
+pub(crate) mod counters {
+    use std::cell::Cell;
+    thread_local! {
+        pub(crate) static INTEGRATIONS: Cell<usize> = const { Cell::new(0) };
+        pub(crate) static QUADRATURES: Cell<usize> = const { Cell::new(0) };
+    }
 }
