@@ -150,10 +150,19 @@ impl Tabulated {
             Interpolation::CubicSpline => values.iter().map(|v| periodic_spline(&rel, v)).collect(),
         };
         if let Some((j, k)) = overflowing_piece(&rel, &values, &second) {
+            let h = rel[j + 1] - rel[j];
+            // a long interval overflows the cubic's powers of the time, a short one the rates
+            let why = if h > 1.0 {
+                format!(
+                    "the cubic spline's powers of the time overflow over this interval of length {h:e} (give the times in a larger unit, or use linear interpolation)"
+                )
+            } else {
+                "the strains are too large for samples this close in time".to_string()
+            };
             return Err(bad(
                 j,
                 format!(
-                    "eps_{} between t = {} and the next sample: the interpolated strain or its rate overflows (the strains are too large for samples this close in time)",
+                    "eps_{} between t = {} and the next sample: the interpolated strain or its rate overflows ({why})",
                     k + 1,
                     t0 + rel[j]
                 ),

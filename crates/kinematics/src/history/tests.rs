@@ -288,6 +288,30 @@ fn tables_whose_interpolant_overflows_are_refused() {
     );
 }
 
+/// A log sampled over [0, 0.75] with a period of 1e290: the last interval's cubic overflows
+/// by the length of the interval, not by the strains; the message says so (it blamed samples
+/// "this close in time"), and linear interpolation of the same log is accepted.
+#[test]
+fn a_long_interval_is_named_as_the_overflow_s_cause() {
+    let times = vec![0.0, 0.25, 0.5, 0.75];
+    let rows = vec![vec![0.0], vec![0.1], vec![0.0], vec![-0.1]];
+    match Tabulated::new(
+        times.clone(),
+        rows.clone(),
+        1e290,
+        Interpolation::CubicSpline,
+    ) {
+        Err(KinematicsError::BadTable { reason, .. }) => {
+            assert!(
+                reason.contains("interval of length 1e290") && !reason.contains("this close"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected BadTable, got {other:?}"),
+    }
+    assert!(Tabulated::new(times, rows, 1e290, Interpolation::Linear).is_ok());
+}
+
 /// Seen while fixing the overflow above (not a fuzzer input): distinct times can round to
 /// one relative time when t0 is large and negative (here 0.5 and 0.75 both become 1e16 after `t − t0`), an interval of
 /// length zero and a division by it.
