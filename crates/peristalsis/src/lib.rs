@@ -26,6 +26,7 @@
 
 pub mod args;
 pub mod body;
+pub mod error;
 pub mod fang;
 pub mod gait;
 pub mod gait_csv;
@@ -39,3 +40,5 @@ pub mod simulate;
 pub mod sweep;
 pub mod want;
 pub mod wave;
+
+pub use error::{Error, Result};
