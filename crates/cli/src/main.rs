@@ -14,7 +14,6 @@ use peristalsis::args::{
     FangArgs, Format, GaitArgs, LoadCurveArgs, OptimizeArgs, RunArgs, SimulateArgs, WaveArgs,
 };
 use peristalsis::scenario::{Scenario, Source};
-use peristalsis::sweep;
 use peristalsis_figures::{animate, reproduce};
 use std::io::Write;
 use std::process::ExitCode;
@@ -227,7 +226,9 @@ fn main() -> ExitCode {
         Err(e) => {
             // a closed stderr must not turn an error into a panic
             let _ = writeln!(std::io::stderr(), "error: {e:#}");
-            if e.downcast_ref::<sweep::PointsFailed>().is_some() {
+            if e.downcast_ref::<peristalsis::Error>()
+                .is_some_and(|e| matches!(e, peristalsis::Error::PointsFailed(_)))
+            {
                 ExitCode::from(3)
             } else {
                 ExitCode::from(1)

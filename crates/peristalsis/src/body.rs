@@ -18,7 +18,7 @@
 
 use crate::args::PValue;
 use crate::scenario::{Source, describe};
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_dynamics::{Body, DynamicsError};
 
 /// The largest ratio max/min allowed among the lengths, and among the coefficients.
@@ -65,11 +65,14 @@ fn expand<T: Copy>(values: &[T], key: &str, n: usize, src: Option<&Source>) -> R
     match values.len() {
         1 => Ok(vec![values[0]; n]),
         m if m == n => Ok(values.to_vec()),
-        m => Err(anyhow!(
-            "{}: {key} has {}, segments is {n}: give one value (all segments) or {} (one per segment)",
-            describe(src, key),
-            count(m),
-            count(n)
+        m => Err(Error::invalid(
+            src,
+            key,
+            format!(
+                "{key} has {}, segments is {n}: give one value (all segments) or {} (one per segment)",
+                count(m),
+                count(n)
+            ),
         )),
     }
 }
@@ -84,19 +87,28 @@ fn either<T: Copy>(
     src: Option<&Source>,
 ) -> Result<Vec<T>> {
     match (scalar, list.is_empty()) {
-        (Some(_), false) => Err(anyhow!(
-            "{} and {}: give one of them, {scalar_key} (one value for all segments) or {list_key} (one value or one per segment)",
-            describe(src, scalar_key),
-            describe(src, list_key)
+        (Some(_), false) => Err(Error::invalid_at(
+            format!(
+                "{} and {}",
+                describe(src, scalar_key),
+                describe(src, list_key)
+            ),
+            scalar_key,
+            format!(
+                "give one of them, {scalar_key} (one value for all segments) or {list_key} (one value or one per segment)"
+            ),
         )),
         (Some(x), true) => Ok(vec![x; n]),
         (None, false) => expand(list, list_key, n, src),
-        (None, true) => Err(anyhow!(
-            "{}: missing {scalar_key}: give {scalar_key} (one value for all segments) or {list_key} (one per segment)",
+        (None, true) => Err(Error::invalid_at(
             match src {
                 None => format!("option --{scalar_key}"),
                 Some(s) => s.path.display().to_string(),
-            }
+            },
+            scalar_key,
+            format!(
+                "missing {scalar_key}: give {scalar_key} (one value for all segments) or {list_key} (one per segment)"
+            ),
         )),
     }
 }
@@ -115,11 +127,14 @@ fn num(x: f64) -> String {
 /// Finite and `> 0` for every entry, and the range within [`MAX_RATIO`].
 fn check_positive(values: &[f64], key: &str, symbol: &str, src: Option<&Source>) -> Result<()> {
     if let Some(i) = values.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-        return Err(anyhow!(
-            "{}: segment {}: {symbol} = {} is not allowed ({symbol} > 0, finite)",
-            describe(src, key),
-            i + 1,
-            num(values[i])
+        return Err(Error::invalid(
+            src,
+            key,
+            format!(
+                "segment {}: {symbol} = {} is not allowed ({symbol} > 0, finite)",
+                i + 1,
+                num(values[i])
+            ),
         ));
     }
     let (mut lo, mut hi) = (0, 0);
@@ -133,13 +148,16 @@ fn check_positive(values: &[f64], key: &str, symbol: &str, src: Option<&Source>)
     }
     let ratio = values[hi] / values[lo];
     if ratio > MAX_RATIO {
-        return Err(anyhow!(
-            "{}: {symbol} ranges from {} (segment {}) to {} (segment {}), a ratio of {ratio:.3e}; at most {MAX_RATIO:e} is allowed (beyond, one segment's friction weight μ_n L_n swamps the others' in f64: the body is anchored to rounding and the gait's matrices lose every digit)",
-            describe(src, key),
-            num(values[lo]),
-            lo + 1,
-            num(values[hi]),
-            hi + 1
+        return Err(Error::invalid(
+            src,
+            key,
+            format!(
+                "{symbol} ranges from {} (segment {}) to {} (segment {}), a ratio of {ratio:.3e}; at most {MAX_RATIO:e} is allowed (beyond, one segment's friction weight μ_n L_n swamps the others' in f64: the body is anchored to rounding and the gait's matrices lose every digit)",
+                num(values[lo]),
+                lo + 1,
+                num(values[hi]),
+                hi + 1
+            ),
         ));
     }
     Ok(())
@@ -150,23 +168,30 @@ fn check_passive(passive: &[usize], n: usize, src: Option<&Source>) -> Result<()
     let mut seen = vec![false; n];
     for &s in passive {
         if s == 0 || s > n {
-            return Err(anyhow!(
-                "{}: segment {s} is not a segment of this body: segments are numbered 1 to {n}",
-                describe(src, "passive")
+            return Err(Error::invalid(
+                src,
+                "passive",
+                format!(
+                    "segment {s} is not a segment of this body: segments are numbered 1 to {n}"
+                ),
             ));
         }
         if seen[s - 1] {
-            return Err(anyhow!(
-                "{}: segment {s} is listed twice: list each passive segment once",
-                describe(src, "passive")
+            return Err(Error::invalid(
+                src,
+                "passive",
+                format!("segment {s} is listed twice: list each passive segment once"),
             ));
         }
         seen[s - 1] = true;
     }
     if !passive.is_empty() && passive.len() == n {
-        return Err(anyhow!(
-            "{}: all {n} segments are passive: at least one must be actuated (with every strain zero the body cannot move)",
-            describe(src, "passive")
+        return Err(Error::invalid(
+            src,
+            "passive",
+            format!(
+                "all {n} segments are passive: at least one must be actuated (with every strain zero the body cannot move)"
+            ),
         ));
     }
     Ok(())
@@ -177,9 +202,10 @@ fn check_passive(passive: &[usize], n: usize, src: Option<&Source>) -> Result<()
 pub fn resolve(o: &BodyOptions, src: Option<&Source>) -> Result<Resolved> {
     let n = o.segments;
     if n == 0 {
-        return Err(anyhow!(
-            "{}: segments = 0 is not allowed: an integer N ≥ 1",
-            describe(src, "segments")
+        return Err(Error::invalid(
+            src,
+            "segments",
+            "segments = 0 is not allowed: an integer N ≥ 1",
         ));
     }
     let lengths = either(o.length, o.lengths, "length", "lengths", n, src)?;
@@ -200,11 +226,14 @@ pub fn resolve(o: &BodyOptions, src: Option<&Source>) -> Result<Resolved> {
     check_positive(&lengths, length_key, "L", src)?;
     check_positive(&mus, mu_key, "μ", src)?;
     if let Some(i) = ps.iter().position(|p| p.0.is_nan() || p.0 < 0.0) {
-        return Err(anyhow!(
-            "{}: segment {}: p = {} is not allowed (p in [0, ∞]; inf for the limit)",
-            describe(src, p_key),
-            i + 1,
-            ps[i].0
+        return Err(Error::invalid(
+            src,
+            p_key,
+            format!(
+                "segment {}: p = {} is not allowed (p in [0, ∞]; inf for the limit)",
+                i + 1,
+                ps[i].0
+            ),
         ));
     }
     check_passive(o.passive, n, src)?;
@@ -226,7 +255,7 @@ pub fn resolve(o: &BodyOptions, src: Option<&Source>) -> Result<Resolved> {
 }
 
 /// A dynamics error about the body, blamed on the option it comes from.
-pub fn explain(e: DynamicsError, src: Option<&Source>, o: &BodyOptions) -> anyhow::Error {
+pub fn explain(e: DynamicsError, src: Option<&Source>, o: &BodyOptions) -> Error {
     let key = match &e {
         DynamicsError::MixedGripLimit { .. } => {
             if o.ps.is_empty() {
@@ -240,9 +269,9 @@ pub fn explain(e: DynamicsError, src: Option<&Source>, o: &BodyOptions) -> anyho
         }
         DynamicsError::InvalidSegmentParameter { name, .. }
         | DynamicsError::SegmentCount { name, .. } => *name,
-        _ => return anyhow!("{e}"),
+        _ => return Error::from(e),
     };
-    anyhow!("{}: {e}", describe(src, key))
+    Error::invalid(src, key, e)
 }
 
 /// The body's values for the results: `(lengths, mus, ps, passive)`.
@@ -322,9 +351,12 @@ pub fn refuse(
     .find(|(_, empty)| !empty)
     .map(|(k, _)| k);
     match key {
-        Some(k) => Err(anyhow!(
-            "{}: `{command}` does not support heterogeneous bodies yet ({why}); lengths, mus, ps and passive are for `gait` and `simulate`",
-            describe(src, k)
+        Some(k) => Err(Error::invalid(
+            src,
+            k,
+            format!(
+                "`{command}` does not support heterogeneous bodies yet ({why}); lengths, mus, ps and passive are for `gait` and `simulate`"
+            ),
         )),
         None => Ok(()),
     }

@@ -13,7 +13,7 @@
 //! assert_eq!(r.phase_differences.len(), 7);
 //! // the optimiser converged: its relative gradient is small
 //! assert!(r.relative_gradient < 1e-6, "{}", r.relative_gradient);
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), peristalsis::Error>(())
 //! ```
 
 use crate::args::FangArgs;
@@ -21,15 +21,15 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Direction, FangResult};
 use crate::scenario::{Source, describe};
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_friction::PModel;
 use peristalsis_optim::{FangProblem, OptimError};
 
-fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
+fn explain(e: OptimError, src: Option<&Source>) -> Error {
     match &e {
-        OptimError::InvalidParameter { name, .. } => anyhow!("{}: {e}", describe(src, name)),
-        OptimError::NoMotion => anyhow!("{}: {e}", describe(src, "p")),
-        _ => anyhow!("{e}"),
+        OptimError::InvalidParameter { name, .. } => Error::invalid(src, name, e),
+        OptimError::NoMotion => Error::invalid(src, "p", e),
+        _ => Error::from(e),
     }
 }
 
@@ -85,11 +85,12 @@ pub fn compute(a: &FangArgs, src: Option<&Source>, tables: bool) -> Result<Compu
 
 /// The computation behind the subcommand: its typed result and the phases' table.
 pub fn run(a: &FangArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<FangResult>> {
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p.0).map_err(|e| Error::invalid(src, "p", e))?;
     if a.starts == 0 {
-        return Err(anyhow!(
-            "{}: starts = 0 is not allowed: at least 1 start",
-            describe(src, "starts")
+        return Err(Error::invalid(
+            src,
+            "starts",
+            "starts = 0 is not allowed: at least 1 start",
         ));
     }
     needs(a, src)?.check()?;

@@ -15,7 +15,7 @@
 //! for n in 0..15 {
 //!     assert!((moduli[n] - moduli[14 - n]).abs() <= 1e-10 * moduli[n]);
 //! }
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), peristalsis::Error>(())
 //! ```
 
 use crate::args::{CostArg, DirectionArg, GaitArgs, SolverArg};
@@ -24,7 +24,7 @@ use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Band, GaitResult, IpdSummary, SolverUsed};
 use crate::scenario::{Source, describe};
 use crate::want::Want;
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_dynamics::Body;
 use peristalsis_dynamics::{Crawler, period_displacement};
 use peristalsis_friction::PModel;
@@ -47,27 +47,22 @@ fn cost(c: CostArg) -> CostMatrix {
     }
 }
 
-fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
+fn explain(e: OptimError, src: Option<&Source>) -> Error {
     match &e {
         OptimError::InvalidParameter {
             name,
             value,
             allowed,
-        } => {
-            anyhow!(
-                "{}: {name} = {value:?} is not allowed: {allowed}",
-                describe(src, name)
-            )
-        }
-        OptimError::NoMotion => anyhow!("{}: {e}", describe(src, "p")),
-        OptimError::Overflow { what } if what.contains("p − 1") => {
-            anyhow!("{}: {e}", describe(src, "p"))
-        }
-        OptimError::NoCost | OptimError::HarmonicSearch { .. } => {
-            anyhow!("{}: {e}", describe(src, "b"))
-        }
-        OptimError::NotPositiveDefinite { .. } => anyhow!("{}: {e}", describe(src, "w")),
-        _ => anyhow!("{e}"),
+        } => Error::invalid(
+            src,
+            name,
+            format!("{name} = {value:?} is not allowed: {allowed}"),
+        ),
+        OptimError::NoMotion => Error::invalid(src, "p", e),
+        OptimError::Overflow { what } if what.contains("p − 1") => Error::invalid(src, "p", e),
+        OptimError::NoCost | OptimError::HarmonicSearch { .. } => Error::invalid(src, "b", e),
+        OptimError::NotPositiveDefinite { .. } => Error::invalid(src, "w", e),
+        _ => Error::from(e),
     }
 }
 
@@ -82,17 +77,19 @@ fn periodic_gait(
         (CostArg::Zero, CostArg::Dissipation) => false,
         (CostArg::Zero, CostArg::Identity) => true,
         _ => {
-            return Err(anyhow!(
-                "{}: --periodic supports a = zero with b = dissipation or identity",
-                describe(src, "a")
+            return Err(Error::invalid(
+                src,
+                "a",
+                "--periodic supports a = zero with b = dissipation or identity",
             ));
         }
     };
     for (name, v) in [("period", a.period), ("cost", a.cost)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(anyhow!(
-                "{}: {name} = {v} is not allowed: a finite number > 0",
-                describe(src, name)
+            return Err(Error::invalid(
+                src,
+                name,
+                format!("{name} = {v} is not allowed: a finite number > 0"),
             ));
         }
     }
@@ -135,11 +132,11 @@ fn periodic_gait(
         }
     };
     if !(ebe.is_normal() && ebe > 0.0) {
-        return Err(anyhow!(
+        return Err(Error::numerical(format!(
             "numerical failure: the cost e^H B e = {ebe:e} of the periodic gait's mode is not a positive normal number ({}, {}: the length or w is too small or too large for f64)",
             describe(src, "length"),
             describe(src, "w")
-        ));
+        )));
     }
     let omega = TAU / a.period;
     let alpha = (2.0 * a.cost / (a.period * omega * omega * ebe)).sqrt();
@@ -400,17 +397,21 @@ fn check_options(a: &GaitArgs, src: Option<&Source>) -> Result<()> {
         return body::check_options(a, &b, src);
     }
     if a.periodic && a.solver != SolverArg::Auto {
-        return Err(anyhow!(
-            "{}: solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
-            describe(src, "solver")
+        return Err(Error::invalid(
+            src,
+            "solver",
+            "solver applies to the finite crawler; --periodic solves by Fourier modes (drop solver or periodic)",
         ));
     }
     let n = a.segments;
     let dense = !a.periodic && solver_of(a).resolve(n) == Solver::Dense;
     if dense && n > DENSE_MAX_SEGMENTS {
-        return Err(anyhow!(
-            "{}: segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}: its work is O(N³) (6.6 s at N = 2000, minutes at {DENSE_MAX_SEGMENTS}; see --help); use solver = structured or auto",
-            describe(src, "segments")
+        return Err(Error::invalid(
+            src,
+            "segments",
+            format!(
+                "segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}: its work is O(N³) (6.6 s at N = 2000, minutes at {DENSE_MAX_SEGMENTS}; see --help); use solver = structured or auto"
+            ),
         ));
     }
     Ok(())
@@ -487,7 +488,7 @@ pub fn compute_for(
     }
     if a.periodic && !tables && want.within(&["wavenumber", "wavenumber_formula"]) {
         check_inputs(a, src, tables, want)?;
-        let friction = PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+        let friction = PModel::new(a.p().0).map_err(|e| Error::invalid(src, "p", e))?;
         if let Some(summary) = periodic_wavenumber(a, friction, want) {
             return Ok(Computed {
                 summary,
@@ -503,11 +504,12 @@ pub fn compute_for(
 /// The checks `compute` makes before any work: p, field-samples, the options that do not
 /// apply and (unless the sweep checked it for the heaviest point) the memory.
 fn check_inputs(a: &GaitArgs, src: Option<&Source>, tables: bool, want: &Want) -> Result<()> {
-    PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    PModel::new(a.p().0).map_err(|e| Error::invalid(src, "p", e))?;
     if a.field_samples == 0 {
-        return Err(anyhow!(
-            "{}: field-samples must be ≥ 1",
-            describe(src, "field-samples")
+        return Err(Error::invalid(
+            src,
+            "field-samples",
+            "field-samples must be ≥ 1",
         ));
     }
     if want.memory_checked {
@@ -540,21 +542,24 @@ pub(crate) fn resolve<'a>(
     // what the small-deformation theory needs of the exponents, blamed on `ps` (a list of equal
     // values is resolved to the scalar `p`, whose messages would name `p`)
     if !a.ps.is_empty() {
-        let at = || describe(src, "ps");
         if let Some(i) = a.ps.iter().position(|p| p.0.is_infinite()) {
-            return Err(anyhow!(
-                "{}: segment {}: p = inf is not allowed in gait: the small-deformation theory needs a finite p on every actuated segment (V grows like p − 1); use a large finite p, or make the segment passive",
-                at(),
-                i + 1
+            return Err(Error::invalid(
+                src,
+                "ps",
+                format!(
+                    "segment {}: p = inf is not allowed in gait: the small-deformation theory needs a finite p on every actuated segment (V grows like p − 1); use a large finite p, or make the segment passive",
+                    i + 1
+                ),
             ));
         }
         let actuated = (1..=a.segments.max(a.ps.len()))
             .filter(|s| !a.passive.contains(s))
             .map(|s| a.ps.get(s - 1).or(a.ps.first()).map(|p| p.0));
         if a.ps.len() <= a.segments.max(1) && actuated.clone().all(|p| p == Some(1.0)) {
-            return Err(anyhow!(
-                "{}: p = 1 on every actuated segment: V = 0, so no gait moves the body at leading order in the strain (the friction is neutral); choose p ≠ 1 on some actuated segment",
-                at()
+            return Err(Error::invalid(
+                src,
+                "ps",
+                "p = 1 on every actuated segment: V = 0, so no gait moves the body at leading order in the strain (the friction is neutral); choose p ≠ 1 on some actuated segment",
             ));
         }
     }
@@ -592,7 +597,7 @@ fn run_for(
     want: &Want,
 ) -> Result<Outcome<GaitResult>> {
     check_inputs(a, src, tables, want)?;
-    let friction = PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p().0).map_err(|e| Error::invalid(src, "p", e))?;
     let problem = GaitProblem {
         segments: a.segments,
         length: a.length(),
@@ -613,9 +618,12 @@ fn run_for(
     };
     let band = match a.band {
         Some(k) if a.periodic => {
-            return Err(anyhow!(
-                "{}: --band is for the finite crawler (the periodic modes are listed by `mode_eigenvalues` in the library); drop --periodic or --band (K = {k})",
-                describe(src, "band")
+            return Err(Error::invalid(
+                src,
+                "band",
+                format!(
+                    "--band is for the finite crawler (the periodic modes are listed by `mode_eigenvalues` in the library); drop --periodic or --band (K = {k})"
+                ),
             ));
         }
         Some(k) if want.under("band") => {
@@ -770,9 +778,8 @@ fn run_for(
         #[cfg(test)]
         counters::NONLINEAR_CHECKS.with(|c| c.set(c.get() + 1));
         let sub_period = a.period / k as f64;
-        let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)
-            .map_err(|e| anyhow!("{e}"))?;
-        let crawler = Crawler::new(n, a.length(), friction, 1.0).map_err(|e| anyhow!("{e}"))?;
+        let history = Harmonics::new(gait.moduli.clone(), phases.clone(), sub_period)?;
+        let crawler = Crawler::new(n, a.length(), friction, 1.0)?;
         let total_length = n as f64 * a.length();
         let (d, note) = nonlinear_check(&crawler, &history, &result, &gait.moduli, total_length, k);
         (

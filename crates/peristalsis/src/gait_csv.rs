@@ -2,7 +2,7 @@
 //! an optional header row (its first field is not a number), `#` comments. Errors name the
 //! file and line.
 
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use std::path::Path;
 
 /// Sample times and strain rows, with the CSV line number of each row (for messages).
@@ -15,8 +15,7 @@ pub struct StrainLog {
 
 /// Reads and parses the strain log at `path`.
 pub fn read(path: &Path) -> Result<StrainLog> {
-    let bytes =
-        std::fs::read(path).map_err(|e| anyhow!("cannot read gait CSV {}: {e}", path.display()))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io("cannot read gait CSV", path, e))?;
     parse(&bytes, path)
 }
 
@@ -35,7 +34,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StrainLog> {
     };
     let mut width: Option<usize> = None;
     for (i, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| anyhow!("{}: malformed CSV: {e}", path.display()))?;
+        let rec = rec.map_err(|e| Error::input(path.display(), format!("malformed CSV: {e}")))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(i as u64 + 1);
         let fields: Vec<&str> = rec.iter().collect();
         if fields.iter().all(|f| f.is_empty()) {
@@ -46,10 +45,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StrainLog> {
         // number is data, so a bad value in it is an error below, not a header
         if log.rows.is_empty() && width.is_none() && parsed[0].is_err() {
             if fields.len() < 2 {
-                return Err(anyhow!(
-                    "{}:{line}: the header names {} column(s); expected t, eps_1, .., eps_N",
-                    path.display(),
-                    fields.len()
+                return Err(Error::input(
+                    format!("{}:{line}", path.display()),
+                    format!(
+                        "the header names {} column(s); expected t, eps_1, .., eps_N",
+                        fields.len()
+                    ),
                 ));
             }
             width = Some(fields.len());
@@ -65,27 +66,31 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StrainLog> {
                     } else {
                         format!("eps_{k}")
                     };
-                    return Err(anyhow!(
-                        "{}:{line}: column {} ({col}) holds `{f}`, which is not a finite number",
-                        path.display(),
-                        k + 1
+                    return Err(Error::input(
+                        format!("{}:{line}", path.display()),
+                        format!(
+                            "column {} ({col}) holds `{f}`, which is not a finite number",
+                            k + 1
+                        ),
                     ));
                 }
             }
         }
         let w = *width.get_or_insert(values.len());
         if values.len() != w {
-            return Err(anyhow!(
-                "{}:{line}: {} columns, expected {w} (t, eps_1, .., eps_{})",
-                path.display(),
-                values.len(),
-                w - 1
+            return Err(Error::input(
+                format!("{}:{line}", path.display()),
+                format!(
+                    "{} columns, expected {w} (t, eps_1, .., eps_{})",
+                    values.len(),
+                    w - 1
+                ),
             ));
         }
         if w < 2 {
-            return Err(anyhow!(
-                "{}:{line}: only one column; expected t, eps_1, .., eps_N",
-                path.display()
+            return Err(Error::input(
+                format!("{}:{line}", path.display()),
+                "only one column; expected t, eps_1, .., eps_N",
             ));
         }
         log.times.push(values[0]);
@@ -93,7 +98,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<StrainLog> {
         log.lines.push(line);
     }
     if log.rows.is_empty() {
-        return Err(anyhow!("{}: no data rows", path.display()));
+        return Err(Error::input(path.display(), "no data rows"));
     }
     Ok(log)
 }

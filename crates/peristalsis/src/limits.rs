@@ -13,7 +13,7 @@
 //! process's current size (`VmSize` in `/proc/self/status`). Where neither is known (not
 //! Linux) nothing is refused.
 
-use anyhow::{Result, bail};
+use crate::{Error, Result};
 
 /// Bytes per segment of a discrete-crawler simulation: the strains, rates, weights and
 /// workspace of eq. (11) in the integrator and the quadrature (measured 72 B at N = 10⁶).
@@ -263,15 +263,18 @@ impl Need {
         } else {
             String::new()
         };
-        bail!(
-            "{}: {} needs about {} of memory ({}{all}), more than the {} available ({}); lower it",
-            big.at,
-            big.setting,
-            bytes(big.bytes),
-            big.what,
-            bytes(available),
-            memory.describe()
-        )
+        Err(Error::Limit {
+            key: big.setting.split_once(" = ").map(|(k, _)| k.to_string()),
+            at: big.at.clone(),
+            message: format!(
+                "{} needs about {} of memory ({}{all}), more than the {} available ({}); lower it",
+                big.setting,
+                bytes(big.bytes),
+                big.what,
+                bytes(available),
+                memory.describe()
+            ),
+        })
     }
 
     /// [`check_against`](Self::check_against) the memory of this process now. A need under
@@ -289,7 +292,11 @@ impl Need {
 /// protects (it is stated in the option's `--help` too).
 pub fn cap(at: &str, key: &str, value: usize, cap: usize, why: &str) -> Result<()> {
     if value > cap {
-        bail!("{at}: {key} = {value} is above the limit of {cap}: {why} (see --help)");
+        return Err(Error::Limit {
+            key: Some(key.to_string()),
+            at: at.to_string(),
+            message: format!("{key} = {value} is above the limit of {cap}: {why} (see --help)"),
+        });
     }
     Ok(())
 }

@@ -19,7 +19,7 @@
 //! assert!(r.stall_force * r.free_displacement < 0.0);
 //! assert!((r.free_displacement + r.compliance * r.stall_force).abs() <= 1e-12 * r.free_displacement.abs());
 //! assert_eq!((r.forces.len(), r.displacements_per_period.len()), (5, 5));
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), peristalsis::Error>(())
 //! ```
 
 use crate::args::{Format, LoadCurveArgs, SimulateArgs};
@@ -27,7 +27,7 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::LoadCurveResult;
 use crate::scenario::{Source, describe};
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_dynamics::{Crawler, DynamicsError, load_line, period_displacement};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{Fourier, StrainHistory};
@@ -43,25 +43,33 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
     };
     let shown = path.display();
     let text = std::fs::read_to_string(&path).map_err(|e| {
-        anyhow!(
-            "{}: cannot read {shown}: {e}",
-            describe(src, "coefficients-json")
+        Error::invalid(
+            src,
+            "coefficients-json",
+            format!("cannot read {shown}: {e}"),
         )
     })?;
-    let v: Value = serde_json::from_str(&text)
-        .map_err(|e| anyhow!("{shown}:{}:{}: not valid JSON: {e}", e.line(), e.column()))?;
+    let v: Value = serde_json::from_str(&text).map_err(|e| {
+        Error::input(
+            format!("{shown}:{}:{}", e.line(), e.column()),
+            format!("not valid JSON: {e}"),
+        )
+    })?;
     let key = if a.eigen_gait {
         "eigen_gait_coefficients"
     } else {
         "coefficients"
     };
     let c = v.get(key).ok_or_else(|| {
-        anyhow!("{shown}: no key `{key}` (expected {{\"{key}\": {{\"cos\": [[..]], \"sin\": [[..]]}}}}, as written by `peristalsis optimize`)")
+        Error::input(&shown, format!("no key `{key}` (expected {{\"{key}\": {{\"cos\": [[..]], \"sin\": [[..]]}}}}, as written by `peristalsis optimize`)"))
     })?;
     let rows = |name: &str| -> Result<Vec<Vec<f64>>> {
         let bad = || {
-            anyhow!(
-                "{shown}: `{key}.{name}` must be an array of N arrays of K numbers (one row per segment)"
+            Error::input(
+                &shown,
+                format!(
+                    "`{key}.{name}` must be an array of N arrays of K numbers (one row per segment)"
+                ),
             )
         };
         c.get(name)
@@ -87,9 +95,12 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
         if let Some(r) = recorded
             && r != given
         {
-            return Err(anyhow!(
-                "{}: {key} = {given}, but {shown} was computed at {key} = {r}; give {key} = {r} (or recompute the gait at {key} = {given})",
-                describe(src, key)
+            return Err(Error::invalid(
+                src,
+                key,
+                format!(
+                    "{key} = {given}, but {shown} was computed at {key} = {r}; give {key} = {r} (or recompute the gait at {key} = {given})"
+                ),
             ));
         }
     }
@@ -98,58 +109,62 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
     if let Some(seg) = a.segments
         && seg != n
     {
-        return Err(anyhow!(
-            "{}: segments = {seg}, but {shown} has {n} rows of coefficients",
-            describe(src, "segments")
+        return Err(Error::invalid(
+            src,
+            "segments",
+            format!("segments = {seg}, but {shown} has {n} rows of coefficients"),
         ));
     }
     let period = match (a.period, v.get("period").and_then(Value::as_f64)) {
         (Some(t), _) | (None, Some(t)) => t,
         (None, None) => {
-            return Err(anyhow!(
-                "{}: the period is required ({shown} has no `period`)",
-                describe(src, "period")
+            return Err(Error::invalid(
+                src,
+                "period",
+                format!("the period is required ({shown} has no `period`)"),
             ));
         }
     };
     if !(period.is_finite() && period > 0.0) {
-        return Err(anyhow!(
-            "{}: period = {period} is not allowed: a finite number > 0",
-            describe(src, "period")
+        return Err(Error::invalid(
+            src,
+            "period",
+            format!("period = {period} is not allowed: a finite number > 0"),
         ));
     }
-    Fourier::new(vec![0.0; n], cos, sin, period).map_err(|e| anyhow!("{shown}: `{key}`: {e}"))
+    Fourier::new(vec![0.0; n], cos, sin, period)
+        .map_err(|e| Error::input(&shown, format!("`{key}`: {e}")))
 }
 
 /// The gait: Fourier coefficients from a JSON file, or what `simulate` accepts.
 fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
     if a.eigen_gait && a.coefficients_json.is_none() {
-        return Err(anyhow!(
-            "{}: eigen-gait picks the eigen gait of a coefficients-json file; give coefficients-json or drop eigen-gait",
-            describe(src, "eigen-gait")
+        return Err(Error::invalid(
+            src,
+            "eigen-gait",
+            "eigen-gait picks the eigen gait of a coefficients-json file; give coefficients-json or drop eigen-gait",
         ));
     }
     if a.interpolation.is_some() && a.gait_csv.is_none() {
-        return Err(anyhow!(
-            "{}: interpolation applies to a strain log only; give gait-csv or drop interpolation",
-            describe(src, "interpolation")
+        return Err(Error::invalid(
+            src,
+            "interpolation",
+            "interpolation applies to a strain log only; give gait-csv or drop interpolation",
         ));
     }
     if let Some(path) = &a.coefficients_json {
         if a.gait_csv.is_some() || a.amplitude.is_some() || a.phase_step.is_some() {
-            return Err(anyhow!(
-                "{}: coefficients-json replaces amplitude, phase-step and gait-csv; give one gait",
-                describe(src, "coefficients-json")
+            return Err(Error::invalid(
+                src,
+                "coefficients-json",
+                "coefficients-json replaces amplitude, phase-step and gait-csv; give one gait",
             ));
         }
         return Ok(Box::new(from_json(a, src, path)?));
     }
-    let period = a.period.ok_or_else(|| {
-        anyhow!(
-            "{}: the period of the gait is required",
-            describe(src, "period")
-        )
-    })?;
+    let period = a
+        .period
+        .ok_or_else(|| Error::invalid(src, "period", "the period of the gait is required"))?;
     let sim = SimulateArgs {
         command: None,
         segments: a.segments,
@@ -179,7 +194,7 @@ fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHist
     crate::simulate::history(&sim, src)
 }
 
-fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow::Error {
+fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> Error {
     let gait = if a.coefficients_json.is_some() {
         "coefficients-json"
     } else if a.gait_csv.is_some() {
@@ -188,11 +203,12 @@ fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow:
         "amplitude"
     };
     match e {
-        DynamicsError::FreeSlip { .. } => anyhow!(
-            "{}: p = ∞ and at some time no segment is contracted: nothing resists a force then (free slip), so the load curve is not defined",
-            describe(src, "p")
+        DynamicsError::FreeSlip { .. } => Error::invalid(
+            src,
+            "p",
+            "p = ∞ and at some time no segment is contracted: nothing resists a force then (free slip), so the load curve is not defined",
         ),
-        DynamicsError::Kinematics(k) => anyhow!("{}: {k}", describe(src, gait)),
+        DynamicsError::Kinematics(k) => Error::invalid(src, gait, k),
         other => crate::wave::explain(other, src),
     }
 }
@@ -237,12 +253,12 @@ pub fn run(
     src: Option<&Source>,
     _tables: bool,
 ) -> Result<Outcome<LoadCurveResult>> {
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p.0).map_err(|e| Error::invalid(src, "p", e))?;
     if a.points < 2 {
-        return Err(anyhow!(
-            "{}: points = {} is not allowed: at least 2 forces",
-            describe(src, "points"),
-            a.points
+        return Err(Error::invalid(
+            src,
+            "points",
+            format!("points = {} is not allowed: at least 2 forces", a.points),
         ));
     }
     needs(a, src)?.check()?;
@@ -263,10 +279,7 @@ pub fn run(
         Crawler::new(n, a.length, friction, a.mu).map_err(|e| crate::wave::explain(e, src))?;
     let line = load_line(&crawler, history.as_ref(), 1e-12).map_err(|e| explain(e, a, src))?;
     let stall = line.stall_force().ok_or_else(|| {
-        anyhow!(
-            "{}: p = ∞ with a contracted, perfectly gripping segment at all times: ∫ q dt = 0, no finite force stops this gait",
-            describe(src, "p")
-        )
+        Error::invalid(src, "p", "p = ∞ with a contracted, perfectly gripping segment at all times: ∫ q dt = 0, no finite force stops this gait")
     })?;
     let reach = 1.25 * stall;
     let (lo, hi) = if reach != 0.0 {
@@ -278,16 +291,18 @@ pub fn run(
     let hi = a.force_max.unwrap_or(hi);
     for (key, v) in [("force-min", lo), ("force-max", hi)] {
         if !v.is_finite() {
-            return Err(anyhow!(
-                "{}: {key} = {v} is not a finite number",
-                describe(src, key)
+            return Err(Error::invalid(
+                src,
+                key,
+                format!("{key} = {v} is not a finite number"),
             ));
         }
     }
     if !(lo < hi) {
-        return Err(anyhow!(
-            "{}: force-min = {lo} must be below force-max = {hi}",
-            describe(src, "force-min")
+        return Err(Error::invalid(
+            src,
+            "force-min",
+            format!("force-min = {lo} must be below force-max = {hi}"),
         ));
     }
     let forces: Vec<f64> = (0..a.points)

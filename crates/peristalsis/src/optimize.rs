@@ -16,7 +16,7 @@
 //! assert!(r.gain >= 1.0 - 1e-9, "gain {}", r.gain);
 //! // re-evaluated by the dynamics' own quadrature, the displacement is the same
 //! assert!(r.check_difference < 1e-6, "{}", r.check_difference);
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), peristalsis::Error>(())
 //! ```
 
 use crate::args::OptimizeArgs;
@@ -24,7 +24,7 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Coefficients, IpdSummary, OptimizeResult, StartResult};
 use crate::scenario::{Source, describe};
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_dynamics::{Crawler, DynamicsError, LoadLine, load_line};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::Fourier;
@@ -33,19 +33,20 @@ use peristalsis_optim::{
 };
 
 /// Library errors as messages naming the option (or the scenario key).
-pub fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
+pub fn explain(e: OptimError, src: Option<&Source>) -> Error {
     match &e {
-        OptimError::InvalidParameter { name, .. } => anyhow!("{}: {e}", describe(src, name)),
-        OptimError::NoMotion => anyhow!("{}: {e}", describe(src, "p")),
-        OptimError::CostUnreachable { .. } => anyhow!(
-            "{}: {e}; lower the cost, lower the margin or allow more harmonics",
-            describe(src, "cost")
+        OptimError::InvalidParameter { name, .. } => Error::invalid(src, name, e),
+        OptimError::NoMotion => Error::invalid(src, "p", e),
+        OptimError::CostUnreachable { .. } => Error::invalid(
+            src,
+            "cost",
+            format!("{e}; lower the cost, lower the margin or allow more harmonics"),
         ),
-        OptimError::NotConverged { .. } => anyhow!(
+        OptimError::NotConverged { .. } => Error::numerical(format!(
             "{e}; try a larger max-iterations, a looser tolerance or a smaller cost ({})",
             describe(src, "max-iterations")
-        ),
-        _ => anyhow!("{e}"),
+        )),
+        _ => Error::from(e),
     }
 }
 
@@ -86,11 +87,13 @@ pub fn needs(a: &OptimizeArgs, src: Option<&Source>) -> Result<Need> {
         } else {
             "harmonics"
         };
-        return Err(anyhow!(
-            "{}: segments × harmonics = {} × {} = {nk:e} is above the limit of {OPTIMIZE_MAX_UNKNOWNS}: the optimizer's Newton steps are O((NK)³) (15 s at N·K = 320, about 8× per doubling; see --help)",
-            describe(src, key),
-            a.segments,
-            a.harmonics
+        return Err(Error::invalid(
+            src,
+            key,
+            format!(
+                "segments × harmonics = {} × {} = {nk:e} is above the limit of {OPTIMIZE_MAX_UNKNOWNS}: the optimizer's Newton steps are O((NK)³) (15 s at N·K = 320, about 8× per doubling; see --help)",
+                a.segments, a.harmonics
+            ),
         ));
     }
     crate::limits::cap(
@@ -110,11 +113,12 @@ pub fn needs(a: &OptimizeArgs, src: Option<&Source>) -> Result<Need> {
 
 /// The optimum of problem (29) for the options of `a`.
 pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimum> {
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p.0).map_err(|e| Error::invalid(src, "p", e))?;
     if a.max_iterations == 0 {
-        return Err(anyhow!(
-            "{}: max-iterations = 0 is not allowed: at least 1",
-            describe(src, "max-iterations")
+        return Err(Error::invalid(
+            src,
+            "max-iterations",
+            "max-iterations = 0 is not allowed: at least 1",
         ));
     }
     needs(a, src)?.check()?;
@@ -149,11 +153,11 @@ pub fn run(
     _tables: bool,
 ) -> Result<Outcome<OptimizeResult>> {
     let o = optimum(a, src)?;
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p.0).map_err(|e| Error::invalid(src, "p", e))?;
     let crawler = Crawler::new(a.segments, a.length, friction, a.mu)
         .map_err(|e| crate::wave::explain(e, src))?;
-    let line = line_of(&o.gait, &crawler, a.period).map_err(|e| anyhow!("{e}"))?;
-    let eigen_line = line_of(&o.eigen_gait, &crawler, a.period).map_err(|e| anyhow!("{e}"))?;
+    let line = line_of(&o.gait, &crawler, a.period)?;
+    let eigen_line = line_of(&o.eigen_gait, &crawler, a.period)?;
     let check = line.displacement(a.force);
     let (stall_force, eigen_gait_stall_force) = match (line.stall_force(), eigen_line.stall_force())
     {

@@ -2,7 +2,7 @@
 //! serialises to ([`Computed`]), CSV tables, the table for people ([`table_text`]) and atomic file
 //! writes (a temporary file renamed into place, so no reader ever sees half a file).
 
-use anyhow::{Context, Result};
+use crate::{Error, Result};
 use serde_json::{Map, Value};
 use std::io::Write;
 use std::path::Path;
@@ -25,9 +25,13 @@ impl<R: serde::Serialize> Outcome<R> {
     /// The result as its JSON summary (serde, so the keys and values are the result's fields),
     /// with the tables, files and warnings.
     pub fn into_computed(self) -> Result<Computed> {
-        let summary = match serde_json::to_value(&self.result)? {
+        let summary = match serde_json::to_value(&self.result).map_err(Error::internal)? {
             Value::Object(m) => m,
-            other => anyhow::bail!("internal: a result serialised to {other}, not an object"),
+            other => {
+                return Err(Error::internal(format!(
+                    "internal: a result serialised to {other}, not an object"
+                )));
+            }
         };
         Ok(Computed {
             summary,
@@ -103,15 +107,6 @@ impl Table {
     }
 }
 
-/// Whether `e` comes from writing to a closed pipe (`peristalsis … | head -1`): the command
-/// then ends quietly with status 0, as `head` asked for no more.
-pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
-    })
-}
-
 /// Shortest round-trip representation (Rust's `Display` for f64 is exact and deterministic).
 pub fn fmt_num(x: f64) -> String {
     if x.is_infinite() {
@@ -139,7 +134,9 @@ pub fn check_finite(v: &Value, path: &str) -> Result<()> {
         }
     }
     match bad(v) {
-        Some(p) => anyhow::bail!("numerical failure: {path}{p} is not a finite number"),
+        Some(p) => Err(Error::numerical(format!(
+            "numerical failure: {path}{p} is not a finite number"
+        ))),
         None => Ok(()),
     }
 }
@@ -156,10 +153,10 @@ pub fn write_temp(dir: &Path, name: &str, contents: &str) -> Result<Temp> {
     let target = dir.join(name);
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let mut f = std::fs::File::create(&tmp)
-        .with_context(|| format!("cannot write to output directory {}", dir.display()))?;
+        .map_err(|e| Error::io("cannot write to output directory", dir, e))?;
     f.write_all(contents.as_bytes())
         .and_then(|_| f.sync_all())
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
+        .map_err(|e| Error::io("cannot write", &tmp, e))?;
     Ok(Temp { tmp, target })
 }
 
@@ -174,7 +171,7 @@ impl Temp {
     /// Renames the file into place.
     pub fn commit(self) -> Result<()> {
         std::fs::rename(&self.tmp, &self.target)
-            .with_context(|| format!("cannot create {}", self.target.display()))
+            .map_err(|e| Error::io("cannot create", &self.target, e))
     }
 }
 
@@ -183,7 +180,7 @@ impl Temp {
 pub fn summary_json(summary: &Map<String, Value>) -> Result<String> {
     let v = Value::Object(summary.clone());
     check_finite(&v, "summary")?;
-    Ok(serde_json::to_string_pretty(&v)? + "\n")
+    Ok(serde_json::to_string_pretty(&v).map_err(Error::internal)? + "\n")
 }
 
 /// `--format table`: the key numbers of a summary with their meaning and units, arrays
@@ -196,12 +193,8 @@ pub fn table_text(summary: &Map<String, Value>) -> String {
 /// the other files and `summary.json`.
 pub fn write_out(dir: &Path, c: &Computed) -> Result<()> {
     let json = summary_json(&c.summary)?;
-    std::fs::create_dir_all(dir).with_context(|| {
-        format!(
-            "option --out: cannot create output directory {}",
-            dir.display()
-        )
-    })?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io("option --out: cannot create output directory", dir, e))?;
     for (name, t) in &c.tables {
         write_atomic(dir, name, &t.to_csv())?;
     }

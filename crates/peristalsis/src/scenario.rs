@@ -5,7 +5,7 @@ use crate::args::{
     FangArgs, Format, GaitArgs, LoadCurveArgs, OptimizeArgs, SimulateArgs, WaveArgs,
 };
 use crate::output::Computed;
-use anyhow::{Result, anyhow, bail};
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// Where a scenario came from, for error messages and relative paths.
@@ -27,7 +27,7 @@ impl Source {
     /// Reads the scenario file `path`.
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow!("cannot read scenario {}: {e}", path.display()))?;
+            .map_err(|e| Error::io("cannot read scenario", path, e))?;
         Ok(Self {
             path: path.to_path_buf(),
             text,
@@ -86,7 +86,7 @@ pub fn parse<T: serde::de::DeserializeOwned>(src: &Source) -> Result<T> {
             .span()
             .map(|s| src.position(s.start))
             .unwrap_or_else(|| src.path.display().to_string());
-        anyhow!("{at}: {}", e.message().trim())
+        Error::scenario(at, e.message().trim())
     })
 }
 
@@ -187,26 +187,36 @@ impl Scenario {
 pub fn parse_scenario(src: &Source) -> Result<Scenario> {
     let table: toml::Table = parse(src)?;
     if table.contains_key("grid") {
-        bail!(
-            "{}: this file has a [grid]: it is a sweep; run it with `peristalsis sweep {}`",
+        return Err(Error::scenario(
             src.key_position("[grid]")
                 .unwrap_or_else(|| src.path.display().to_string()),
-            src.path.display()
-        );
+            format!(
+                "this file has a [grid]: it is a sweep; run it with `peristalsis sweep {}`",
+                src.path.display()
+            ),
+        ));
     }
     let command = match table.get("command") {
         Some(toml::Value::String(s)) => s.clone(),
-        Some(other) => bail!(
-            "{}: `command` must be a string (one of {}), found {other}",
-            src.key_position("command")
-                .unwrap_or_else(|| src.path.display().to_string()),
-            command_list()
-        ),
-        None => bail!(
-            "{}: missing key `command`; a scenario names its subcommand: command = one of {}",
-            src.path.display(),
-            command_list()
-        ),
+        Some(other) => {
+            return Err(Error::scenario(
+                src.key_position("command")
+                    .unwrap_or_else(|| src.path.display().to_string()),
+                format!(
+                    "`command` must be a string (one of {}), found {other}",
+                    command_list()
+                ),
+            ));
+        }
+        None => {
+            return Err(Error::scenario(
+                src.path.display(),
+                format!(
+                    "missing key `command`; a scenario names its subcommand: command = one of {}",
+                    command_list()
+                ),
+            ));
+        }
     };
     Ok(match command.as_str() {
         "wave" => Scenario::Wave(parse(src)?),
@@ -215,11 +225,12 @@ pub fn parse_scenario(src: &Source) -> Result<Scenario> {
         "fang" => Scenario::Fang(parse(src)?),
         "optimize" => Scenario::Optimize(parse(src)?),
         "load-curve" => Scenario::LoadCurve(parse(src)?),
-        other => bail!(
-            "{}: unknown command `{other}`; allowed: {}",
-            src.key_position("command")
-                .unwrap_or_else(|| src.path.display().to_string()),
-            command_list()
-        ),
+        other => {
+            return Err(Error::scenario(
+                src.key_position("command")
+                    .unwrap_or_else(|| src.path.display().to_string()),
+                format!("unknown command `{other}`; allowed: {}", command_list()),
+            ));
+        }
     })
 }

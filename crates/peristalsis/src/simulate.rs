@@ -18,7 +18,7 @@
 //! assert_eq!(r.wave_direction, Some(WaveDirection::Left));
 //! assert_eq!(r.direction, Some(Direction::Retrograde));
 //! assert!(ode > 0.0);
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), peristalsis::Error>(())
 //! ```
 
 use crate::args::{InterpolationArg, SimulateArgs};
@@ -27,7 +27,7 @@ use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Direction, SimulateResult, WaveDirection};
 use crate::scenario::{Source, describe};
 use crate::wave::explain;
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_dynamics::{
     Body, Crawler, DynamicsError, SimulationOptions, period_displacement, simulate,
 };
@@ -41,40 +41,48 @@ use std::f64::consts::TAU;
 /// interpolated periodically with `period`. Errors name the option or key.
 pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
     if !(a.period.is_finite() && a.period > 0.0) {
-        return Err(anyhow!(
-            "{}: period = {} is not allowed: a finite number > 0",
-            describe(src, "period"),
-            a.period
+        return Err(Error::invalid(
+            src,
+            "period",
+            format!("period = {} is not allowed: a finite number > 0", a.period),
         ));
     }
     if a.period < crate::limits::SIMULATE_MIN_PERIOD {
-        return Err(anyhow!(
-            "{}: period = {:e} is too small for the ODE integrator, whose smallest step is 2.2e-16 in the period's time unit; the limit is period ≥ {:e} (without a force the motion per period does not depend on the period: give it in a larger unit)",
-            describe(src, "period"),
-            a.period,
-            crate::limits::SIMULATE_MIN_PERIOD
+        return Err(Error::invalid(
+            src,
+            "period",
+            format!(
+                "period = {:e} is too small for the ODE integrator, whose smallest step is 2.2e-16 in the period's time unit; the limit is period ≥ {:e} (without a force the motion per period does not depend on the period: give it in a larger unit)",
+                a.period,
+                crate::limits::SIMULATE_MIN_PERIOD
+            ),
         ));
     }
     if a.period > crate::limits::SIMULATE_MAX_PERIOD {
-        return Err(anyhow!(
-            "{}: period = {:e} is too large: the times of the trajectory (up to periods · period) and the integrator's steps must stay inside f64; the limit is period ≤ {:e} (without a force the motion per period does not depend on the period: give it in a smaller unit)",
-            describe(src, "period"),
-            a.period,
-            crate::limits::SIMULATE_MAX_PERIOD
+        return Err(Error::invalid(
+            src,
+            "period",
+            format!(
+                "period = {:e} is too large: the times of the trajectory (up to periods · period) and the integrator's steps must stay inside f64; the limit is period ≤ {:e} (without a force the motion per period does not depend on the period: give it in a smaller unit)",
+                a.period,
+                crate::limits::SIMULATE_MAX_PERIOD
+            ),
         ));
     }
     if a.gait_csv.is_none() && a.interpolation.is_some() {
-        return Err(anyhow!(
-            "{}: interpolation applies to a strain log only; give gait-csv or drop interpolation",
-            describe(src, "interpolation")
+        return Err(Error::invalid(
+            src,
+            "interpolation",
+            "interpolation applies to a strain log only; give gait-csv or drop interpolation",
         ));
     }
     let history: Box<dyn StrainHistory> = match &a.gait_csv {
         Some(path) => {
             if a.amplitude.is_some() || a.phase_step.is_some() {
-                return Err(anyhow!(
-                    "{}: gait-csv replaces amplitude and phase-step; give one or the other",
-                    describe(src, "gait-csv")
+                return Err(Error::invalid(
+                    src,
+                    "gait-csv",
+                    "gait-csv replaces amplitude and phase-step; give one or the other",
                 ));
             }
             let path = match src {
@@ -86,10 +94,13 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             if let Some(seg) = a.segments
                 && seg != n
             {
-                return Err(anyhow!(
-                    "{}: segments = {seg}, but {} has {n} strain columns",
-                    describe(src, "segments"),
-                    path.display()
+                return Err(Error::invalid(
+                    src,
+                    "segments",
+                    format!(
+                        "segments = {seg}, but {} has {n} strain columns",
+                        path.display()
+                    ),
                 ));
             }
             let interp = match a.interpolation.unwrap_or(InterpolationArg::Cubic) {
@@ -99,14 +110,15 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
             let lines = log.lines.clone();
             Box::new(
                 Tabulated::new(log.times, log.rows, a.period, interp).map_err(|e| match e {
-                    KinematicsError::BadTable { row, reason } => {
-                        anyhow!(
-                            "{}:{}: {reason}",
+                    KinematicsError::BadTable { row, reason } => Error::input(
+                        format!(
+                            "{}:{}",
                             path.display(),
                             lines.get(row).copied().unwrap_or(0)
-                        )
-                    }
-                    other => anyhow!("{}: {other}", path.display()),
+                        ),
+                        reason,
+                    ),
+                    other => Error::input(path.display(), other),
                 })?,
             )
         }
@@ -115,27 +127,30 @@ pub fn history(a: &SimulateArgs, src: Option<&Source>) -> Result<Box<dyn StrainH
         }
         None => {
             let n = a.segments.ok_or_else(|| {
-                anyhow!(
-                    "{}: the number of segments is required (an integer N ≥ 1)",
-                    describe(src, "segments")
+                Error::invalid(
+                    src,
+                    "segments",
+                    "the number of segments is required (an integer N ≥ 1)",
                 )
             })?;
             if n == 0 {
-                return Err(anyhow!(
-                    "{}: segments = 0 is not allowed: an integer N ≥ 1",
-                    describe(src, "segments")
+                return Err(Error::invalid(
+                    src,
+                    "segments",
+                    "segments = 0 is not allowed: an integer N ≥ 1",
                 ));
             }
             let amp = a
                 .amplitude
-                .ok_or_else(|| anyhow!("{}: amplitude is required", describe(src, "amplitude")))?;
-            let dphi = a.phase_step.ok_or_else(|| {
-                anyhow!("{}: phase-step is required", describe(src, "phase-step"))
-            })?;
+                .ok_or_else(|| Error::invalid(src, "amplitude", "amplitude is required"))?;
+            let dphi = a
+                .phase_step
+                .ok_or_else(|| Error::invalid(src, "phase-step", "phase-step is required"))?;
             if !amp.is_finite() {
-                return Err(anyhow!(
-                    "{}: amplitude = {amp} is not a finite number",
-                    describe(src, "amplitude")
+                return Err(Error::invalid(
+                    src,
+                    "amplitude",
+                    format!("amplitude = {amp} is not a finite number"),
                 ));
             }
             Box::new(
@@ -173,24 +188,27 @@ fn per_segment_harmonics(a: &SimulateArgs, src: Option<&Source>) -> Result<Harmo
         } else {
             "phase-step"
         };
-        return Err(anyhow!(
-            "{}: amplitudes/phases give per-segment harmonics and replace amplitude and phase-step; give one or the other",
-            describe(src, key)
+        return Err(Error::invalid(
+            src,
+            key,
+            "amplitudes/phases give per-segment harmonics and replace amplitude and phase-step; give one or the other",
         ));
     }
     let n = a.amplitudes.len();
     if n == 0 {
-        return Err(anyhow!(
-            "{}: phases/means need the amplitudes A_1..A_N of the same segments",
-            describe(src, "amplitudes")
+        return Err(Error::invalid(
+            src,
+            "amplitudes",
+            "phases/means need the amplitudes A_1..A_N of the same segments",
         ));
     }
     if let Some(seg) = a.segments
         && seg != n
     {
-        return Err(anyhow!(
-            "{}: segments = {seg}, but amplitudes has {n} entries",
-            describe(src, "segments")
+        return Err(Error::invalid(
+            src,
+            "segments",
+            format!("segments = {seg}, but amplitudes has {n} entries"),
         ));
     }
     let means = if a.means.is_empty() {
@@ -204,19 +222,25 @@ fn per_segment_harmonics(a: &SimulateArgs, src: Option<&Source>) -> Result<Harmo
         ("means", &means),
     ] {
         if list.len() != n {
-            return Err(anyhow!(
-                "{}: {key} has {} entries, amplitudes has {n}: one per segment",
-                describe(src, key),
-                list.len()
+            return Err(Error::invalid(
+                src,
+                key,
+                format!(
+                    "{key} has {} entries, amplitudes has {n}: one per segment",
+                    list.len()
+                ),
             ));
         }
         if let Some(k) = list.iter().position(|x| !x.is_finite()) {
-            return Err(anyhow!(
-                "{}: {key}[{}] (segment {}) = {} is not a finite number",
-                describe(src, key),
-                k + 1,
-                k + 1,
-                list[k]
+            return Err(Error::invalid(
+                src,
+                key,
+                format!(
+                    "{key}[{}] (segment {}) = {} is not a finite number",
+                    k + 1,
+                    k + 1,
+                    list[k]
+                ),
             ));
         }
     }
@@ -238,9 +262,10 @@ pub fn run(
 ) -> Result<Outcome<SimulateResult>> {
     needs(a, src, tables)?.check()?;
     if a.nodes && !tables {
-        return Err(anyhow!(
-            "{}: nodes applies to the written trajectory only (nodes.csv beside trajectory.csv): give out, the directory to write it to",
-            describe(src, "nodes")
+        return Err(Error::invalid(
+            src,
+            "nodes",
+            "nodes applies to the written trajectory only (nodes.csv beside trajectory.csv): give out, the directory to write it to",
         ));
     }
     let mut history = history(a, src)?;
@@ -249,8 +274,7 @@ pub fn run(
     let a = resolved.as_ref();
     let crawler = match &body {
         None => {
-            let friction =
-                PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+            let friction = PModel::new(a.p().0).map_err(|e| Error::invalid(src, "p", e))?;
             Crawler::new(n, a.length(), friction, a.mu).map_err(|e| explain(e, src))?
         }
         Some(b) => {
@@ -274,7 +298,7 @@ pub fn run(
             } else {
                 "amplitude"
             };
-            anyhow!("{}: {e}", describe(src, key))
+            Error::invalid(src, key, e)
         }
         DynamicsError::PassiveStrain { .. } => {
             let key = if a.gait_csv.is_some() {
@@ -282,15 +306,15 @@ pub fn run(
             } else {
                 "passive"
             };
-            anyhow!("{}: {e}", describe(src, key))
+            Error::invalid(src, key, e)
         }
-        DynamicsError::Integrator(_) => anyhow!(
+        DynamicsError::Integrator(_) => Error::numerical(format!(
             "{e}; the integrator could not follow this history at rtol = {} ({}) and period = {} ({})",
             a.rtol,
             describe(src, "rtol"),
             a.period,
             describe(src, "period")
-        ),
+        )),
         other => explain(other, src),
     };
     // x0(t + kT) = x0(t) + kΔx0: without tables one period gives every number of the summary
@@ -486,10 +510,13 @@ fn passive_history(a: &SimulateArgs, b: &Body, src: Option<&Source>) -> Result<O
                 if let Some(&v) = list.get(s - 1)
                     && v != 0.0
                 {
-                    return Err(anyhow!(
-                        "{}: segment {s} is passive ({}) but has {key} entry {v}: a passive segment's strain is identically 0; give 0",
-                        describe(src, key),
-                        describe(src, "passive")
+                    return Err(Error::invalid(
+                        src,
+                        key,
+                        format!(
+                            "segment {s} is passive ({}) but has {key} entry {v}: a passive segment's strain is identically 0; give 0",
+                            describe(src, "passive")
+                        ),
                     ));
                 }
             }

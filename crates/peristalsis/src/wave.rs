@@ -15,7 +15,7 @@
 //! let exact = r.closed_form.expect("λ = L, c > 0, no force: the paper has a closed form");
 //! assert!((r.mean_velocity - exact.mean_velocity).abs() <= 1e-8 * exact.mean_velocity.abs());
 //! assert!((r.x_final - exact.x_final).abs() <= 1e-8 * exact.x_final.abs());
-//! # Ok::<(), anyhow::Error>(())
+//! # Ok::<(), peristalsis::Error>(())
 //! ```
 
 use crate::args::{Shape, WaveArgs};
@@ -23,14 +23,14 @@ use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{ClosedForm, Direction, WaveResult};
 use crate::scenario::{Source, describe};
-use anyhow::{Result, anyhow, bail};
+use crate::{Error, Result};
 use peristalsis_dynamics::closed_form;
 use peristalsis_dynamics::{ContinuousCrawler, DynamicsError};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::{KinematicsError, Profile, TravellingWave};
 
 /// Turns a library error into a message naming the option or the scenario key.
-pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
+pub fn explain(e: DynamicsError, src: Option<&Source>) -> Error {
     match &e {
         DynamicsError::InvalidParameter {
             name,
@@ -47,12 +47,13 @@ pub fn explain(e: DynamicsError, src: Option<&Source>) -> anyhow::Error {
                 "profile sine coefficients" => "sin",
                 other => other,
             };
-            anyhow!(
-                "{}: {key} = {value:?} is not allowed: {allowed}",
-                describe(src, key)
+            Error::invalid(
+                src,
+                key,
+                format!("{key} = {value:?} is not allowed: {allowed}"),
             )
         }
-        _ => anyhow!("{e}"),
+        _ => Error::from(e),
     }
 }
 
@@ -64,7 +65,7 @@ pub fn compute(a: &WaveArgs, src: Option<&Source>, tables: bool) -> Result<Compu
 /// The computation behind the subcommand: its typed result and the trajectory table.
 pub fn run(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<WaveResult>> {
     needs(a, src)?.check()?;
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    let friction = PModel::new(a.p.0).map_err(|e| Error::invalid(src, "p", e))?;
     let wavelength = a.wavelength.unwrap_or(a.length);
     let profile = match a.shape {
         Shape::Smooth => Profile::Cosine {
@@ -73,20 +74,12 @@ pub fn run(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<
         Shape::Square => Profile::Square {
             delta: a.amplitude,
             xi: a.xi.ok_or_else(|| {
-                anyhow!(
-                    "{}: the square wave needs xi, the length of the extended part (0 < xi < wavelength)",
-                    describe(src, "xi")
-                )
+                Error::invalid(src, "xi", "the square wave needs xi, the length of the extended part (0 < xi < wavelength)")
             })?,
         },
         Shape::Fourier => {
             if a.cos.len() != a.sin.len() {
-                return Err(anyhow!(
-                    "{}: {} cosine but {} sine coefficients; give the same number (pad with 0)",
-                    describe(src, "sin"),
-                    a.cos.len(),
-                    a.sin.len()
-                ));
+                return Err(Error::invalid(src, "sin", format!("{} cosine but {} sine coefficients; give the same number (pad with 0)", a.cos.len(), a.sin.len())));
             }
             Profile::Fourier {
                 mean: a.mean,
@@ -96,39 +89,36 @@ pub fn run(a: &WaveArgs, src: Option<&Source>, _tables: bool) -> Result<Outcome<
         }
     };
     if a.speed == 0.0 {
-        return Err(anyhow!(
-            "{}: speed = 0 is not allowed: a standing field does not propel the body (give c ≠ 0)",
-            describe(src, "speed")
+        return Err(Error::invalid(
+            src,
+            "speed",
+            "speed = 0 is not allowed: a standing field does not propel the body (give c ≠ 0)",
         ));
     }
     let field =
         TravellingWave::new(profile, wavelength, a.speed, a.length).map_err(|e| match e {
-            KinematicsError::InadmissibleField { .. } => {
-                anyhow!(
-                    "{}: {e}",
-                    describe(
-                        src,
-                        if a.shape == Shape::Fourier {
-                            "cos"
-                        } else {
-                            "amplitude"
-                        }
-                    )
-                )
-            }
+            KinematicsError::InadmissibleField { .. } => Error::invalid(
+                src,
+                if a.shape == Shape::Fourier {
+                    "cos"
+                } else {
+                    "amplitude"
+                },
+                e,
+            ),
             other => explain(other.into(), src),
         })?;
     let crawler = ContinuousCrawler::new(field, friction, a.mu).map_err(|e| explain(e, src))?;
     let traj = crawler
         .trajectory(a.t_end, a.samples, a.force)
         .map_err(|e| match e {
-            DynamicsError::QuadratureNotConverged { .. } => anyhow!(
+            DynamicsError::QuadratureNotConverged { .. } => Error::numerical(format!(
                 "{e}, evaluating x1 at the {} sample times of [0, {}] ({}; {}); other sample times may avoid the instant at fault",
                 a.samples,
                 a.t_end,
                 describe(src, "samples"),
                 describe(src, "t-end")
-            ),
+            )),
             other => explain(other, src),
         })?;
     let x_final = *traj.x1.last().expect("at least two samples");
@@ -194,17 +184,19 @@ pub fn needs(a: &WaveArgs, src: Option<&Source>) -> Result<Need> {
     let shape = format!("{:?}", a.shape).to_lowercase();
     for &(key, given, only) in misplaced {
         if given && shape != only {
-            bail!(
-                "{}: {key} applies to shape = {only} only, not to shape = {shape}; drop {key}",
-                describe(src, key)
-            );
+            return Err(Error::invalid(
+                src,
+                key,
+                format!("{key} applies to shape = {only} only, not to shape = {shape}; drop {key}"),
+            ));
         }
     }
     if a.shape == Shape::Fourier && a.amplitude != 0.0 {
-        bail!(
-            "{}: amplitude does not apply to shape = fourier (its strain is mean + Σ cos_k cos + sin_k sin); drop amplitude",
-            describe(src, "amplitude")
-        );
+        return Err(Error::invalid(
+            src,
+            "amplitude",
+            "amplitude does not apply to shape = fourier (its strain is mean + Σ cos_k cos + sin_k sin); drop amplitude",
+        ));
     }
     crate::limits::cap(
         &describe(src, "samples"),
@@ -218,13 +210,16 @@ pub fn needs(a: &WaveArgs, src: Option<&Source>) -> Result<Need> {
     features(a, wavelength, src)?;
     let periods = a.t_end * a.speed.abs() / wavelength;
     if a.t_end.is_finite() && wavelength > 0.0 && periods > WAVE_MAX_PERIODS {
-        bail!(
-            "{}: t-end = {} is {periods:.3e} wave periods λ/|c| = {}; the limit is {WAVE_MAX_PERIODS} periods (t-end ≤ {}): beyond it the rounding of the phase X − ct moves the field off the quadrature's partition of eq. (5). x1 is periodic plus a drift, so `displacement_per_period` and `mean_velocity` say what a longer run would",
-            describe(src, "t-end"),
-            a.t_end,
-            wavelength / a.speed.abs(),
-            WAVE_MAX_PERIODS * wavelength / a.speed.abs()
-        );
+        return Err(Error::invalid(
+            src,
+            "t-end",
+            format!(
+                "t-end = {} is {periods:.3e} wave periods λ/|c| = {}; the limit is {WAVE_MAX_PERIODS} periods (t-end ≤ {}): beyond it the rounding of the phase X − ct moves the field off the quadrature's partition of eq. (5). x1 is periodic plus a drift, so `displacement_per_period` and `mean_velocity` say what a longer run would",
+                a.t_end,
+                wavelength / a.speed.abs(),
+                WAVE_MAX_PERIODS * wavelength / a.speed.abs()
+            ),
+        ));
     }
     Ok(Need::new().add(
         describe(src, "samples"),
@@ -260,10 +255,13 @@ fn features(a: &WaveArgs, wavelength: f64, src: Option<&Source>) -> Result<()> {
             format!("wavelength = {wavelength} (L/λ = {waves:.4e} wavelengths along the body)"),
         )
     };
-    bail!(
-        "{}: with {given} the field has up to {count:.4e} stationary points and jumps along the body (2 a harmonic a wavelength: 2 · {harmonics} · (L/λ + 1)); the limit is {WAVE_MAX_FEATURES}: each ends a piece of the quadrature of eq. (5), and the work grows faster than their number (about 4 minutes at 64 harmonics with λ = L; see --help)",
-        describe(src, key)
-    )
+    Err(Error::invalid(
+        src,
+        key,
+        format!(
+            "with {given} the field has up to {count:.4e} stationary points and jumps along the body (2 a harmonic a wavelength: 2 · {harmonics} · (L/λ + 1)); the limit is {WAVE_MAX_FEATURES}: each ends a piece of the quadrature of eq. (5), and the work grows faster than their number (about 4 minutes at 64 harmonics with λ = L; see --help)"
+        ),
+    ))
 }
 
 /// `prograde` when the body moves with the wave, `retrograde` against it, `none` when the

@@ -71,7 +71,7 @@ impl Output {
 
     /// The command line's `--format json` output (and `summary.json`), byte for byte.
     fn to_json(&self) -> PyResult<String> {
-        summary_json(&self.summary).map_err(|e| errors::error(&e, &self.function(), &[]))
+        summary_json(&self.summary).map_err(|e| errors::error(e, &self.function(), &[]))
     }
 
     /// The tables `--out` writes, by file stem: each a dict of NumPy columns.
@@ -388,12 +388,12 @@ fn compute_scenario(
             if let Some(dir) = &out {
                 write_out(dir, &c)?;
             }
-            Ok::<_, anyhow::Error>(c)
+            Ok::<_, peristalsis::Error>(c)
         })
     })?;
     match result {
         Ok(c) => Ok(Output::new(command, c)),
-        Err(e) => Err(errors::error(&e, &function, &names_of(kwargs))),
+        Err(e) => Err(errors::error(e, &function, &names_of(kwargs))),
     }
 }
 
@@ -412,7 +412,7 @@ pub fn compute(
     let (t, out) = table_and_tables(kwargs, &mut tables, defaults.as_ref())?;
     let function = command.replace('-', "_");
     let s =
-        scenario(command, t).map_err(|e| errors::error(&e, &function, &names_of(Some(kwargs))))?;
+        scenario(command, t).map_err(|e| errors::error(e, &function, &names_of(Some(kwargs))))?;
     compute_scenario(py, s, None, tables, out, Some(kwargs))
 }
 
@@ -452,14 +452,14 @@ pub fn run(
         let (t, dict_out) = table_of(&d)?;
         let function = command.replace('-', "_");
         let s = self::scenario(&command, t)
-            .map_err(|e| errors::error(&e, &function, &names_of(Some(&d))))?;
+            .map_err(|e| errors::error(e, &function, &names_of(Some(&d))))?;
         return compute_scenario(py, s, None, tables, out.or(dict_out), Some(&d));
     }
     let path: PathBuf = scenario.extract().map_err(|_| {
         PyTypeError::new_err("run: the scenario is a path (str or os.PathLike) or a dict")
     })?;
-    let src = Source::read(&path).map_err(|e| errors::error(&e, "run", &[]))?;
-    let mut s = parse_scenario(&src).map_err(|e| errors::error(&e, "run", &[]))?;
+    let src = Source::read(&path).map_err(|e| errors::error(e, "run", &[]))?;
+    let mut s = parse_scenario(&src).map_err(|e| errors::error(e, "run", &[]))?;
     let (_, file_out) = s.outputs();
     let out = out.or_else(|| file_out.take());
     compute_scenario(py, s, Some(src), tables, out, None)
@@ -479,7 +479,7 @@ pub fn time_library<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     let (t, out) = table_of(kwargs)?;
     let names = names_of(Some(kwargs));
-    let s = scenario(command, t).map_err(|e| errors::error(&e, command, &names))?;
+    let s = scenario(command, t).map_err(|e| errors::error(e, command, &names))?;
     let tables = wants_tables(&s, tables, out.is_some());
     let times = py.detach(|| {
         let mut times = Vec::with_capacity(repeat);
@@ -489,8 +489,8 @@ pub fn time_library<'py>(
             drop(std::hint::black_box(s.compute(None, tables)?));
             times.push(start.elapsed().as_secs_f64());
         }
-        Ok::<_, anyhow::Error>(times)
+        Ok::<_, peristalsis::Error>(times)
     });
-    let times = times.map_err(|e| errors::error(&e, command, &names))?;
+    let times = times.map_err(|e| errors::error(e, command, &names))?;
     PyList::new(py, times)
 }

@@ -24,7 +24,8 @@ create_exception!(
 
 /// `peristalsis.Error` with the library's message (its whole `anyhow` chain, as the command
 /// line prints it after `error: `), in Python's spelling.
-pub fn error(e: &anyhow::Error, function: &str, names: &[String]) -> PyErr {
+pub fn error(e: impl Into<anyhow::Error>, function: &str, names: &[String]) -> PyErr {
+    let e: anyhow::Error = e.into();
     Error::new_err(pythonize(&format!("{e:#}"), function, names))
 }
 

@@ -51,7 +51,7 @@ pub fn sweep(
     shard: Option<&str>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Columns> {
-    let fail = |e: anyhow::Error| errors::error(&e, "sweep", &[]);
+    let fail = |e: peristalsis::Error| errors::error(e, "sweep", &[]);
     let shard = shard
         .map(|s| {
             s.parse::<Shard>()
@@ -83,7 +83,7 @@ pub fn sweep(
     let mut raised: Option<PyErr> = None;
     let mut shown = (usize::MAX, usize::MAX);
     // Ok(result of the library) or Err(a panic's message)
-    let finished: Result<anyhow::Result<engine::Finished>, String> = py.detach(|| {
+    let finished: Result<peristalsis::Result<engine::Finished>, String> = py.detach(|| {
         std::thread::scope(|scope| {
             let (tx, rx) = mpsc::sync_channel(1);
             let (watch, o) = (&watch, &o);

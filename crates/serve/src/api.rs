@@ -367,7 +367,7 @@ pub fn compute(req: &Request) -> Result<(String, &'static str), ApiError> {
             let option = error_option(&msg, &req.keys);
             ApiError::bad(msg, option.as_deref())
         })?;
-    let internal = |e: anyhow::Error| ApiError {
+    let internal = |e: peristalsis::Error| ApiError {
         status: StatusCode::INTERNAL_SERVER_ERROR,
         error: format!("{e:#}"),
         option: None,

@@ -14,7 +14,7 @@ use crate::output::{Outcome, Table, columns};
 use crate::results::{Band, GaitResult, IpdSummary, SolverUsed};
 use crate::scenario::{Source, describe};
 use crate::want::Want;
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use peristalsis_dynamics::{Body, Crawler};
 use peristalsis_kinematics::Harmonics;
 use peristalsis_optim::{BodyGaitProblem, OptimError, Solver, wrap_angle};
@@ -43,30 +43,38 @@ fn body_key(a: &GaitArgs) -> &'static str {
 pub(super) fn check_options(a: &GaitArgs, body: &Body, src: Option<&Source>) -> Result<()> {
     use crate::limits::DENSE_MAX_SEGMENTS;
     if a.periodic {
-        return Err(anyhow!(
-            "{} and {}: --periodic is the infinite homogeneous crawler (circulant matrices), a heterogeneous body (lengths, mus, ps, passive) is finite: drop periodic or the body options",
-            describe(src, "periodic"),
-            describe(src, body_key(a))
+        return Err(Error::invalid_at(
+            format!(
+                "{} and {}",
+                describe(src, "periodic"),
+                describe(src, body_key(a))
+            ),
+            "periodic",
+            "--periodic is the infinite homogeneous crawler (circulant matrices), a heterogeneous body (lengths, mus, ps, passive) is finite: drop periodic or the body options",
         ));
     }
     if a.solver == SolverArg::Structured && !body.is_uniform() {
-        return Err(anyhow!(
-            "{}: solver = structured needs a homogeneous body (its Fourier diagonal needs equal segments), but this body is heterogeneous (lengths, mus, ps or passive); use solver = dense or auto",
-            describe(src, "solver")
+        return Err(Error::invalid(
+            src,
+            "solver",
+            "solver = structured needs a homogeneous body (its Fourier diagonal needs equal segments), but this body is heterogeneous (lengths, mus, ps or passive); use solver = dense or auto",
         ));
     }
     let n = a.segments;
     if n > DENSE_MAX_SEGMENTS {
-        return Err(anyhow!(
-            "{}: segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}, and a heterogeneous body is solved densely (O(N³); the structured solver needs a homogeneous body)",
-            describe(src, "segments")
+        return Err(Error::invalid(
+            src,
+            "segments",
+            format!(
+                "segments = {n} is above the dense solver's limit of {DENSE_MAX_SEGMENTS}, and a heterogeneous body is solved densely (O(N³); the structured solver needs a homogeneous body)"
+            ),
         ));
     }
     Ok(())
 }
 
 /// A library error of the body problem, blamed on the option it comes from.
-fn explain(e: OptimError, a: &GaitArgs, src: Option<&Source>) -> anyhow::Error {
+fn explain(e: OptimError, a: &GaitArgs, src: Option<&Source>) -> Error {
     let key = match &e {
         OptimError::InvalidParameter { name, .. } => *name,
         OptimError::NoMotion
@@ -76,7 +84,7 @@ fn explain(e: OptimError, a: &GaitArgs, src: Option<&Source>) -> anyhow::Error {
         OptimError::StructuredNeedsHomogeneousBody { .. } => "solver",
         OptimError::NoCost | OptimError::HarmonicSearch { .. } => "b",
         OptimError::NotPositiveDefinite { .. } => "w",
-        _ => return anyhow!("{e}"),
+        _ => return Error::from(e),
     };
     let what = match &e {
         OptimError::NoMotion => {
@@ -84,7 +92,7 @@ fn explain(e: OptimError, a: &GaitArgs, src: Option<&Source>) -> anyhow::Error {
         }
         _ => e.to_string(),
     };
-    anyhow!("{}: {what}", describe(src, key))
+    Error::invalid(src, key, what)
 }
 
 /// `gait` for a heterogeneous body (module docs).
@@ -96,9 +104,10 @@ pub(super) fn run(
     want: &Want,
 ) -> Result<Outcome<GaitResult>> {
     if a.field_samples == 0 {
-        return Err(anyhow!(
-            "{}: field-samples must be ≥ 1",
-            describe(src, "field-samples")
+        return Err(Error::invalid(
+            src,
+            "field-samples",
+            "field-samples must be ≥ 1",
         ));
     }
     if want.memory_checked {
@@ -237,8 +246,7 @@ pub(super) fn run(
                 "not evaluated: N > {NONLINEAR_CHECK_MAX} (the time quadrature of eq. 11 costs O(N) per node; use `peristalsis simulate` on gait.csv)"
             ));
         } else {
-            let history = Harmonics::new(g.moduli.clone(), phases.clone(), a.period / k as f64)
-                .map_err(|e| anyhow!("{e}"))?;
+            let history = Harmonics::new(g.moduli.clone(), phases.clone(), a.period / k as f64)?;
             let crawler = Crawler::with_body(body.clone());
             let (d, note) = super::nonlinear_check(
                 &crawler,

@@ -2,7 +2,7 @@
 //! `coefficients.json`, `strain_log.csv`).
 
 use crate::output::Table;
-use anyhow::Result;
+use crate::{Error, Result};
 use peristalsis_dynamics::Body;
 use serde_json::json;
 use std::f64::consts::TAU;
@@ -119,7 +119,7 @@ impl Chain<'_> {
             v["ps"] = json!(ps);
             v["passive"] = json!(passive);
         }
-        Ok(serde_json::to_string_pretty(&v)? + "\n")
+        Ok(serde_json::to_string_pretty(&v).map_err(Error::internal)? + "\n")
     }
 
     /// `t, eps_1, .., eps_N` at `t_j = jT/M`, `j = 0..M−1` (one period; `simulate --gait-csv

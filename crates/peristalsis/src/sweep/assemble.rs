@@ -5,7 +5,7 @@
 use super::checkpoint::Outcome;
 use super::grid::text_of;
 use super::plan::Sweep;
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use rayon::prelude::*;
 
 /// The CSV of a sweep from the outcomes of its points (all of them, or one shard's), in grid
@@ -53,8 +53,8 @@ pub(super) fn assemble(sweep: &Sweep, done: &[(usize, Outcome)]) -> Result<Strin
         header.push("error");
     }
     let mut w = writer(64 * done.len());
-    w.write_record(&header)?;
-    let mut bytes = w.into_inner().map_err(|e| anyhow!("{e}"))?;
+    w.write_record(&header).map_err(Error::internal)?;
+    let mut bytes = w.into_inner().map_err(Error::internal)?;
     // the rows in blocks on the current rayon pool, joined in order: each block's text is
     // what one writer would write for its rows (a row's bytes depend on the row alone)
     let blocks: Vec<Vec<u8>> = done
@@ -87,7 +87,7 @@ pub(super) fn assemble(sweep: &Sweep, done: &[(usize, Outcome)]) -> Result<Strin
     for b in blocks {
         bytes.extend_from_slice(&b);
     }
-    Ok(String::from_utf8(bytes)?)
+    String::from_utf8(bytes).map_err(Error::internal)
 }
 
 /// Appends the row `fields` to `out` as `writer`'s CSV writer writes it (quotes where
@@ -111,8 +111,8 @@ fn push_row(
         out.push(b'\n');
     } else {
         let mut w = writer(64);
-        w.write_record(fields)?;
-        out.extend(w.into_inner().map_err(|e| anyhow!("{e}"))?);
+        w.write_record(fields).map_err(Error::internal)?;
+        out.extend(w.into_inner().map_err(Error::internal)?);
     }
     Ok(())
 }

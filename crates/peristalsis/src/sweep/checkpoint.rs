@@ -4,7 +4,7 @@
 
 use super::merge::Shard;
 use super::plan::Sweep;
-use anyhow::{Context, Result, anyhow, bail};
+use crate::{Error, Result};
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -44,11 +44,12 @@ impl Manifest {
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(anyhow!("cannot read {}: {e}", path.display())),
+            Err(e) => return Err(Error::io("cannot read", path, e)),
         };
-        let v: Value = serde_json::from_str(&text)
-            .map_err(|e| anyhow!("{} is not a sweep manifest: {e}", path.display()))?;
-        let bad = || anyhow!("{} is not a sweep manifest", path.display());
+        let v: Value = serde_json::from_str(&text).map_err(|e| {
+            Error::sweep(format!("{} is not a sweep manifest: {e}", path.display()))
+        })?;
+        let bad = || Error::sweep(format!("{} is not a sweep manifest", path.display()));
         let shard = match &v["shard"] {
             Value::Null => None,
             Value::Array(a) if a.len() == 2 => Some(Shard {
@@ -157,25 +158,32 @@ pub(super) fn read_checkpoint(dir: &Path, points: usize) -> Result<BTreeMap<usiz
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
-        Err(e) => return Err(anyhow!("cannot read {}: {e}", path.display())),
+        Err(e) => return Err(Error::io("cannot read", path, e)),
     };
     let complete_len = text.rfind('\n').map(|i| i + 1).unwrap_or(0);
     if complete_len < text.len() {
-        let f = std::fs::OpenOptions::new()
+        std::fs::OpenOptions::new()
             .write(true)
             .open(&path)
-            .with_context(|| format!("cannot repair {}", path.display()))?;
-        f.set_len(complete_len as u64)?;
+            .and_then(|f| f.set_len(complete_len as u64))
+            .map_err(|e| Error::io("cannot repair", &path, e))?;
     }
     let mut done = BTreeMap::new();
     for (n, line) in text[..complete_len].lines().enumerate() {
-        let v: Value = serde_json::from_str(line)
-            .map_err(|e| anyhow!("{}:{}: corrupt checkpoint line: {e}", path.display(), n + 1))?;
+        let v: Value = serde_json::from_str(line).map_err(|e| {
+            Error::sweep(format!(
+                "{}:{}: corrupt checkpoint line: {e}",
+                path.display(),
+                n + 1
+            ))
+        })?;
         let i = v["i"]
             .as_u64()
             .map(|i| i as usize)
             .filter(|&i| i < points)
-            .ok_or_else(|| anyhow!("{}:{}: bad point index", path.display(), n + 1))?;
+            .ok_or_else(|| {
+                Error::sweep(format!("{}:{}: bad point index", path.display(), n + 1))
+            })?;
         let outcome = if let Some(e) = v["error"].as_str() {
             Err(e.to_string())
         } else if let Value::Object(m) = &v["ok"] {
@@ -190,7 +198,11 @@ pub(super) fn read_checkpoint(dir: &Path, points: usize) -> Result<BTreeMap<usiz
                     .collect(),
             ))
         } else {
-            bail!("{}:{}: corrupt checkpoint line", path.display(), n + 1);
+            return Err(Error::sweep(format!(
+                "{}:{}: corrupt checkpoint line",
+                path.display(),
+                n + 1
+            )));
         };
         done.entry(i).or_insert(outcome);
     }

@@ -7,7 +7,7 @@ use super::checkpoint::{CHECKPOINT, COPY, Done, MANIFEST, Manifest, read_checkpo
 use super::plan::load;
 use super::run::{Finished, finish};
 use crate::output::write_atomic;
-use anyhow::{Context, Result, anyhow, bail};
+use crate::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -51,25 +51,29 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
     let mut seen = BTreeMap::new();
     let mut done = BTreeMap::new();
     if dirs.is_empty() {
-        bail!("merge needs at least one shard directory");
+        return Err(Error::sweep("merge needs at least one shard directory"));
     }
     for dir in dirs {
-        let m = Manifest::read(dir)?
-            .ok_or_else(|| anyhow!("{} is not a sweep directory (no {MANIFEST})", dir.display()))?;
+        let m = Manifest::read(dir)?.ok_or_else(|| {
+            Error::sweep(format!(
+                "{} is not a sweep directory (no {MANIFEST})",
+                dir.display()
+            ))
+        })?;
         let shard = m.shard.unwrap_or(Shard { k: 0, m: 1 });
         if let Some((d0, m0)) = &first {
             if m0.fingerprint != m.fingerprint || m0.points != m.points {
-                bail!(
+                return Err(Error::sweep(format!(
                     "{} and {} hold different sweeps (fingerprints {} and {}); refusing to merge them",
                     d0.display(),
                     dir.display(),
                     m0.fingerprint,
                     m.fingerprint
-                );
+                )));
             }
             let m0s = m0.shard.unwrap_or(Shard { k: 0, m: 1 });
             if m0s.m != shard.m {
-                bail!(
+                return Err(Error::sweep(format!(
                     "{} is shard {}/{} but {} is shard {}/{}: shards of one split only",
                     d0.display(),
                     m0s.k,
@@ -77,13 +81,13 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
                     dir.display(),
                     shard.k,
                     shard.m
-                );
+                )));
             }
         } else {
             first = Some((dir.clone(), m.clone()));
         }
         if !m.complete {
-            bail!(
+            return Err(Error::sweep(format!(
                 "{} is incomplete (shard {}/{}): finish it with `peristalsis sweep FILE --out {} --shard {}/{} --resume`",
                 dir.display(),
                 shard.k,
@@ -91,16 +95,16 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
                 dir.display(),
                 shard.k,
                 shard.m
-            );
+            )));
         }
         if let Some(other) = seen.insert(shard.k, dir.clone()) {
-            bail!(
+            return Err(Error::sweep(format!(
                 "{} and {} are both shard {}/{}",
                 other.display(),
                 dir.display(),
                 shard.k,
                 shard.m
-            );
+            )));
         }
         let part = read_checkpoint(dir, m.points)?;
         done.extend(part.into_iter().filter(|(i, _)| i % shard.m == shard.k));
@@ -109,39 +113,39 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<Merged> {
     let total = m0.shard.map(|s| s.m).unwrap_or(1);
     let missing: Vec<usize> = (0..total).filter(|k| !seen.contains_key(k)).collect();
     if !missing.is_empty() {
-        bail!(
+        return Err(Error::sweep(format!(
             "shards {missing:?} of {total} are missing; merge needs all of 0/{total} … {}/{total}",
             total - 1
-        );
+        )));
     }
     if done.len() != m0.points {
-        bail!(
+        return Err(Error::sweep(format!(
             "the shards hold {} of {} points; their checkpoints are incomplete",
             done.len(),
             m0.points
-        );
+        )));
     }
     let done: Done = done.into_iter().collect();
     // the copy of the sweep file in the first shard gives the axes and the columns
     let sweep = load(&dir0.join(COPY))?;
     if sweep.fingerprint != m0.fingerprint {
-        bail!(
+        return Err(Error::sweep(format!(
             "{} does not match the shards' fingerprint ({} vs {}); refusing to merge",
             dir0.join(COPY).display(),
             sweep.fingerprint,
             m0.fingerprint
-        );
+        )));
     }
     match out {
         None => Ok(Merged::Csv(assemble(&sweep, &done)?)),
         Some(out) => {
             std::fs::create_dir_all(out)
-                .with_context(|| format!("cannot create output directory {}", out.display()))?;
+                .map_err(|e| Error::io("cannot create output directory", out, e))?;
             if Manifest::read(out)?.is_some() {
-                bail!(
+                return Err(Error::sweep(format!(
                     "{} already holds a sweep ({MANIFEST}); choose another --out (nothing was overwritten)",
                     out.display()
-                );
+                )));
             }
             let mut text = String::new();
             for (i, o) in &done {

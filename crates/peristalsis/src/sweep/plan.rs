@@ -11,7 +11,7 @@ use super::point::Options;
 use crate::output::fmt_num;
 use crate::scenario::Source;
 use crate::want::Want;
-use anyhow::{Result, anyhow, bail};
+use crate::{Error, Result};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::sync::Arc;
@@ -179,8 +179,8 @@ pub(super) fn toml_to_json(v: &toml::Value) -> Value {
 }
 
 pub(super) fn load(path: &Path) -> Result<Sweep> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow!("cannot read sweep file {}: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Error::io("cannot read sweep file", path, e))?;
     from_source(Source {
         path: path.to_path_buf(),
         text,
@@ -203,14 +203,14 @@ fn from_source_with(src: Source, max_points: usize) -> Result<Sweep> {
             Some(k) => format!("{}: key `{k}`", key_in(&sweep.src, "", k)),
             None => sweep.src.path.display().to_string(),
         };
-        bail!(
-            "{at}: at {} of the grid: {message}",
-            sweep.describe_point(i)
-        );
+        return Err(Error::scenario(
+            at,
+            format!("at {} of the grid: {message}", sweep.describe_point(i)),
+        ));
     }
     sweep.base = Some(
         Options::parse(sweep.command, &sweep.table_at(0))
-            .map_err(|e| anyhow!("{}: {e}", sweep.src.path.display()))?,
+            .map_err(|e| Error::scenario(sweep.src.path.display(), e))?,
     );
     let heaviest = heaviest_point(&sweep)?;
     Ok(Sweep { heaviest, ..sweep })
@@ -252,16 +252,15 @@ fn heaviest_point(sweep: &Sweep) -> Result<crate::limits::Need> {
     let mut options = sweep.base().clone();
     for i in points {
         if let Err(message) = sweep.set_point(&mut options, i) {
-            bail!(
-                "{}: at {} of the grid: {message}",
+            return Err(Error::scenario(
                 sweep.src.path.display(),
-                sweep.describe_point(i)
-            );
+                format!("at {} of the grid: {message}", sweep.describe_point(i)),
+            ));
         }
         match options.needs(&sweep.src) {
             Ok(need) if need.total() > heaviest.total() => heaviest = need,
             Ok(_) => {}
-            Err(e) => bail!("at {} of the grid: {e:#}", sweep.describe_point(i)),
+            Err(e) => return Err(e.context(format!("at {} of the grid", sweep.describe_point(i)))),
         }
     }
     Ok(heaviest)
@@ -308,40 +307,40 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
     let mut table: toml::Table = crate::scenario::parse(&src)?;
     let command = match table.remove("command") {
         Some(toml::Value::String(s)) => Command::parse(&s).ok_or_else(|| {
-            anyhow!(
-                "{}: unknown command `{s}`; a sweep runs \"gait\", \"simulate\", \"wave\", \"fang\", \"optimize\" or \"load-curve\"",
-                key_in(&src, "", "command")
-            )
+            Error::scenario(key_in(&src, "", "command"), format!("unknown command `{s}`; a sweep runs \"gait\", \"simulate\", \"wave\", \"fang\", \"optimize\" or \"load-curve\""))
         })?,
-        Some(other) => bail!(
-            "{}: `command` must be a string (\"gait\", \"simulate\" or \"wave\"), found {other}",
-            key_in(&src, "", "command")
-        ),
-        None => bail!(
-            "{}: missing key `command`: the computation run at each point (\"gait\", \"simulate\" or \"wave\")",
-            src.path.display()
-        ),
+        Some(other) => return Err(Error::scenario(key_in(&src, "", "command"), format!("`command` must be a string (\"gait\", \"simulate\" or \"wave\"), found {other}"))),
+        None => return Err(Error::scenario(src.path.display(), "missing key `command`: the computation run at each point (\"gait\", \"simulate\" or \"wave\")")),
     };
     let grid = match table.remove("grid") {
         Some(toml::Value::Table(t)) => t,
-        Some(_) => bail!(
-            "{}: `grid` must be a table ([grid])",
-            key_in(&src, "", "grid")
-        ),
-        None => bail!(
-            "{}: missing table [grid]: the axes of the sweep, e.g. segments = {{ range = [3, 250] }}",
-            src.path.display()
-        ),
+        Some(_) => {
+            return Err(Error::scenario(
+                key_in(&src, "", "grid"),
+                "`grid` must be a table ([grid])",
+            ));
+        }
+        None => {
+            return Err(Error::scenario(
+                src.path.display(),
+                "missing table [grid]: the axes of the sweep, e.g. segments = { range = [3, 250] }",
+            ));
+        }
     };
     if grid.is_empty() {
-        bail!("{}: [grid] has no axes", key_in(&src, "", "grid"));
+        return Err(Error::scenario(
+            key_in(&src, "", "grid"),
+            "[grid] has no axes",
+        ));
     }
     let settings = match table.remove("sweep") {
         Some(toml::Value::Table(t)) => t,
-        Some(_) => bail!(
-            "{}: `sweep` must be a table ([sweep])",
-            key_in(&src, "", "sweep")
-        ),
+        Some(_) => {
+            return Err(Error::scenario(
+                key_in(&src, "", "sweep"),
+                "`sweep` must be a table ([sweep])",
+            ));
+        }
         None => toml::Table::new(),
     };
     let mut heatmap = None;
@@ -351,31 +350,45 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
     for (k, v) in &settings {
         match (k.as_str(), v) {
             ("outputs", toml::Value::Array(items)) => outputs = Some(items),
-            ("outputs", other) => bail!(
-                "{}: [sweep] outputs = {other} is not allowed: a list of output columns, e.g. outputs = [\"wavenumber\"]",
-                key_in(&src, "sweep", k)
-            ),
+            ("outputs", other) => {
+                return Err(Error::scenario(
+                    key_in(&src, "sweep", k),
+                    format!(
+                        "[sweep] outputs = {other} is not allowed: a list of output columns, e.g. outputs = [\"wavenumber\"]"
+                    ),
+                ));
+            }
             ("heatmap", toml::Value::String(s)) => heatmap = Some(s.clone()),
             ("title", toml::Value::String(s)) => title = Some(s.clone()),
             ("checkpoint-every", toml::Value::Integer(i)) if *i >= 1 => {
                 checkpoint_every = *i as usize
             }
-            ("heatmap" | "title" | "checkpoint-every", other) => bail!(
-                "{}: [sweep] {k} = {other} is not allowed: heatmap is a column name and title a string, checkpoint-every an integer ≥ 1",
-                key_in(&src, "sweep", k)
-            ),
-            _ => bail!(
-                "{}: unknown key `{k}` in [sweep]; allowed: heatmap, title, checkpoint-every, outputs",
-                key_in(&src, "sweep", k)
-            ),
+            ("heatmap" | "title" | "checkpoint-every", other) => {
+                return Err(Error::scenario(
+                    key_in(&src, "sweep", k),
+                    format!(
+                        "[sweep] {k} = {other} is not allowed: heatmap is a column name and title a string, checkpoint-every an integer ≥ 1"
+                    ),
+                ));
+            }
+            _ => {
+                return Err(Error::scenario(
+                    key_in(&src, "sweep", k),
+                    format!(
+                        "unknown key `{k}` in [sweep]; allowed: heatmap, title, checkpoint-every, outputs"
+                    ),
+                ));
+            }
         }
     }
     for k in ["out", "format"] {
         if table.contains_key(k) {
-            bail!(
-                "{}: `{k}` is not a sweep option: the sweep writes one CSV into `sweep --out DIR`",
-                key_in(&src, "", k)
-            );
+            return Err(Error::scenario(
+                key_in(&src, "", k),
+                format!(
+                    "`{k}` is not a sweep option: the sweep writes one CSV into `sweep --out DIR`"
+                ),
+            ));
         }
     }
     let mut axes: Vec<Axis> = Vec::new();
@@ -385,27 +398,31 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
     for (name, v) in &grid {
         let at = || key_in(&src, "grid", name);
         if let Some(indexed) = super::indexed::parse(command, name) {
-            let (list, k) = indexed.map_err(|e| anyhow!("{}: grid key {e}", at()))?;
+            let (list, k) = indexed.map_err(|e| Error::scenario(at(), format!("grid key {e}")))?;
             let mut t = table.clone();
             super::indexed::set(&mut t, list, k, &toml::Value::Float(1.0))
-                .map_err(|e| anyhow!("{}: grid key {e}", at()))?;
+                .map_err(|e| Error::scenario(at(), format!("grid key {e}")))?;
         } else if !command.numeric().contains(&name.as_str()) {
-            bail!(
-                "{}: grid key `{name}` is not a numeric option of `{}`; allowed: {}",
+            return Err(Error::scenario(
                 at(),
-                command.name(),
-                command.numeric().join(", ")
-            );
+                format!(
+                    "grid key `{name}` is not a numeric option of `{}`; allowed: {}",
+                    command.name(),
+                    command.numeric().join(", ")
+                ),
+            ));
         }
         if table.contains_key(name) {
-            bail!(
-                "{}: `{name}` is both a fixed option ({}) and a grid axis; keep one",
+            return Err(Error::scenario(
                 at(),
-                key_in(&src, "", name)
-            );
+                format!(
+                    "`{name}` is both a fixed option ({}) and a grid axis; keep one",
+                    key_in(&src, "", name)
+                ),
+            ));
         }
         let a = axis(name, v, max_points / product)
-            .map_err(|e| anyhow!("{}: grid axis `{name}`: {e}", at()))?;
+            .map_err(|e| Error::scenario(at(), format!("grid axis `{name}`: {e}")))?;
         product *= a.values.len();
         if command.integer(name)
             && let Some(x) = a
@@ -413,11 +430,13 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
                 .iter()
                 .find(|x| !matches!(x, toml::Value::Integer(_)))
         {
-            bail!(
-                "{}: grid axis `{name}` takes integers; {} is not one (use range or a list of integers)",
+            return Err(Error::scenario(
                 at(),
-                text_of(x)
-            );
+                format!(
+                    "grid axis `{name}` takes integers; {} is not one (use range or a list of integers)",
+                    text_of(x)
+                ),
+            ));
         }
         axes.push(a);
     }
@@ -427,16 +446,24 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
         .try_fold(1usize, |acc, a| acc.checked_mul(a.values.len()));
     match count {
         Some(c) if c <= max_points => {}
-        Some(c) => bail!(
-            "{}: the grid has {c} points ({}), more than the limit of {max_points}; split it into several sweeps",
-            grid_at(&src),
-            sizes.join(" × ")
-        ),
-        None => bail!(
-            "{}: the grid has more than 2⁶⁴ points ({}), more than the limit of {max_points}",
-            grid_at(&src),
-            sizes.join(" × ")
-        ),
+        Some(c) => {
+            return Err(Error::scenario(
+                grid_at(&src),
+                format!(
+                    "the grid has {c} points ({}), more than the limit of {max_points}; split it into several sweeps",
+                    sizes.join(" × ")
+                ),
+            ));
+        }
+        None => {
+            return Err(Error::scenario(
+                grid_at(&src),
+                format!(
+                    "the grid has more than 2⁶⁴ points ({}), more than the limit of {max_points}",
+                    sizes.join(" × ")
+                ),
+            ));
+        }
     }
     let columns = command.outputs(&table);
     let outputs = match outputs {
@@ -445,28 +472,34 @@ fn build(src: Source, max_points: usize) -> Result<Sweep> {
     };
     if let Some(h) = &heatmap {
         if axes.len() != 2 {
-            bail!(
-                "{}: [sweep] heatmap applies to a 2D grid; this grid has {} axis(es); drop heatmap",
+            return Err(Error::scenario(
                 key_in(&src, "sweep", "heatmap"),
-                axes.len()
-            );
+                format!(
+                    "[sweep] heatmap applies to a 2D grid; this grid has {} axis(es); drop heatmap",
+                    axes.len()
+                ),
+            ));
         }
         if !columns.contains(&h.as_str()) {
-            bail!(
-                "{}: [sweep] heatmap = \"{h}\" is not a numeric output of `{}`; allowed: {}",
+            return Err(Error::scenario(
                 key_in(&src, "sweep", "heatmap"),
-                command.name(),
-                columns.join(", ")
-            );
+                format!(
+                    "[sweep] heatmap = \"{h}\" is not a numeric output of `{}`; allowed: {}",
+                    command.name(),
+                    columns.join(", ")
+                ),
+            ));
         }
         if let Some(o) = &outputs
             && !o.contains(h)
         {
-            bail!(
-                "{}: [sweep] heatmap = \"{h}\" is not among [sweep] outputs ({}); add it there",
+            return Err(Error::scenario(
                 key_in(&src, "sweep", "heatmap"),
-                o.join(", ")
-            );
+                format!(
+                    "[sweep] heatmap = \"{h}\" is not among [sweep] outputs ({}); add it there",
+                    o.join(", ")
+                ),
+            ));
         }
     }
     // without a heatmap named: the command's default, or else the first numeric output listed
@@ -546,45 +579,60 @@ fn check_outputs(
         .filter(|s| *s != "command" && !is_axis(s) && !is_fixed(s))
         .collect();
     if items.is_empty() {
-        bail!(
-            "{}: [sweep] outputs = [] selects no column; name some of: {} (or drop outputs for all)",
+        return Err(Error::scenario(
             at(),
-            allowed.join(", ")
-        );
+            format!(
+                "[sweep] outputs = [] selects no column; name some of: {} (or drop outputs for all)",
+                allowed.join(", ")
+            ),
+        ));
     }
     let mut names: Vec<String> = Vec::with_capacity(items.len());
     for (n, item) in items.iter().enumerate() {
         let name = match item {
             toml::Value::String(s) => s.as_str(),
-            other => bail!(
-                "{}: [sweep] outputs: entry {} is {other}, not a column name; allowed: {}",
-                at(),
-                n + 1,
-                allowed.join(", ")
-            ),
+            other => {
+                return Err(Error::scenario(
+                    at(),
+                    format!(
+                        "[sweep] outputs: entry {} is {other}, not a column name; allowed: {}",
+                        n + 1,
+                        allowed.join(", ")
+                    ),
+                ));
+            }
         };
         if is_axis(name) {
-            bail!(
-                "{}: [sweep] outputs: `{name}` is a grid axis, whose column is always written first; drop it from outputs",
-                at()
-            );
+            return Err(Error::scenario(
+                at(),
+                format!(
+                    "[sweep] outputs: `{name}` is a grid axis, whose column is always written first; drop it from outputs"
+                ),
+            ));
         }
         if is_fixed(name) {
-            bail!(
-                "{}: [sweep] outputs: `{name}` is a fixed option (kept in sweep.toml), not a column; drop it from outputs",
-                at()
-            );
+            return Err(Error::scenario(
+                at(),
+                format!(
+                    "[sweep] outputs: `{name}` is a fixed option (kept in sweep.toml), not a column; drop it from outputs"
+                ),
+            ));
         }
         if !allowed.contains(&name) {
-            bail!(
-                "{}: [sweep] outputs: `{name}` is not an output of `{}` with these options; allowed: {}",
+            return Err(Error::scenario(
                 at(),
-                command.name(),
-                allowed.join(", ")
-            );
+                format!(
+                    "[sweep] outputs: `{name}` is not an output of `{}` with these options; allowed: {}",
+                    command.name(),
+                    allowed.join(", ")
+                ),
+            ));
         }
         if names.iter().any(|x| x == name) {
-            bail!("{}: [sweep] outputs: `{name}` is listed twice", at());
+            return Err(Error::scenario(
+                at(),
+                format!("[sweep] outputs: `{name}` is listed twice"),
+            ));
         }
         names.push(name.to_string());
     }

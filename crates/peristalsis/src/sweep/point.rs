@@ -10,7 +10,7 @@ use crate::limits::Need;
 use crate::output::fmt_num;
 use crate::scenario::Source;
 use crate::want::Want;
-use anyhow::{Result, bail};
+use crate::{Error, Result};
 use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 use std::sync::Arc;
@@ -100,12 +100,12 @@ impl Options {
     pub(super) fn parse(command: Command, t: &toml::Table) -> Result<Options> {
         let v = toml::Value::Table(t.clone());
         Ok(match command {
-            Command::Gait => Self::Gait(v.try_into()?),
-            Command::Simulate => Self::Simulate(v.try_into()?),
-            Command::Wave => Self::Wave(v.try_into()?),
-            Command::Fang => Self::Fang(v.try_into()?),
-            Command::Optimize => Self::Optimize(v.try_into()?),
-            Command::LoadCurve => Self::LoadCurve(v.try_into()?),
+            Command::Gait => Self::Gait(v.try_into().map_err(Error::sweep)?),
+            Command::Simulate => Self::Simulate(v.try_into().map_err(Error::sweep)?),
+            Command::Wave => Self::Wave(v.try_into().map_err(Error::sweep)?),
+            Command::Fang => Self::Fang(v.try_into().map_err(Error::sweep)?),
+            Command::Optimize => Self::Optimize(v.try_into().map_err(Error::sweep)?),
+            Command::LoadCurve => Self::LoadCurve(v.try_into().map_err(Error::sweep)?),
         })
     }
 
@@ -257,7 +257,9 @@ impl Options {
             for name in columns {
                 match lookup(&summary, name) {
                     Some(Value::Null) => {
-                        bail!("numerical failure: summary.{name} is not a finite number")
+                        return Err(Error::numerical(format!(
+                            "numerical failure: summary.{name} is not a finite number"
+                        )));
                     }
                     Some(v) => {
                         if let Some(text) = scalar(v) {

@@ -13,7 +13,7 @@ use super::merge::Shard;
 use super::plan::{Sweep, check_memory, from_source, load};
 use crate::output::{write_atomic, write_temp};
 use crate::scenario::Source;
-use anyhow::{Context, Result, anyhow, bail};
+use crate::{Error, Result};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -54,11 +54,13 @@ pub fn evaluate(src: Source) -> Result<Evaluated> {
                 }
                 rows.push(row);
             }
-            Err(e) => bail!(
-                "{}: {}: {e}",
-                sweep.src.path.display(),
-                sweep.describe_point(*i)
-            ),
+            Err(e) => {
+                return Err(Error::sweep(format!(
+                    "{}: {}: {e}",
+                    sweep.src.path.display(),
+                    sweep.describe_point(*i)
+                )));
+            }
         }
     }
     Ok(Evaluated {
@@ -187,7 +189,13 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
     let file = file.as_path();
     let dir = o.out.clone().unwrap_or_else(|| default_out(file));
     let threads = match o.threads {
-        Some(0) => bail!("option --threads: 0 is not allowed: at least 1 thread"),
+        Some(0) => {
+            return Err(Error::invalid(
+                None,
+                "threads",
+                "0 is not allowed: at least 1 thread",
+            ));
+        }
         Some(t) => t,
         None => std::thread::available_parallelism()
             .map(|n| n.get())
@@ -206,47 +214,45 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
         shard: o.shard,
         complete: false,
     };
-    std::fs::create_dir_all(&dir).with_context(|| {
-        format!(
-            "option --out: cannot create output directory {}",
-            dir.display()
-        )
-    })?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Error::io("option --out: cannot create output directory", &dir, e))?;
     let existing = Manifest::read(&dir)?;
     match (&existing, o.resume) {
         (Some(m), true) => {
             if m.fingerprint != manifest.fingerprint || m.points != points {
-                bail!(
+                return Err(Error::sweep(format!(
                     "{} holds results of a different sweep (fingerprint {} vs {} of {}); refusing to mix them: use another --out",
                     dir.display(),
                     m.fingerprint,
                     manifest.fingerprint,
                     file.display()
-                );
+                )));
             }
             if m.shard != o.shard {
                 let show = |s: Option<Shard>| {
                     s.map(|s| format!("--shard {}/{}", s.k, s.m))
                         .unwrap_or_else(|| "no --shard".into())
                 };
-                bail!(
+                return Err(Error::sweep(format!(
                     "{} was written with {}, not {}; resume it with the same shard",
                     dir.display(),
                     show(m.shard),
                     show(o.shard)
-                );
+                )));
             }
         }
-        (Some(_), false) => bail!(
-            "{} already holds a sweep ({MANIFEST}); pass --resume to finish it, or choose another --out (nothing was overwritten)",
-            dir.display()
-        ),
+        (Some(_), false) => {
+            return Err(Error::sweep(format!(
+                "{} already holds a sweep ({MANIFEST}); pass --resume to finish it, or choose another --out (nothing was overwritten)",
+                dir.display()
+            )));
+        }
         (None, _) => {
             if dir.join(CHECKPOINT).exists() {
-                bail!(
+                return Err(Error::sweep(format!(
                     "{} has a {CHECKPOINT} but no {MANIFEST}; refusing to guess whose it is",
                     dir.display()
-                );
+                )));
             }
         }
     }
@@ -260,7 +266,7 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| anyhow!("cannot start {threads} threads: {e}"))?;
+        .map_err(|e| Error::sweep(format!("cannot start {threads} threads: {e}")))?;
     if !todo.is_empty() {
         progress.start(todo.len());
     }
@@ -270,11 +276,14 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
             .create(true)
             .append(true)
             .open(&checkpoint)
-            .with_context(|| format!("cannot write {}", checkpoint.display()))
+            .map_err(|e| Error::io("cannot write", &checkpoint, e))
     };
     let joined = |h: std::thread::ScopedJoinHandle<'_, Result<()>>, what: &str| {
-        h.join()
-            .unwrap_or_else(|_| Err(anyhow!("the thread writing {what} panicked")))
+        h.join().unwrap_or_else(|_| {
+            Err(Error::internal(format!(
+                "the thread writing {what} panicked"
+            )))
+        })
     };
     std::thread::scope(|scope| {
         // a new run writes the copy of the file and the manifest (each synced to disk) while
@@ -335,10 +344,11 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
                     None => log.insert(open_log()?),
                 };
                 f.write_all(pending.as_bytes())
-                    .with_context(|| format!("cannot write {}", checkpoint.display()))?;
+                    .map_err(|e| Error::io("cannot write", &checkpoint, e))?;
                 pending.clear();
                 if last_sync.elapsed().as_secs_f64() > 2.0 {
-                    f.sync_data()?;
+                    f.sync_data()
+                        .map_err(|e| Error::io("cannot write", &checkpoint, e))?;
                     last_sync = std::time::Instant::now();
                 }
             }
@@ -352,8 +362,9 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
                     None => log.insert(open_log()?),
                 };
                 f.write_all(pending.as_bytes())
-                    .with_context(|| format!("cannot write {}", checkpoint.display()))?;
-                f.sync_data()?;
+                    .map_err(|e| Error::io("cannot write", &checkpoint, e))?;
+                f.sync_data()
+                    .map_err(|e| Error::io("cannot write", &checkpoint, e))?;
                 return Err(Interrupted {
                     done: resumed.len() + done.len(),
                     points: resumed.len() + todo.len(),
@@ -370,7 +381,7 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
             None => open_log()?,
         };
         log.write_all(pending.as_bytes())
-            .with_context(|| format!("cannot write {}", checkpoint.display()))?;
+            .map_err(|e| Error::io("cannot write", &checkpoint, e))?;
         progress.finish();
         if !resumed.is_empty() {
             done.extend(resumed);
@@ -378,7 +389,10 @@ fn run_sweep(sweep: Sweep, o: &RunOptions, progress: &dyn Progress) -> Result<Fi
         }
         // the checkpoint's last lines reach the disk while the CSV is made and written; the
         // manifest says "complete" only after both
-        let synced = scope.spawn(move || log.sync_data().map_err(anyhow::Error::from));
+        let synced = scope.spawn(move || {
+            log.sync_data()
+                .map_err(|e| Error::io("cannot write", CHECKPOINT, e))
+        });
         let csv = pool.install(|| assemble(&sweep, &done))?;
         finish(&sweep, &done, csv, &dir, o.shard, &manifest, || {
             joined(synced, CHECKPOINT)
@@ -414,13 +428,15 @@ pub(super) fn finish(
         });
         write_atomic(dir, CSV, &csv)?;
         synced()?;
-        let m = m
-            .join()
-            .unwrap_or_else(|_| Err(anyhow!("the thread writing {MANIFEST} panicked")))?;
+        let m = m.join().unwrap_or_else(|_| {
+            Err(Error::internal(format!(
+                "the thread writing {MANIFEST} panicked"
+            )))
+        })?;
         let heatmap = heatmap
             .join()
-            .map_err(|_| anyhow!("the thread making the heatmap panicked"))?;
-        Ok::<_, anyhow::Error>((m, heatmap))
+            .map_err(|_| Error::internal("the thread making the heatmap panicked"))?;
+        Ok::<_, Error>((m, heatmap))
     })?;
     let heatmap_missing = (shard.is_none() && sweep.axes.len() == 2 && heatmap.is_none())
         .then(|| sweep.heatmap.clone());
@@ -624,9 +640,9 @@ mod tests {
             &StopAfter(AtomicUsize::new(0), 7),
         )
         .unwrap_err();
-        let i = e
-            .downcast_ref::<Interrupted>()
-            .expect("an Interrupted error");
+        let Error::Interrupted(i) = &e else {
+            panic!("an Interrupted error: {e:#}")
+        };
         assert!(i.done >= 7 && i.done < 38 && i.points == 38, "{i}");
         let cut = dir.path().join("cut");
         assert!(!cut.join(CSV).exists());
