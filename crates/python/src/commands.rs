@@ -329,7 +329,7 @@ fn serde_error(e: toml::de::Error) -> anyhow::Error {
     match text.trim_end().rsplit_once("\nin `") {
         Some((message, key)) => {
             let key = key.trim_end_matches('`');
-            anyhow::anyhow!("option --{key}: {}", message.trim())
+            anyhow::Error::new(peristalsis::Error::invalid(None, key, message.trim()))
         }
         None => anyhow::anyhow!("{}", text.trim()),
     }

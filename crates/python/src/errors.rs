@@ -22,10 +22,32 @@ create_exception!(
      computations agreeing less than requested, or sweep points that failed)."
 );
 
-/// `peristalsis.Error` with the library's message (its whole `anyhow` chain, as the command
-/// line prints it after `error: `), in Python's spelling.
+/// `peristalsis.Error` with the library's message (its whole chain, as the command line
+/// prints it after `error: `), in Python's spelling. An error about an option the caller
+/// passed (the library's [`peristalsis::Error::Invalid`] at `option --KEY`) names the
+/// argument from its key, ``argument `phase_step`: …``, and only the rest of the message is
+/// rewritten (the same text [`pythonize`] makes of the whole).
 pub fn error(e: impl Into<anyhow::Error>, function: &str, names: &[String]) -> PyErr {
     let e: anyhow::Error = e.into();
+    // the keys `options` reads whole after `option --` (lower-case kebab names)
+    let plain = |k: &str| {
+        k.starts_with(|c: char| c.is_ascii_lowercase())
+            && !k.ends_with('-')
+            && k != "help"
+            && k.chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+    };
+    if let Some(peristalsis::Error::Invalid { key, at, message }) = e.downcast_ref()
+        && at.strip_prefix("option --") == Some(key.as_str())
+        && plain(key)
+        && e.chain().count() == 1
+    {
+        return Error::new_err(format!(
+            "argument `{}`: {}",
+            key.replace('-', "_"),
+            pythonize(message, function, names)
+        ));
+    }
     Error::new_err(pythonize(&format!("{e:#}"), function, names))
 }
 

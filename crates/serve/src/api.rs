@@ -338,7 +338,10 @@ pub fn parse_request(body: &[u8]) -> Result<Request, ApiError> {
     let source = Source::inline(text);
     let mut scenario = parse_scenario(&source).map_err(|e| {
         let msg = format!("{e:#}");
-        let option = error_option(&msg, &keys);
+        let option = e
+            .key()
+            .map(str::to_owned)
+            .or_else(|| error_option(&msg, &keys));
         ApiError::bad(msg, option.as_deref())
     })?;
     // what `run` prints as JSON unless the scenario asks for csv or table
@@ -364,7 +367,10 @@ pub fn compute(req: &Request) -> Result<(String, &'static str), ApiError> {
         .compute(Some(&req.source), tables)
         .map_err(|e| {
             let msg = format!("{e:#}");
-            let option = error_option(&msg, &req.keys);
+            let option = e
+                .key()
+                .map(str::to_owned)
+                .or_else(|| error_option(&msg, &req.keys));
             ApiError::bad(msg, option.as_deref())
         })?;
     let internal = |e: peristalsis::Error| ApiError {
