@@ -1,6 +1,6 @@
 //! End-to-end tests of the heterogeneous-body options (issue 20): `--lengths`, `--mus`, `--ps`,
-//! `--passive` of `gait` and `simulate` (and their TOML keys), their refusal by `load-curve`
-//! and `optimize`, and the messages for bad bodies.
+//! `--passive` of `gait` and `simulate` (and their TOML keys) and the messages for bad bodies
+//! (`optimize` and `load-curve` on bodies: `hetero_optimize.rs`).
 //!
 //! References: equal-valued lists must give the scalar options' bytes; a heterogeneous gait's
 //! eigenvalue must be `optim::BodyGaitProblem`'s (solved here directly) and must satisfy
@@ -528,54 +528,6 @@ fn simulate_takes_a_body_and_keeps_passive_segments_still() {
 }
 
 #[test]
-fn load_curve_and_optimize_refuse_bodies() {
-    fails_with(
-        &[
-            "load-curve",
-            "--segments",
-            "3",
-            "--length",
-            "1",
-            "--p",
-            "3",
-            "--amplitude",
-            "0.1",
-            "--phase-step",
-            "1",
-            "--period",
-            "1",
-            "--mus",
-            "1,2,1",
-        ],
-        &[
-            "option --mus",
-            "load-curve",
-            "does not support heterogeneous bodies yet",
-        ],
-    );
-    fails_with(
-        &[
-            "optimize",
-            "--segments",
-            "3",
-            "--length",
-            "1",
-            "--p",
-            "3",
-            "--w",
-            "1",
-            "--cost",
-            "0.1",
-            "--harmonics",
-            "1",
-            "--lengths",
-            "1,2,1",
-        ],
-        &["option --lengths", "optimize", "not supported yet"],
-    );
-}
-
-#[test]
 fn toml_errors_are_located() {
     let f = scenario("command = \"gait\"\nsegments = 3\nlengths = [1, -1, 1]\np = 2\nw = 1\n");
     let path = f.path().to_str().unwrap();
@@ -604,11 +556,11 @@ fn toml_errors_are_located() {
     assert_eq!(v["mus"], serde_json::json!([2.0, 2.0, 2.0]));
     assert_eq!(v["ps"], serde_json::json!(["inf", "inf", "inf"]));
     let f = scenario(
-        "command = \"optimize\"\nsegments = 3\nlength = 1\np = 2\nw = 1\ncost = 0.1\nharmonics = 1\npassive = [1]\n",
+        "command = \"optimize\"\nsegments = 3\nlength = 1\np = 2\nw = 1\ncost = 0.1\nharmonics = 1\npassive = [1, 2]\n",
     );
     fails_with(
         &["run", f.path().to_str().unwrap()],
-        &[":8:1: key `passive`", "not supported yet"],
+        &[":8:1: key `passive`", "1 actuated segment(s) of 3"],
     );
 }
 

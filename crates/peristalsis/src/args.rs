@@ -726,12 +726,30 @@ pub struct OptimizeArgs {
     /// Number of segments N ≥ 2, with N·K ≤ 1000 (the optimizer's Newton steps are O((NK)³))
     #[cfg_attr(feature = "clap", arg(long))]
     pub segments: usize,
-    /// Reference length L of one segment
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub length: f64,
-    /// Friction exponent p ≥ 0, p ≠ 1, finite
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub p: PValue,
+    /// Reference length L of one segment (or --lengths)
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "lengths",
+            conflicts_with = "lengths"
+        )
+    )]
+    #[serde(default)]
+    pub length: Option<f64>,
+    /// Friction exponent p ≥ 0, p ≠ 1, finite (or --ps)
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "ps",
+            conflicts_with = "ps"
+        )
+    )]
+    #[serde(default)]
+    pub p: Option<PValue>,
     /// Weight w ≥ 0 of the control cost in G(ε) = D(ε) + w I
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     pub w: f64,
@@ -782,7 +800,7 @@ pub struct OptimizeArgs {
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
     /// Heterogeneous body (issue 20): the reference length L_n of each segment, comma
-    /// separated: N values, or one for all segments; instead of --length (not supported by optimize yet: refused)
+    /// separated: N values, or one for all segments; instead of --length
     #[cfg_attr(
         feature = "clap",
         arg(
@@ -862,12 +880,30 @@ pub struct LoadCurveArgs {
     #[cfg_attr(feature = "clap", arg(long))]
     #[serde(default)]
     pub segments: Option<usize>,
-    /// Reference length L of one segment
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub length: f64,
-    /// Friction exponent p ≥ 0, or `inf`
-    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
-    pub p: PValue,
+    /// Reference length L of one segment (or --lengths)
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "lengths",
+            conflicts_with = "lengths"
+        )
+    )]
+    #[serde(default)]
+    pub length: Option<f64>,
+    /// Friction exponent p ≥ 0, or `inf` (or --ps)
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "ps",
+            conflicts_with = "ps"
+        )
+    )]
+    #[serde(default)]
+    pub p: Option<PValue>,
     /// Peristalsis amplitude ρ in ε_n = ρ sin(2πt/T + nΔφ)
     #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true))]
     #[serde(default)]
@@ -918,7 +954,7 @@ pub struct LoadCurveArgs {
     #[serde(default = "default_points")]
     pub points: usize,
     /// Heterogeneous body (issue 20): the reference length L_n of each segment, comma
-    /// separated: N values, or one for all segments; instead of --length (not supported by load-curve yet: refused)
+    /// separated: N values, or one for all segments; instead of --length
     #[cfg_attr(
         feature = "clap",
         arg(
@@ -1009,4 +1045,4 @@ macro_rules! scalar_body {
         }
     )*};
 }
-scalar_body!(GaitArgs, SimulateArgs);
+scalar_body!(GaitArgs, SimulateArgs, OptimizeArgs, LoadCurveArgs);

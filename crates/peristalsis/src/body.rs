@@ -1,5 +1,6 @@
 //! Heterogeneous bodies at the front ends (issue 20): the options `lengths`, `mus`, `ps` and
-//! `passive` of `gait` and `simulate`, checked and turned into a `peristalsis_dynamics::Body`.
+//! `passive` of `gait`, `simulate`, `optimize` and `load-curve`, checked and turned into a
+//! `peristalsis_dynamics::Body`.
 //!
 //! Each of `lengths`, `mus`, `ps` is one value (all segments) or `N` values (segment `n` at
 //! position `n`); `passive` lists segment numbers `1..=N` whose strain is identically zero.
@@ -300,32 +301,4 @@ pub fn describe_body(body: &Body) -> String {
         s.push_str(&format!("; passive {}", p.join(", ")));
     }
     s
-}
-
-/// The refusal of body options by a command that cannot take a body yet.
-pub fn refuse(
-    command: &str,
-    why: &str,
-    lengths: &[f64],
-    mus: &[f64],
-    ps: &[PValue],
-    passive: &[usize],
-    src: Option<&Source>,
-) -> Result<()> {
-    let key = [
-        ("lengths", lengths.is_empty()),
-        ("mus", mus.is_empty()),
-        ("ps", ps.is_empty()),
-        ("passive", passive.is_empty()),
-    ]
-    .into_iter()
-    .find(|(_, empty)| !empty)
-    .map(|(k, _)| k);
-    match key {
-        Some(k) => Err(anyhow!(
-            "{}: `{command}` does not support heterogeneous bodies yet ({why}); lengths, mus, ps and passive are for `gait` and `simulate`",
-            describe(src, k)
-        )),
-        None => Ok(()),
-    }
 }

@@ -22,7 +22,7 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
-use crate::args::{Format, LoadCurveArgs, SimulateArgs};
+use crate::args::{Format, InterpolationArg, LoadCurveArgs, SimulateArgs};
 use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::LoadCurveResult;
@@ -34,9 +34,12 @@ use peristalsis_kinematics::{Fourier, StrainHistory};
 use serde_json::Value;
 use std::path::PathBuf;
 
+mod body;
+
 /// A gait of Fourier coefficients from the JSON summary of `peristalsis optimize` (keys
-/// `coefficients` or `eigen_gait_coefficients`, `period`).
-fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<Fourier> {
+/// `coefficients` or `eigen_gait_coefficients`, `period`), and the file's JSON (for the body
+/// check of [`body::check_recorded`]).
+fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<(Fourier, Value)> {
     let path = match src {
         Some(s) if path.is_relative() => s.base_dir().join(path),
         _ => path.clone(),
@@ -78,7 +81,12 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
             .collect()
     };
     // the gait is optimal for the p and the length it was computed at: another is an error
-    for (key, given) in [("p", a.p.0), ("length", a.length)] {
+    // (for a body, or a file of a body, every segment's values: `body::check_recorded`)
+    let scalar = !a.has_body_options() && v.get("lengths").is_none();
+    for (key, given) in [("p", a.p().0), ("length", a.length())] {
+        if !scalar {
+            break;
+        }
         let recorded = match v.get(key) {
             Some(Value::String(t)) if t == "inf" => Some(f64::INFINITY),
             Some(x) => x.as_f64(),
@@ -118,11 +126,47 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
             describe(src, "period")
         ));
     }
-    Fourier::new(vec![0.0; n], cos, sin, period).map_err(|e| anyhow!("{shown}: `{key}`: {e}"))
+    let fourier = Fourier::new(vec![0.0; n], cos, sin, period)
+        .map_err(|e| anyhow!("{shown}: `{key}`: {e}"))?;
+    Ok((fourier, v))
 }
 
-/// The gait: Fourier coefficients from a JSON file, or what `simulate` accepts.
-fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
+/// The options of `simulate` that describe the gait and the body of `a` (`period` the gait's).
+fn simulate_args(a: &LoadCurveArgs, period: f64) -> SimulateArgs {
+    SimulateArgs {
+        command: None,
+        segments: a.segments,
+        length: a.length,
+        p: a.p,
+        lengths: a.lengths.clone(),
+        mus: a.mus.clone(),
+        ps: a.ps.clone(),
+        passive: a.passive.clone(),
+        amplitude: a.amplitude,
+        phase_step: a.phase_step,
+        amplitudes: Vec::new(),
+        phases: Vec::new(),
+        means: Vec::new(),
+        period,
+        periods: 1,
+        force: 0.0,
+        mu: a.mu,
+        gait_csv: a.gait_csv.clone(),
+        interpolation: a.interpolation,
+        rtol: 1e-10,
+        samples_per_period: 1,
+        nodes: false,
+        format: Format::Table,
+        out: None,
+    }
+}
+
+/// The gait: Fourier coefficients from a JSON file (with the file's JSON), or what `simulate`
+/// accepts.
+fn history(
+    a: &LoadCurveArgs,
+    src: Option<&Source>,
+) -> Result<(Box<dyn StrainHistory>, Option<Value>)> {
     if a.eigen_gait && a.coefficients_json.is_none() {
         return Err(anyhow!(
             "{}: eigen-gait picks the eigen gait of a coefficients-json file; give coefficients-json or drop eigen-gait",
@@ -142,7 +186,8 @@ fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHist
                 describe(src, "coefficients-json")
             ));
         }
-        return Ok(Box::new(from_json(a, src, path)?));
+        let (fourier, v) = from_json(a, src, path)?;
+        return Ok((Box::new(fourier), Some(v)));
     }
     let period = a.period.ok_or_else(|| {
         anyhow!(
@@ -150,33 +195,13 @@ fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHist
             describe(src, "period")
         )
     })?;
-    let sim = SimulateArgs {
-        command: None,
-        segments: a.segments,
-        length: Some(a.length),
-        p: Some(a.p),
-        lengths: Vec::new(),
-        mus: Vec::new(),
-        ps: Vec::new(),
-        passive: Vec::new(),
-        amplitude: a.amplitude,
-        phase_step: a.phase_step,
-        amplitudes: Vec::new(),
-        phases: Vec::new(),
-        means: Vec::new(),
-        period,
-        periods: 1,
-        force: 0.0,
-        mu: a.mu,
-        gait_csv: a.gait_csv.clone(),
-        interpolation: a.interpolation,
-        rtol: 1e-10,
-        samples_per_period: 1,
-        nodes: false,
-        format: Format::Table,
-        out: None,
-    };
-    crate::simulate::history(&sim, src)
+    let sim = simulate_args(a, period);
+    Ok((crate::simulate::history(&sim, src)?, None))
+}
+
+/// The option the exponents came from.
+fn p_key(a: &LoadCurveArgs) -> &'static str {
+    if a.ps.is_empty() { "p" } else { "ps" }
 }
 
 fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow::Error {
@@ -190,24 +215,20 @@ fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> anyhow:
     match e {
         DynamicsError::FreeSlip { .. } => anyhow!(
             "{}: p = ∞ and at some time no segment is contracted: nothing resists a force then (free slip), so the load curve is not defined",
-            describe(src, "p")
+            describe(src, p_key(a))
         ),
         DynamicsError::Kinematics(k) => anyhow!("{}: {k}", describe(src, gait)),
+        e @ DynamicsError::PassiveStrain { .. } => anyhow!(
+            "{}: {e} ({})",
+            describe(src, gait),
+            describe(src, "passive")
+        ),
         other => crate::wave::explain(other, src),
     }
 }
 
 /// The memory of a load curve: O(N) per evaluation of eq. (11)–(12), and the forces.
 pub fn needs(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Need> {
-    crate::body::refuse(
-        "load-curve",
-        "its forces are applied to the homogeneous crawler; simulate --force runs a body under one force",
-        &a.lengths,
-        &a.mus,
-        &a.ps,
-        &a.passive,
-        src,
-    )?;
     use crate::limits::{PER_FORCE, SIMULATE_PER_SEGMENT};
     let mut need = Need::new().add(
         describe(src, "points"),
@@ -237,7 +258,9 @@ pub fn run(
     src: Option<&Source>,
     _tables: bool,
 ) -> Result<Outcome<LoadCurveResult>> {
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    if let Some(p) = a.p {
+        PModel::new(p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    }
     if a.points < 2 {
         return Err(anyhow!(
             "{}: points = {} is not allowed: at least 2 forces",
@@ -246,7 +269,7 @@ pub fn run(
         ));
     }
     needs(a, src)?.check()?;
-    let history = history(a, src)?;
+    let (mut history, recorded) = history(a, src)?;
     let n = history.segments();
     if a.segments.is_none() {
         // the gait's file set N: the estimate again, now with it
@@ -259,13 +282,31 @@ pub fn run(
         )?
         .check()?;
     }
-    let crawler =
-        Crawler::new(n, a.length, friction, a.mu).map_err(|e| crate::wave::explain(e, src))?;
+    // the body of the options for the gait's N (the scalar crawler's options for equal values)
+    let sim = simulate_args(a, history.period());
+    let (resolved, body) = crate::simulate::resolve(&sim, n, src)?;
+    if let Some(v) = &recorded {
+        body::check_recorded(a, v, &resolved, body.as_ref(), src)?;
+    }
+    let crawler = match &body {
+        None => {
+            let friction =
+                PModel::new(resolved.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+            Crawler::new(n, resolved.length(), friction, resolved.mu)
+                .map_err(|e| crate::wave::explain(e, src))?
+        }
+        Some(b) => {
+            if let Some(h) = crate::simulate::passive_history(&sim, b, src)? {
+                history = Box::new(h);
+            }
+            Crawler::with_body(b.clone())
+        }
+    };
     let line = load_line(&crawler, history.as_ref(), 1e-12).map_err(|e| explain(e, a, src))?;
     let stall = line.stall_force().ok_or_else(|| {
         anyhow!(
             "{}: p = ∞ with a contracted, perfectly gripping segment at all times: ∫ q dt = 0, no finite force stops this gait",
-            describe(src, "p")
+            describe(src, p_key(a))
         )
     })?;
     let reach = 1.25 * stall;
@@ -324,12 +365,36 @@ pub fn run(
             .map(|(f, d)| vec![*f, *d])
             .collect(),
     };
+    let (lengths, mus, ps, passive) = match &body {
+        Some(b) => {
+            let (l, m, p, s) = crate::body::arrays(b);
+            (Some(l), Some(m), Some(p), Some(s))
+        }
+        None => (None, None, None, None),
+    };
+    let coefficients = a.coefficients_json.is_some();
     let result = LoadCurveResult {
         command: "load-curve",
         segments: n,
-        length: a.length,
-        p: a.p,
-        mu: a.mu,
+        length: resolved.length(),
+        p: resolved.p(),
+        lengths,
+        mus,
+        ps,
+        passive,
+        mu: resolved.mu,
+        amplitude: a.amplitude,
+        phase_step: a.phase_step,
+        gait_csv: a.gait_csv.as_ref().map(|p| p.display().to_string()),
+        interpolation: a
+            .gait_csv
+            .as_ref()
+            .map(|_| a.interpolation.unwrap_or(InterpolationArg::Cubic)),
+        coefficients_json: a
+            .coefficients_json
+            .as_ref()
+            .map(|p| p.display().to_string()),
+        eigen_gait: coefficients.then_some(a.eigen_gait),
         period: history.period(),
         free_displacement: line.free_displacement,
         // the key every computation shares: here without load

@@ -20,17 +20,21 @@
 //! ```
 
 use crate::args::OptimizeArgs;
+use crate::body::Resolved;
 use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::{Coefficients, IpdSummary, OptimizeResult, StartResult};
 use crate::scenario::{Source, describe};
 use anyhow::{Result, anyhow};
-use peristalsis_dynamics::{Crawler, DynamicsError, LoadLine, load_line};
+use peristalsis_dynamics::{Body, Crawler, DynamicsError, LoadLine, load_line};
 use peristalsis_friction::PModel;
 use peristalsis_kinematics::Fourier;
 use peristalsis_optim::{
     HarmonicGait, NonlinearOptimum, NonlinearProblem, OptimError, SolveOptions,
 };
+use std::borrow::Cow;
+
+mod body;
 
 /// Library errors as messages naming the option (or the scenario key).
 pub fn explain(e: OptimError, src: Option<&Source>) -> anyhow::Error {
@@ -68,15 +72,6 @@ fn line_of(
 /// The caps on the optimizer's work (N·K, max-iterations; stated in `--help`) and its memory:
 /// dense Hessians and KKT matrices of the 2NK unknowns.
 pub fn needs(a: &OptimizeArgs, src: Option<&Source>) -> Result<Need> {
-    crate::body::refuse(
-        "optimize",
-        "large-deformation optimize for bodies is not supported yet",
-        &a.lengths,
-        &a.mus,
-        &a.ps,
-        &a.passive,
-        src,
-    )?;
     use crate::limits::{OPTIMIZE_MAX_ITERATIONS, OPTIMIZE_MAX_UNKNOWNS, OPTIMIZE_PER_UNKNOWN2};
     let nk = (a.segments as f64) * (a.harmonics as f64);
     if nk > OPTIMIZE_MAX_UNKNOWNS as f64 {
@@ -108,19 +103,32 @@ pub fn needs(a: &OptimizeArgs, src: Option<&Source>) -> Result<Need> {
     ))
 }
 
-/// The optimum of problem (29) for the options of `a`.
-pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimum> {
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+/// The checks every optimize runs before its problem: `max-iterations ≥ 1` and the caps.
+fn check_work(a: &OptimizeArgs, src: Option<&Source>) -> Result<()> {
     if a.max_iterations == 0 {
         return Err(anyhow!(
             "{}: max-iterations = 0 is not allowed: at least 1",
             describe(src, "max-iterations")
         ));
     }
-    needs(a, src)?.check()?;
+    needs(a, src)?.check()
+}
+
+/// The optimizer's options of `a`.
+fn solve_options(a: &OptimizeArgs) -> SolveOptions {
+    SolveOptions {
+        tolerance: a.tolerance,
+        max_iterations: a.max_iterations,
+    }
+}
+
+/// The optimum of problem (29) for the options of `a` (the scalar crawler: `length`, `p`).
+pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimum> {
+    let friction = PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+    check_work(a, src)?;
     let problem = NonlinearProblem::new(
         a.segments,
-        a.length,
+        a.length(),
         friction,
         a.w,
         a.period,
@@ -130,11 +138,51 @@ pub fn optimum(a: &OptimizeArgs, src: Option<&Source>) -> Result<NonlinearOptimu
         a.margin,
     )
     .map_err(|e| explain(e, src))?;
-    let opts = SolveOptions {
-        tolerance: a.tolerance,
-        max_iterations: a.max_iterations,
+    problem
+        .solve(a.cost, &solve_options(a))
+        .map_err(|e| explain(e, src))
+}
+
+/// The body options of `a` resolved ([`crate::body::resolve`]): the scalar crawler's options
+/// (`length`, `p`, `mu` set, no list: the bits of the scalar options) when the lengths and the
+/// exponents are equal, the coefficients equal `mu` and no segment is passive; otherwise a body,
+/// with `length` its mean length and `p` its largest actuated exponent. Equal coefficients other
+/// than `mu` make a uniform body: they enter the cost relative to `mu` (`body` module docs).
+fn resolve<'a>(
+    a: &'a OptimizeArgs,
+    src: Option<&Source>,
+) -> Result<(Cow<'a, OptimizeArgs>, Option<Body>)> {
+    if !a.has_body_options() && a.length.is_some() && a.p.is_some() {
+        return Ok((Cow::Borrowed(a), None));
+    }
+    let options = crate::body::BodyOptions {
+        segments: a.segments,
+        length: a.length,
+        lengths: &a.lengths,
+        mu: Some(a.mu),
+        mus: &a.mus,
+        p: a.p,
+        ps: &a.ps,
+        passive: &a.passive,
     };
-    problem.solve(a.cost, &opts).map_err(|e| explain(e, src))
+    let mut s = a.clone();
+    let body = match crate::body::resolve(&options, src)? {
+        Resolved::Scalar { length, p, mu } if mu == a.mu => {
+            s.length = Some(length);
+            s.p = Some(p);
+            s.lengths.clear();
+            s.mus.clear();
+            s.ps.clear();
+            s.passive.clear();
+            return Ok((Cow::Owned(s), None));
+        }
+        Resolved::Scalar { length, p, mu } => Body::new(a.segments, length, mu, p.0, &[])
+            .map_err(|e| crate::body::explain(e, src, &options))?,
+        Resolved::Body(b) => b,
+    };
+    s.length = Some(crate::body::mean_length(&body));
+    s.p = Some(crate::body::representative_p(&body));
+    Ok((Cow::Owned(s), Some(body)))
 }
 
 /// The computation behind the subcommand: its JSON summary and its CSV table.
@@ -148,12 +196,76 @@ pub fn run(
     src: Option<&Source>,
     _tables: bool,
 ) -> Result<Outcome<OptimizeResult>> {
-    let o = optimum(a, src)?;
-    let friction = PModel::new(a.p.0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
-    let crawler = Crawler::new(a.segments, a.length, friction, a.mu)
-        .map_err(|e| crate::wave::explain(e, src))?;
-    let line = line_of(&o.gait, &crawler, a.period).map_err(|e| anyhow!("{e}"))?;
-    let eigen_line = line_of(&o.eigen_gait, &crawler, a.period).map_err(|e| anyhow!("{e}"))?;
+    let (resolved, body) = resolve(a, src)?;
+    let a = resolved.as_ref();
+    let result = match body {
+        None => {
+            let o = optimum(a, src)?;
+            let friction =
+                PModel::new(a.p().0).map_err(|e| anyhow!("{}: {e}", describe(src, "p")))?;
+            let crawler = Crawler::new(a.segments, a.length(), friction, a.mu)
+                .map_err(|e| crate::wave::explain(e, src))?;
+            let found = Found {
+                optimum: &o,
+                gait: &o.gait,
+                eigen_gait: &o.eigen_gait,
+                moduli: &o.moduli,
+                phases: &o.phases,
+            };
+            assemble(a, &found, &crawler)?
+        }
+        Some(b) => body::run(a, b, src)?,
+    };
+    let k = a.harmonics;
+    let (gait, eigen) = (&result.coefficients, &result.eigen_gait_coefficients);
+    let mut rows = Vec::new();
+    for n in 0..a.segments {
+        for j in 0..k {
+            rows.push(vec![
+                (n + 1) as f64,
+                (j + 1) as f64,
+                gait.cos[n][j],
+                gait.sin[n][j],
+                eigen.cos[n][j],
+                eigen.sin[n][j],
+            ]);
+        }
+    }
+    let table = Table {
+        header: columns(&[
+            "segment",
+            "harmonic",
+            "cos",
+            "sin",
+            "eigen_cos",
+            "eigen_sin",
+        ]),
+        rows,
+    };
+    Ok(Outcome {
+        result,
+        tables: vec![("coefficients.csv", table)],
+        files: vec![],
+        warnings: vec![],
+    })
+}
+
+/// What an optimizer found, over all `N` segments: the optimum's numbers, its gait and the
+/// rescaled eigen gait, the dominant harmonic's moduli and phases.
+pub(crate) struct Found<'a> {
+    pub(crate) optimum: &'a NonlinearOptimum,
+    pub(crate) gait: &'a HarmonicGait,
+    pub(crate) eigen_gait: &'a HarmonicGait,
+    pub(crate) moduli: &'a [f64],
+    pub(crate) phases: &'a [f64],
+}
+
+/// The result of an optimum `f` of the options `a` (scalar `length` and `p`; for a body its
+/// mean length and representative exponent), re-evaluated by `crawler`'s quadrature.
+pub(crate) fn assemble(a: &OptimizeArgs, f: &Found, crawler: &Crawler) -> Result<OptimizeResult> {
+    let o = f.optimum;
+    let line = line_of(f.gait, crawler, a.period).map_err(|e| anyhow!("{e}"))?;
+    let eigen_line = line_of(f.eigen_gait, crawler, a.period).map_err(|e| anyhow!("{e}"))?;
     let check = line.displacement(a.force);
     let (stall_force, eigen_gait_stall_force) = match (line.stall_force(), eigen_line.stall_force())
     {
@@ -174,11 +286,15 @@ pub fn run(
             },
         })
         .collect();
-    let result = OptimizeResult {
+    Ok(OptimizeResult {
         command: "optimize",
         segments: a.segments,
-        length: a.length,
-        p: a.p,
+        length: a.length(),
+        p: a.p(),
+        lengths: None,
+        mus: None,
+        ps: None,
+        passive: None,
         w: a.w,
         period: a.period,
         harmonics: a.harmonics,
@@ -215,41 +331,11 @@ pub fn run(
         harmonic_content: o.harmonic_content.clone(),
         ipd_harmonic: o.ipd_harmonic,
         ipd: IpdSummary::of(&o.ipd, true),
-        moduli: o.moduli.clone(),
-        phases: o.phases.clone(),
+        moduli: f.moduli.to_vec(),
+        phases: f.phases.to_vec(),
         phase_steps: o.phase_steps.clone(),
         start_results,
-        coefficients: Coefficients::of(&o.gait),
-        eigen_gait_coefficients: Coefficients::of(&o.eigen_gait),
-    };
-    let mut rows = Vec::new();
-    for n in 0..a.segments {
-        for k in 0..a.harmonics {
-            rows.push(vec![
-                (n + 1) as f64,
-                (k + 1) as f64,
-                o.gait.cos[n][k],
-                o.gait.sin[n][k],
-                o.eigen_gait.cos[n][k],
-                o.eigen_gait.sin[n][k],
-            ]);
-        }
-    }
-    let table = Table {
-        header: columns(&[
-            "segment",
-            "harmonic",
-            "cos",
-            "sin",
-            "eigen_cos",
-            "eigen_sin",
-        ]),
-        rows,
-    };
-    Ok(Outcome {
-        result,
-        tables: vec![("coefficients.csv", table)],
-        files: vec![],
-        warnings: vec![],
+        coefficients: Coefficients::of(f.gait),
+        eigen_gait_coefficients: Coefficients::of(f.eigen_gait),
     })
 }

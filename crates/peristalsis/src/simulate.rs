@@ -476,7 +476,11 @@ pub(crate) fn resolve<'a>(
 /// (`amplitude`, `phase-step`) drives the actuated segments only (`ε_n = 0` on passive ones,
 /// the others' phases `nΔφ` unchanged). `None`: the history stands (a strain log is checked
 /// by the dynamics, which names the passive segment it strains).
-fn passive_history(a: &SimulateArgs, b: &Body, src: Option<&Source>) -> Result<Option<Harmonics>> {
+pub(crate) fn passive_history(
+    a: &SimulateArgs,
+    b: &Body,
+    src: Option<&Source>,
+) -> Result<Option<Harmonics>> {
     if !b.has_passive() {
         return Ok(None);
     }

@@ -47,6 +47,8 @@ const VARIANTS: &[&str] = &[
     "command = \"gait\"\nsegments = 12\nlength = 1.0\np = 2\nw = 1.0\na = \"identity\"\nb = \"dissipation\"",
     "command = \"gait\"\nsegments = 6000\nlength = 1.0\np = 100\nw = 1.0\nsummary = true",
     "command = \"optimize\"\nsegments = 4\nlength = 1.0\np = 100\nw = 1.0\ncost = 0.5\nharmonics = 1\nperiod = 1.0\nmargin = 0.1\nforce = -0.01",
+    "command = \"optimize\"\nsegments = 4\nlengths = [1.5, 1, 1, 1]\nmus = [3, 1, 1, 1]\np = 3\nw = 1.0\ncost = 0.1\nharmonics = 1\npassive = [1]",
+    "command = \"load-curve\"\nlengths = [0.05, 0.05, 0.05, 0.05, 0.05, 0.08]\nmus = [1, 1, 1, 1, 1, 2]\np = 20\ngait-csv = \"../../configs/data/robot_log.csv\"\ninterpolation = \"linear\"\nperiod = 2.0\npoints = 5",
 ];
 
 /// Properties that no case here brings out (each with the reason).

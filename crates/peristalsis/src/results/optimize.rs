@@ -55,6 +55,12 @@ pub struct StartResult {
 }
 
 /// The optimal gait at large deformations (problem 29): K harmonics per segment, the exact cost of eq. (28), admissibility `1 + ε ≥ margin`, optionally under a constant load; against the small-deformation eigen gait rescaled to the same cost.
+///
+/// For a heterogeneous body (`lengths`, `mus`, `ps`, `passive`) the problem is the body's
+/// (eqs. 11, 12, 28 with per-segment L_n, μ_n, p_n) on the actuated segments' coefficients; the
+/// starts and `gain` use the body's small-deformation eigen gait (that of `gait` with the same
+/// body options, A = 0, B = D(0)/μ + wI), and `check_displacement` re-evaluates the optimum with
+/// the body's crawler.
 #[derive(Debug, Clone, Serialize, JsonSchema)]
 #[schemars(deny_unknown_fields)]
 pub struct OptimizeResult {
@@ -65,11 +71,47 @@ pub struct OptimizeResult {
     #[schemars(extend("x-unit" = "1"))]
     pub segments: usize,
     /// Reference length L of one segment (input `length`).
+    ///
+    /// For a heterogeneous body (inputs `lengths`, `mus`, `ps`, `passive`): the mean length
+    /// Σ L_n / N; the per-segment values are in `lengths`.
     #[schemars(extend("x-unit" = "length"))]
     pub length: f64,
     /// Friction exponent p (input `p`).
+    ///
+    /// For a heterogeneous body: the largest p_n of the actuated segments; the per-segment
+    /// values are in `ps`.
     #[schemars(extend("x-unit" = "1"))]
     pub p: PValue,
+    /// Reference lengths L_n, n = 1..N (input `lengths`).
+    ///
+    /// Heterogeneous bodies only (equal lengths and exponents, coefficients equal to `mu` and no
+    /// passive segment are the scalar crawler, reported by `length`, `p` and `mu` alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "length"))]
+    pub lengths: Option<Vec<f64>>,
+    /// Friction coefficients μ_n, n = 1..N (input `mus`; `mu` on every segment when not given).
+    /// They enter the cost relative to `mu`: D(ε) is the body's friction power divided by `mu`.
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub mus: Option<Vec<f64>>,
+    /// Friction exponents p_n, n = 1..N (input `ps`, or `p` for every segment); finite on the
+    /// actuated segments.
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub ps: Option<Vec<PValue>>,
+    /// The passive segments' numbers (input `passive`; empty if none): their strain is
+    /// identically 0, so their rows of `coefficients` and `eigen_gait_coefficients` are 0, their
+    /// moduli and phases are 0, and `phase_steps` and the IPD fit run over consecutive actuated
+    /// segments (n counts actuated segments).
+    ///
+    /// Heterogeneous bodies only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1"))]
+    pub passive: Option<Vec<usize>>,
     /// Weight w of the control cost (input `w`).
     #[schemars(extend("x-unit" = "cost·time"))]
     pub w: f64,
@@ -82,7 +124,7 @@ pub struct OptimizeResult {
     /// Constant external force F on the body (input `force`).
     #[schemars(extend("x-unit" = "force"))]
     pub force: f64,
-    /// Friction coefficient μ (input `mu`).
+    /// Friction coefficient μ (input `mu`): the unit of the friction power in the cost.
     #[schemars(extend("x-unit" = "force·time/length²"))]
     pub mu: f64,
     /// Admissibility margin m: 1 + ε ≥ m (input `margin`).
@@ -91,7 +133,7 @@ pub struct OptimizeResult {
     /// The cost asked for (input `cost`).
     #[schemars(extend("x-unit" = "cost"))]
     pub target_cost: f64,
-    /// The optimum's cost D[ε] (eq. 28).
+    /// The optimum's cost D[ε] (eq. 28; the friction power in units of `mu`).
     #[schemars(extend("x-unit" = "cost"))]
     pub cost: f64,
     /// Displacement per period Δx0 of the optimum.
@@ -200,6 +242,10 @@ impl CommandResult for OptimizeResult {
         "segments",
         "length",
         "p",
+        "lengths",
+        "mus",
+        "ps",
+        "passive",
         "w",
         "period",
         "harmonics",
