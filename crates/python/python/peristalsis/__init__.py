@@ -411,8 +411,8 @@ def fang(
 def optimize(
     *,
     segments: int,
-    length: float,
-    p: P,
+    length: Optional[float] = None,
+    p: Optional[P] = None,
     w: float,
     cost: float,
     harmonics: int,
@@ -440,10 +440,10 @@ def optimize(
     ----------
     segments : int
         Number of segments N ≥ 2, with N·harmonics ≤ 1000.
-    length : float
-        Reference length L of one segment.
-    p : float
-        Friction exponent p ≥ 0, p ≠ 1, finite.
+    length : float, optional
+        Reference length L of one segment (or ``lengths``).
+    p : float, optional
+        Friction exponent p ≥ 0, p ≠ 1, finite (or ``ps``).
     w : float
         Weight w ≥ 0 of the control cost in G(ε) = D(ε) + wI.
     cost : float
@@ -455,7 +455,8 @@ def optimize(
     force : float, default 0
         Constant external force F_e (negative: a load dragged behind a crawler moving right).
     mu : float, default 1
-        Friction coefficient μ > 0 (matters only with a force).
+        Friction coefficient μ > 0: alone it matters only with a force; for a body the cost
+        is the friction power in units of μ (the coefficients ``mus`` enter it as μ_n/μ).
     margin : float, default 0.1
         Admissibility margin m, 0 < m < 1: the gait keeps 1 + ε ≥ m.
     tolerance : float, default 1e-10
@@ -463,8 +464,9 @@ def optimize(
     max_iterations : int, default 100
         Newton iterations per continuation stage (at most 10000).
     lengths, mus, ps, passive : optional
-        Heterogeneous bodies (issue 20) are not supported by this command yet: any of them is
-        refused with ``peristalsis.Error``, as on the command line.
+        A heterogeneous body (issue 20), as for ``gait``: per-segment lengths L_n, friction
+        coefficients μ_n (default ``mu`` on every segment) and exponents p_n (each N values or
+        one), and passive segments (numbers 1..N) whose strain is identically 0.
     out : path, optional
         Also write coefficients.csv and summary.json there (``summary.json`` is what
         ``load_curve(coefficients_json=...)`` reads).
@@ -485,8 +487,8 @@ def optimize(
 
 def load_curve(
     *,
-    length: float,
-    p: P,
+    length: Optional[float] = None,
+    p: Optional[P] = None,
     segments: Optional[int] = None,
     amplitude: Optional[float] = None,
     phase_step: Optional[float] = None,
@@ -516,10 +518,10 @@ def load_curve(
 
     Parameters
     ----------
-    length : float
-        Reference length L of one segment.
-    p : float or "inf"
-        Friction exponent p ≥ 0, or ``math.inf`` / ``"inf"``.
+    length : float, optional
+        Reference length L of one segment (or ``lengths``).
+    p : float or "inf", optional
+        Friction exponent p ≥ 0, or ``math.inf`` / ``"inf"`` (or ``ps``).
     segments : int, optional
         Number of segments N [inferred from ``gait_csv`` or ``coefficients_json``].
     amplitude, phase_step : float, optional
@@ -541,8 +543,9 @@ def load_curve(
     points : int, default 21
         Forces on the curve (equispaced, ≥ 2).
     lengths, mus, ps, passive : optional
-        Heterogeneous bodies (issue 20) are not supported by this command yet: any of them is
-        refused with ``peristalsis.Error``, as on the command line.
+        A heterogeneous body (issue 20), as for ``simulate``: per-segment lengths, friction
+        coefficients (default ``mu``), exponents, passive segments (the IPD gait drives the
+        actuated ones; a coefficients file must have been computed for the same body).
     out : path, optional
         Also write load_curve.csv and summary.json there.
     tables : bool, optional

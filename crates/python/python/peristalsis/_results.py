@@ -411,6 +411,11 @@ class OptimizeResult(Result):
     Attributes
     ----------
     segments, harmonics : int; length, p, w, period, force, mu, margin : float   the inputs
+    lengths, mus, ps : float64 (segments,) or None (ps a list when it holds inf); passive :
+                                int64 or None   a heterogeneous
+                                body (then ``length`` is the mean length, ``p`` the largest
+                                actuated exponent; passive segments have zero rows of coefficients and
+                                moduli, phases 0; the cost is in units of ``mu``)
     target_cost : float; cost : float   the cost asked for and the cost reached (eq. 28)
     displacement, displacement_per_period : float   Δx0 per period of the optimum at ``force``
     mean_velocity : float       displacement / period
@@ -445,6 +450,10 @@ class OptimizeResult(Result):
     segments: int
     length: float
     p: float
+    lengths: Optional[FloatArray]
+    mus: Optional[FloatArray]
+    ps: Optional[FloatArray]
+    passive: Optional[IntArray]
     w: float
     period: float
     harmonics: int
@@ -497,6 +506,14 @@ class LoadCurveResult(Result):
     Attributes
     ----------
     segments, points : int; length, p, mu, period : float   the inputs (period: the gait's)
+    lengths, mus, ps : float64 (segments,) or None (ps a list when it holds inf); passive :
+                                int64 or None   a heterogeneous
+                                body (then ``length`` is the mean length, ``p`` the largest
+                                actuated exponent)
+    amplitude, phase_step : float or None   the IPD gait ρ sin(2πt/T + nΔφ), if it was used
+    gait_csv : str or None; interpolation : str or None   the strain log, if it was used
+    coefficients_json : str or None; eigen_gait : bool or None   the coefficients file (as
+                                given) and whether its eigen gait was used, if it was used
     free_displacement : float   Δx0 per period at F = 0 (= ∫ v·ε̇ dt)
     displacement_per_period : float   the same (the key every computation shares)
     compliance : float          dΔx0/dF (= ∫ q dt)
@@ -512,7 +529,17 @@ class LoadCurveResult(Result):
     segments: int
     length: float
     p: float
+    lengths: Optional[FloatArray]
+    mus: Optional[FloatArray]
+    ps: Optional[FloatArray]
+    passive: Optional[IntArray]
     mu: float
+    amplitude: Optional[float]
+    phase_step: Optional[float]
+    gait_csv: Optional[str]
+    interpolation: Optional[str]
+    coefficients_json: Optional[str]
+    eigen_gait: Optional[bool]
     period: float
     points: int
     free_displacement: float
