@@ -774,7 +774,8 @@ pub struct OptimizeArgs {
     )]
     #[serde(default)]
     pub force: f64,
-    /// Friction coefficient μ > 0 (matters only with a force)
+    /// Friction coefficient μ > 0: alone it matters only with a force; with --mus it is the
+    /// cost's unit (the friction power in units of μ, the coefficients entering as μ_n/μ)
     #[cfg_attr(
         feature = "clap",
         arg(long, default_value_t = 1.0, allow_negative_numbers = true)

@@ -246,6 +246,8 @@ impl Command {
                 "length",
                 "p",
                 "mu",
+                "amplitude",
+                "phase_step",
                 "period",
                 "free_displacement",
                 "displacement_per_period",
