@@ -22,7 +22,7 @@
 //! # Ok::<(), peristalsis::Error>(())
 //! ```
 
-use crate::args::{Format, LoadCurveArgs, SimulateArgs};
+use crate::args::{Format, InterpolationArg, LoadCurveArgs, SimulateArgs};
 use crate::limits::Need;
 use crate::output::{Computed, Outcome, Table, columns};
 use crate::results::LoadCurveResult;
@@ -35,9 +35,12 @@ use peristalsis_kinematics::{Fourier, StrainHistory};
 use serde_json::Value;
 use std::path::PathBuf;
 
+mod body;
+
 /// A gait of Fourier coefficients from the JSON summary of `peristalsis optimize` (keys
-/// `coefficients` or `eigen_gait_coefficients`, `period`).
-fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<Fourier> {
+/// `coefficients` or `eigen_gait_coefficients`, `period`), and the file's JSON (for the body
+/// check of [`body::check_recorded`]).
+fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<(Fourier, Value)> {
     let path = match src {
         Some(s) if path.is_relative() => s.base_dir().join(path),
         _ => path.clone(),
@@ -87,7 +90,12 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
             .collect()
     };
     // the gait is optimal for the p and the length it was computed at: another is an error
-    for (key, given) in [("p", a.p.0), ("length", a.length)] {
+    // (for a body, or a file of a body, every segment's values: `body::check_recorded`)
+    let scalar = !a.has_body_options() && v.get("lengths").is_none();
+    for (key, given) in [("p", a.p().0), ("length", a.length())] {
+        if !scalar {
+            break;
+        }
         let recorded = match v.get(key) {
             Some(Value::String(t)) if t == "inf" => Some(f64::INFINITY),
             Some(x) => x.as_f64(),
@@ -133,12 +141,47 @@ fn from_json(a: &LoadCurveArgs, src: Option<&Source>, path: &PathBuf) -> Result<
             format!("period = {period} is not allowed: a finite number > 0"),
         ));
     }
-    Fourier::new(vec![0.0; n], cos, sin, period)
-        .map_err(|e| Error::input(&shown, format!("`{key}`: {e}")))
+    let fourier = Fourier::new(vec![0.0; n], cos, sin, period)
+        .map_err(|e| Error::input(&shown, format!("`{key}`: {e}")))?;
+    Ok((fourier, v))
 }
 
-/// The gait: Fourier coefficients from a JSON file, or what `simulate` accepts.
-fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHistory>> {
+/// The options of `simulate` that describe the gait and the body of `a` (`period` the gait's).
+fn simulate_args(a: &LoadCurveArgs, period: f64) -> SimulateArgs {
+    SimulateArgs {
+        command: None,
+        segments: a.segments,
+        length: a.length,
+        p: a.p,
+        lengths: a.lengths.clone(),
+        mus: a.mus.clone(),
+        ps: a.ps.clone(),
+        passive: a.passive.clone(),
+        amplitude: a.amplitude,
+        phase_step: a.phase_step,
+        amplitudes: Vec::new(),
+        phases: Vec::new(),
+        means: Vec::new(),
+        period,
+        periods: 1,
+        force: 0.0,
+        mu: a.mu,
+        gait_csv: a.gait_csv.clone(),
+        interpolation: a.interpolation,
+        rtol: 1e-10,
+        samples_per_period: 1,
+        nodes: false,
+        format: Format::Table,
+        out: None,
+    }
+}
+
+/// The gait: Fourier coefficients from a JSON file (with the file's JSON), or what `simulate`
+/// accepts.
+fn history(
+    a: &LoadCurveArgs,
+    src: Option<&Source>,
+) -> Result<(Box<dyn StrainHistory>, Option<Value>)> {
     if a.eigen_gait && a.coefficients_json.is_none() {
         return Err(Error::invalid(
             src,
@@ -161,38 +204,19 @@ fn history(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Box<dyn StrainHist
                 "coefficients-json replaces amplitude, phase-step and gait-csv; give one gait",
             ));
         }
-        return Ok(Box::new(from_json(a, src, path)?));
+        let (fourier, v) = from_json(a, src, path)?;
+        return Ok((Box::new(fourier), Some(v)));
     }
     let period = a
         .period
         .ok_or_else(|| Error::invalid(src, "period", "the period of the gait is required"))?;
-    let sim = SimulateArgs {
-        command: None,
-        segments: a.segments,
-        length: Some(a.length),
-        p: Some(a.p),
-        lengths: Vec::new(),
-        mus: Vec::new(),
-        ps: Vec::new(),
-        passive: Vec::new(),
-        amplitude: a.amplitude,
-        phase_step: a.phase_step,
-        amplitudes: Vec::new(),
-        phases: Vec::new(),
-        means: Vec::new(),
-        period,
-        periods: 1,
-        force: 0.0,
-        mu: a.mu,
-        gait_csv: a.gait_csv.clone(),
-        interpolation: a.interpolation,
-        rtol: 1e-10,
-        samples_per_period: 1,
-        nodes: false,
-        format: Format::Table,
-        out: None,
-    };
-    crate::simulate::history(&sim, src)
+    let sim = simulate_args(a, period);
+    Ok((crate::simulate::history(&sim, src)?, None))
+}
+
+/// The option the exponents came from.
+fn p_key(a: &LoadCurveArgs) -> &'static str {
+    if a.ps.is_empty() { "p" } else { "ps" }
 }
 
 fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> Error {
@@ -206,25 +230,19 @@ fn explain(e: DynamicsError, a: &LoadCurveArgs, src: Option<&Source>) -> Error {
     match e {
         DynamicsError::FreeSlip { .. } => Error::invalid(
             src,
-            "p",
+            p_key(a),
             "p = ∞ and at some time no segment is contracted: nothing resists a force then (free slip), so the load curve is not defined",
         ),
-        DynamicsError::Kinematics(k) => Error::invalid(src, gait, k),
+        DynamicsError::Kinematics(k) => Error::invalid(src, gait, format!("{k}")),
+        e @ DynamicsError::PassiveStrain { .. } => {
+            Error::invalid(src, gait, format!("{e} ({})", describe(src, "passive")))
+        }
         other => crate::wave::explain(other, src),
     }
 }
 
 /// The memory of a load curve: O(N) per evaluation of eq. (11)–(12), and the forces.
 pub fn needs(a: &LoadCurveArgs, src: Option<&Source>) -> Result<Need> {
-    crate::body::refuse(
-        "load-curve",
-        "its forces are applied to the homogeneous crawler; simulate --force runs a body under one force",
-        &a.lengths,
-        &a.mus,
-        &a.ps,
-        &a.passive,
-        src,
-    )?;
     use crate::limits::{PER_FORCE, SIMULATE_PER_SEGMENT};
     let mut need = Need::new().add(
         describe(src, "points"),
@@ -282,7 +300,9 @@ fn run_for(
     src: Option<&Source>,
     check: bool,
 ) -> Result<Outcome<LoadCurveResult>> {
-    let friction = PModel::new(a.p.0).map_err(|e| Error::invalid(src, "p", e))?;
+    if let Some(p) = a.p {
+        PModel::new(p.0).map_err(|e| Error::invalid(src, "p", format!("{e}")))?;
+    }
     if a.points < 2 {
         return Err(Error::invalid(
             src,
@@ -291,7 +311,7 @@ fn run_for(
         ));
     }
     needs(a, src)?.check()?;
-    let history = history(a, src)?;
+    let (mut history, recorded) = history(a, src)?;
     let n = history.segments();
     if a.segments.is_none() {
         // the gait's file set N: the estimate again, now with it
@@ -304,11 +324,29 @@ fn run_for(
         )?
         .check()?;
     }
-    let crawler =
-        Crawler::new(n, a.length, friction, a.mu).map_err(|e| crate::wave::explain(e, src))?;
+    // the body of the options for the gait's N (the scalar crawler's options for equal values)
+    let sim = simulate_args(a, history.period());
+    let (resolved, body) = crate::simulate::resolve(&sim, n, src)?;
+    if let Some(v) = &recorded {
+        body::check_recorded(a, v, &resolved, body.as_ref(), src)?;
+    }
+    let crawler = match &body {
+        None => {
+            let friction = PModel::new(resolved.p().0)
+                .map_err(|e| Error::invalid(src, "p", format!("{e}")))?;
+            Crawler::new(n, resolved.length(), friction, resolved.mu)
+                .map_err(|e| crate::wave::explain(e, src))?
+        }
+        Some(b) => {
+            if let Some(h) = crate::simulate::passive_history(&sim, b, src)? {
+                history = Box::new(h);
+            }
+            Crawler::with_body(b.clone())
+        }
+    };
     let line = load_line(&crawler, history.as_ref(), 1e-12).map_err(|e| explain(e, a, src))?;
     let stall = line.stall_force().ok_or_else(|| {
-        Error::invalid(src, "p", "p = ∞ with a contracted, perfectly gripping segment at all times: ∫ q dt = 0, no finite force stops this gait")
+        Error::invalid(src, p_key(a), "p = ∞ with a contracted, perfectly gripping segment at all times: ∫ q dt = 0, no finite force stops this gait")
     })?;
     let reach = 1.25 * stall;
     let (lo, hi) = if reach != 0.0 {
@@ -373,12 +411,36 @@ fn run_for(
             .map(|(f, d)| vec![*f, *d])
             .collect(),
     };
+    let (lengths, mus, ps, passive) = match &body {
+        Some(b) => {
+            let (l, m, p, s) = crate::body::arrays(b);
+            (Some(l), Some(m), Some(p), Some(s))
+        }
+        None => (None, None, None, None),
+    };
+    let coefficients = a.coefficients_json.is_some();
     let result = LoadCurveResult {
         command: "load-curve",
         segments: n,
-        length: a.length,
-        p: a.p,
-        mu: a.mu,
+        length: resolved.length(),
+        p: resolved.p(),
+        lengths,
+        mus,
+        ps,
+        passive,
+        mu: resolved.mu,
+        amplitude: a.amplitude,
+        phase_step: a.phase_step,
+        gait_csv: a.gait_csv.as_ref().map(|p| p.display().to_string()),
+        interpolation: a
+            .gait_csv
+            .as_ref()
+            .map(|_| a.interpolation.unwrap_or(InterpolationArg::Cubic)),
+        coefficients_json: a
+            .coefficients_json
+            .as_ref()
+            .map(|p| p.display().to_string()),
+        eigen_gait: coefficients.then_some(a.eigen_gait),
         period: history.period(),
         free_displacement: line.free_displacement,
         // the key every computation shares: here without load
