@@ -374,6 +374,72 @@ fn a_bodys_load_line_is_simulates() {
     assert_eq!(r["lengths"], serde_json::json!([1.5, 1.0, 1.0, 1.0, 1.0]));
 }
 
+/// A load-curve sweep over the passive head's friction (`"mus.1"`) gives, point by point, the
+/// bits of the single runs with that head (and the same bytes at 1 and 2 threads).
+#[test]
+fn a_load_curve_sweep_over_the_heads_mu_is_the_single_runs() {
+    let t = tempfile::tempdir().unwrap();
+    let f = t.path().join("s.toml");
+    std::fs::write(
+        &f,
+        "command = \"load-curve\"\nsegments = 5\nlengths = [1.5, 1, 1, 1, 1]\np = 3\npassive = [1]\namplitude = 0.1\nphase-step = 1.0\nperiod = 1.0\n[grid]\n\"mus.1\" = [1, 3, 30]\n[sweep]\noutputs = [\"stall_force\", \"free_displacement\"]\n",
+    )
+    .unwrap();
+    let (a, b) = (t.path().join("a"), t.path().join("b"));
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    for (dir, threads) in [(&a, "1"), (&b, "2")] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_peristalsis"))
+            .args(["sweep", &s(&f), "--out", &s(dir), "--threads", threads])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let csv = std::fs::read_to_string(a.join("sweep.csv")).unwrap();
+    assert_eq!(csv, std::fs::read_to_string(b.join("sweep.csv")).unwrap());
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..3], ["mus.1", "stall_force", "free_displacement"]);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3);
+    for row in &rows {
+        let mus = format!("{},1,1,1,1", row[0]);
+        let v = json(&[
+            "load-curve",
+            "--segments",
+            "5",
+            "--lengths",
+            "1.5,1,1,1,1",
+            "--mus",
+            &mus,
+            "--p",
+            "3",
+            "--passive",
+            "1",
+            "--amplitude",
+            "0.1",
+            "--phase-step",
+            "1",
+            "--period",
+            "1",
+            "--format",
+            "json",
+        ]);
+        for (i, key) in [(1, "stall_force"), (2, "free_displacement")] {
+            assert_eq!(
+                row[i].parse::<f64>().unwrap().to_bits(),
+                num(&v, key).to_bits(),
+                "{key}: {row:?}"
+            );
+        }
+    }
+    // the axis reaches the computation: the head's friction changes the stall force
+    assert_ne!(rows[0][1], rows[2][1]);
+}
+
 #[test]
 fn gait_and_optimize_files_chain_into_load_curve() {
     let dir = tempfile::tempdir().unwrap();

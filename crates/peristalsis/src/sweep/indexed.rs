@@ -17,9 +17,12 @@ pub(super) fn parse(command: Command, key: &str) -> Option<Result<(&'static str,
             "`{key}`: an indexed grid key is LIST.K with LIST one of lengths, mus, ps"
         )));
     };
-    if !matches!(command, Command::Gait | Command::Simulate) {
+    if !matches!(
+        command,
+        Command::Gait | Command::Simulate | Command::Optimize | Command::LoadCurve
+    ) {
         return Some(Err(format!(
-            "`{key}`: `{}` has no option `{list}` (heterogeneous bodies are for gait and simulate)",
+            "`{key}`: `{}` has no option `{list}` (heterogeneous bodies are for gait, simulate, optimize and load-curve)",
             command.name()
         )));
     }

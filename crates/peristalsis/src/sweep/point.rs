@@ -135,6 +135,22 @@ impl Options {
                         (&mut a.p, &mut a.ps),
                     )
                 }
+                Self::Optimize(a) => set_segment(
+                    Some(a.segments),
+                    key,
+                    v,
+                    (&mut a.length, &mut a.lengths),
+                    (a.mu, &mut a.mus),
+                    (&mut a.p, &mut a.ps),
+                ),
+                Self::LoadCurve(a) => set_segment(
+                    a.segments,
+                    key,
+                    v,
+                    (&mut a.length, &mut a.lengths),
+                    (a.mu, &mut a.mus),
+                    (&mut a.p, &mut a.ps),
+                ),
                 _ => Err(not_numeric(key)),
             };
         }
