@@ -31,7 +31,7 @@ fn source(name: &str, text: &str) -> Source {
 }
 
 /// An error must say something.
-fn check_error(e: &anyhow::Error) {
+fn check_error(e: &peristalsis::Error) {
     let msg = format!("{e:#}");
     assert!(!msg.trim().is_empty(), "an error without a message");
 }

@@ -559,6 +559,14 @@ fn bad_bodies_name_the_option() {
         &opt(&["--length", "1", "--p", "3", "--mus", "1,2,1", "--mu", "0"]),
         &["option --mu", "mu = 0"],
     );
+    // mu is the cost's unit: coefficients 1e300 times it overflowed the friction power (the
+    // optimizer reported a NaN strain)
+    fails_with(
+        &opt(&[
+            "--length", "1", "--p", "3", "--mus", "1,2,1", "--mu", "1e-300",
+        ]),
+        &["option --mu", "mu = 1e-300", "μ_n/mu ranges from 1.000e300"],
+    );
     let lc = |extra: &[&'static str]| {
         let mut a = vec![
             "load-curve",

@@ -84,6 +84,21 @@ pub(super) fn run(a: &OptimizeArgs, body: Body, src: Option<&Source>) -> Result<
         body.clone()
     } else {
         let mus: Vec<f64> = body.mus().iter().map(|m| m / a.mu).collect();
+        // mu is the cost's unit: coefficients far from it scale the friction power out of f64
+        let (lo, hi) = mus
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &m| (l.min(m), h.max(m)));
+        let max = crate::body::MAX_RATIO;
+        if !(lo >= 1.0 / max && hi <= max) {
+            return Err(Error::invalid(
+                src,
+                "mu",
+                format!(
+                    "mu = {:?} is not allowed with these coefficients: for a body mu is the unit of the friction power in the cost, and μ_n/mu ranges from {lo:.3e} to {hi:.3e}; at most {max:e} either way is allowed",
+                    a.mu
+                ),
+            ));
+        }
         let ps: Vec<f64> = body.exponents().iter().map(|e| e.p()).collect();
         Body::new(
             n,
