@@ -26,14 +26,18 @@ use crate::{Error, Result};
 use peristalsis_friction::PModel;
 use peristalsis_optim::{EigenSide, FangParts, FangProblem, OptimError};
 
-/// The result of the eigen gait alone: the multi-start's fields NaN, empty or a placeholder
-/// (removed by [`compute_for`]).
-fn eigen_only(a: &FangArgs, e: EigenSide) -> Outcome<FangResult> {
-    let eigen_steps: Vec<f64> = e
-        .phases
+/// [`direction`] of the wrapped steps between consecutive `phases` (the eigen gait's).
+fn phases_direction(phases: &[f64]) -> Direction {
+    let steps: Vec<f64> = phases
         .windows(2)
         .map(|w| peristalsis_optim::wrap_angle(w[1] - w[0]))
         .collect();
+    direction(&steps)
+}
+
+/// The result of the eigen gait alone: the multi-start's fields NaN, empty or a placeholder
+/// (removed by [`compute_for`]).
+fn eigen_only(a: &FangArgs, e: EigenSide) -> Outcome<FangResult> {
     let result = FangResult {
         command: "fang",
         segments: a.segments,
@@ -49,7 +53,7 @@ fn eigen_only(a: &FangArgs, e: EigenSide) -> Outcome<FangResult> {
         eigen_linear_speed: e.linear_speed,
         eigenvalue: e.eigenvalue,
         fang_direction: Direction::Prograde,
-        eigen_direction: direction(&eigen_steps),
+        eigen_direction: phases_direction(&e.phases),
         motion: "right",
         phase_differences: vec![],
         symmetry_error: f64::NAN,
@@ -240,11 +244,6 @@ fn run_for(
     let c = problem
         .compare_parts(a.starts, a.seed, parts)
         .map_err(|e| explain(e, src))?;
-    let eigen_steps: Vec<f64> = c
-        .eigen_phases
-        .windows(2)
-        .map(|w| peristalsis_optim::wrap_angle(w[1] - w[0]))
-        .collect();
     let result = FangResult {
         command: "fang",
         segments: a.segments,
@@ -260,7 +259,7 @@ fn run_for(
         eigen_linear_speed: c.eigen_linear_speed,
         eigenvalue: c.eigenvalue,
         fang_direction: direction(&c.phase_differences),
-        eigen_direction: direction(&eigen_steps),
+        eigen_direction: phases_direction(&c.eigen_phases),
         motion: "right",
         phase_differences: c.phase_differences.clone(),
         symmetry_error: c.symmetry_error,
